@@ -1,0 +1,2 @@
+//! strider: realistic human walking from a few locomotion parameters, rendered headless.
+pub mod hanim;

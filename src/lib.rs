@@ -1,2 +1,16 @@
-//! strider: realistic human walking from a few locomotion parameters, rendered headless.
+//! strider: realistic human walking from a few locomotion parameters, rendered headless
+//! to video frames.
+//!
+//! Pipeline, one module per stage, data flowing one way:
+//! scene XML ([`scene`]) → skeleton ([`figure`], [`skeleton`]) → motion ([`motion`]) →
+//! camera projection ([`camera`]) → raster ([`render`]) → encode ([`encode`]).
+pub mod camera;
+pub mod cli;
+pub mod figure;
 pub mod hanim;
+pub mod motion;
+pub mod pipeline;
+pub mod render;
+pub mod scene;
+pub mod skeleton;
+pub mod xml;

@@ -1,0 +1,188 @@
+//! Cameras: world space (metres, H-Anim axes) → image space (pixels, +x right, +y down).
+
+use glam::{DMat3, DVec3};
+
+use crate::scene::{CameraSpec, ImageSpec, View};
+
+/// A point projected into the image.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Projected {
+    /// Image x, pixels from the left edge.
+    pub x: f32,
+    /// Image y, pixels from the top edge.
+    pub y: f32,
+    /// Distance from the camera along its view direction, metres (larger = farther).
+    pub depth: f64,
+    /// Pixels per metre at this point (constant for orthographic views).
+    pub px_per_m: f32,
+}
+
+/// A camera placed for one frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    /// Orientation: rows are the image right, image up and view direction, world space.
+    basis: DMat3,
+    /// Point the camera looks at, world, m.
+    target: DVec3,
+    /// Eye position (perspective), world, m.
+    eye: DVec3,
+    perspective: bool,
+    /// Orthographic: pixels per metre. Perspective: focal length in pixels.
+    scale: f64,
+    centre: (f64, f64),
+    view: View,
+}
+
+impl Camera {
+    /// Places the camera for a frame. `figure_height` (m) sets the default framing;
+    /// `follow` is the smoothed pelvis position (world, m) when the camera follows.
+    pub fn new(
+        spec: &CameraSpec,
+        image: &ImageSpec,
+        figure_height: f64,
+        follow: Option<DVec3>,
+    ) -> Camera {
+        let h = f64::from(image.height);
+        let w = f64::from(image.width);
+        let mut target = spec
+            .target
+            .unwrap_or(DVec3::new(0.0, 0.48 * figure_height, 0.0));
+        if let (true, Some(p)) = (spec.follow, follow) {
+            // Follow horizontally only: the ground stays put on screen.
+            target.x += p.x;
+            target.z += p.z;
+        }
+        let (forward, up) = match spec.view {
+            View::Side => (DVec3::X, DVec3::Y),
+            View::Front => (DVec3::NEG_Z, DVec3::Y),
+            View::Top => (DVec3::NEG_Y, DVec3::Z),
+            View::ThreeQuarter => {
+                let offset = spec
+                    .position
+                    .map(|p| p - spec.target.unwrap_or(p - DVec3::new(-2.6, 0.9, 3.2)))
+                    .unwrap_or(DVec3::new(-2.6, 0.9, 3.2) * figure_height / 1.75);
+                ((-offset).normalize_or(DVec3::NEG_Z), DVec3::Y)
+            }
+        };
+        let right = forward.cross(up).normalize_or(DVec3::X);
+        let true_up = right.cross(forward);
+        let basis = DMat3::from_cols(right, true_up, forward).transpose();
+        let perspective = spec.view == View::ThreeQuarter;
+        let eye = if perspective {
+            match (spec.position, spec.follow, follow) {
+                (Some(p), true, Some(f)) => p + DVec3::new(f.x, 0.0, f.z),
+                (Some(p), _, _) => p,
+                _ => {
+                    target - forward * (DVec3::new(-2.6, 0.9, 3.2) * figure_height / 1.75).length()
+                }
+            }
+        } else {
+            target - forward * 10.0
+        };
+        let scale = if perspective {
+            (h / 2.0) / (spec.fov.to_radians() / 2.0).tan()
+        } else {
+            spec.scale
+                .map(|s| s * h / 480.0)
+                .unwrap_or(0.62 * h / figure_height.max(0.5))
+        };
+        Camera {
+            basis,
+            target,
+            eye,
+            perspective,
+            scale,
+            centre: (w / 2.0, h / 2.0),
+            view: spec.view,
+        }
+    }
+
+    /// The view this camera was made for.
+    pub fn view(&self) -> View {
+        self.view
+    }
+
+    /// The point the camera looks at, world, m.
+    pub fn target(&self) -> DVec3 {
+        self.target
+    }
+
+    /// Projects a world point into the image.
+    pub fn project(&self, p: DVec3) -> Projected {
+        if self.perspective {
+            let c = self.basis * (p - self.eye);
+            // Points behind the eye are pushed to a tiny positive depth instead of
+            // flipping through infinity.
+            let z = c.z.max(1e-3);
+            let f = self.scale / z;
+            Projected {
+                x: (self.centre.0 + c.x * f) as f32,
+                y: (self.centre.1 - c.y * f) as f32,
+                depth: c.z,
+                px_per_m: f as f32,
+            }
+        } else {
+            let c = self.basis * (p - self.target);
+            Projected {
+                x: (self.centre.0 + c.x * self.scale) as f32,
+                y: (self.centre.1 - c.y * self.scale) as f32,
+                depth: c.z,
+                px_per_m: self.scale as f32,
+            }
+        }
+    }
+
+    /// The world direction the camera looks along.
+    pub fn forward(&self) -> DVec3 {
+        self.basis.row(2)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Rgba;
+
+    fn image() -> ImageSpec {
+        ImageSpec {
+            width: 640,
+            height: 480,
+            background: Rgba::rgb(255, 255, 255),
+        }
+    }
+
+    fn spec(view: View) -> CameraSpec {
+        CameraSpec {
+            view,
+            follow: false,
+            target: None,
+            position: None,
+            scale: None,
+            fov: 40.0,
+        }
+    }
+
+    #[test]
+    fn side_view_walks_left_to_right_with_up_up() {
+        let cam = Camera::new(&spec(View::Side), &image(), 1.75, None);
+        let a = cam.project(DVec3::new(0.0, 0.0, 0.0));
+        let b = cam.project(DVec3::new(0.0, 1.0, 1.0));
+        assert!(b.x > a.x && b.y < a.y);
+        // The figure's right side (−X) is nearer the side camera.
+        assert!(cam.project(DVec3::new(-0.1, 0.0, 0.0)).depth < a.depth);
+    }
+
+    #[test]
+    fn front_view_shows_the_figures_left_on_the_right() {
+        let cam = Camera::new(&spec(View::Front), &image(), 1.75, None);
+        assert!(cam.project(DVec3::X).x > cam.project(DVec3::ZERO).x);
+    }
+
+    #[test]
+    fn perspective_shrinks_with_distance() {
+        let cam = Camera::new(&spec(View::ThreeQuarter), &image(), 1.75, None);
+        let near = cam.project(DVec3::new(-0.5, 0.8, 0.5));
+        let far = cam.project(DVec3::new(0.5, 0.8, -0.5));
+        assert!(near.px_per_m > far.px_per_m && near.depth < far.depth);
+    }
+}

@@ -1,0 +1,191 @@
+//! The command line: argument definitions and dispatch. `main.rs` only calls [`main`].
+
+use std::io::IsTerminal;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+
+use anyhow::{bail, Context};
+use clap::{Parser, Subcommand};
+
+use crate::pipeline::{self, Progress};
+use crate::scene::{self, Scene};
+
+/// strider: realistic human walking from a few locomotion parameters, rendered headless.
+#[derive(Debug, Parser)]
+#[command(name = "strider", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render a scene (or the built-in default walk) to frames.
+    Render(RenderArgs),
+}
+
+/// `strider render`.
+#[derive(Debug, clap::Args)]
+pub struct RenderArgs {
+    /// Scene file (XML). Without it, the built-in default scene is rendered.
+    pub scene: Option<PathBuf>,
+    /// Output: a directory for a PNG sequence (`OUT/frame_0000.png`, …).
+    #[arg(short = 'o', long = "output", value_name = "OUT")]
+    pub output: PathBuf,
+    /// Half-open frame range A..B (A included, B excluded), e.g. `0..240`.
+    #[arg(long, value_name = "A..B", allow_hyphen_values = true)]
+    pub frames: Option<String>,
+    /// Image size WxH in pixels, overriding the scene's, e.g. `1280x720`.
+    #[arg(long, value_name = "WxH")]
+    pub size: Option<String>,
+}
+
+/// Parses `A..B` (half-open).
+pub fn parse_range(s: &str) -> anyhow::Result<Range<usize>> {
+    let Some((a, b)) = s.split_once("..") else {
+        bail!("--frames `{s}`: expected A..B, e.g. 0..240 (A included, B excluded)");
+    };
+    let num = |x: &str, which: &str| -> anyhow::Result<usize> {
+        x.trim().parse::<usize>().map_err(|_| {
+            anyhow::anyhow!("--frames `{s}`: {which} `{x}` is not a whole number ≥ 0; expected A..B, e.g. 0..240")
+        })
+    };
+    let (a, b) = (num(a, "start")?, num(b, "end")?);
+    if a >= b {
+        bail!("--frames `{s}`: the range is empty or reversed; A must be less than B");
+    }
+    Ok(a..b)
+}
+
+/// Parses `WxH`.
+pub fn parse_size(s: &str) -> anyhow::Result<(u32, u32)> {
+    let Some((w, h)) = s.split_once(['x', 'X']) else {
+        bail!("--size `{s}`: expected WxH in pixels, e.g. 1280x720");
+    };
+    let side = |x: &str| -> anyhow::Result<u32> {
+        match x.trim().parse::<u32>() {
+            Ok(v) if (1..=scene::MAX_SIDE).contains(&v) => Ok(v),
+            _ => bail!(
+                "--size `{s}`: `{x}` is not a whole number of pixels from 1 to {}",
+                scene::MAX_SIDE
+            ),
+        }
+    };
+    let (w, h) = (side(w)?, side(h)?);
+    if u64::from(w) * u64::from(h) > scene::MAX_PIXELS {
+        bail!(
+            "--size `{s}`: {w}×{h} exceeds the limit of {} pixels per frame",
+            scene::MAX_PIXELS
+        );
+    }
+    Ok((w, h))
+}
+
+/// Loads the scene argument or the built-in scene.
+pub fn load_scene(path: Option<&Path>) -> anyhow::Result<Scene> {
+    match path {
+        Some(p) => Ok(scene::load(p)?),
+        None => Ok(scene::builtin()),
+    }
+}
+
+struct TermProgress {
+    bar: Option<indicatif::ProgressBar>,
+    every: usize,
+}
+
+impl TermProgress {
+    fn new(total: usize) -> TermProgress {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let b = indicatif::ProgressBar::new(total as u64);
+            if let Ok(style) = indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} frames {per_sec} eta {eta}",
+            ) {
+                b.set_style(style);
+            }
+            b
+        });
+        TermProgress {
+            bar,
+            every: (total / 10).max(1),
+        }
+    }
+}
+
+impl Progress for TermProgress {
+    fn tick(&self, done: usize, total: usize) {
+        match &self.bar {
+            Some(b) => b.set_position(done as u64),
+            // indicatif hides its bar off a terminal (CI): plain lines instead.
+            None if done % self.every == 0 && done < total => {
+                eprintln!("rendered {done}/{total} frames")
+            }
+            None => {}
+        }
+    }
+}
+
+impl Drop for TermProgress {
+    fn drop(&mut self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+fn render(args: &RenderArgs) -> anyhow::Result<()> {
+    let mut scene = load_scene(args.scene.as_deref())?;
+    if let Some(s) = &args.size {
+        let (w, h) = parse_size(s)?;
+        scene.image.width = w;
+        scene.image.height = h;
+    }
+    let range = match &args.frames {
+        Some(f) => parse_range(f)?,
+        None => 0..scene.frame_count,
+    };
+    pipeline::check_range(&range, scene.frame_count)?;
+    let progress = TermProgress::new(range.len());
+    let stats = pipeline::render_png_sequence(&scene, range, &args.output, &progress)
+        .with_context(|| format!("rendering {}", scene.source))?;
+    drop(progress);
+    eprintln!(
+        "rendered {} frames in {:.3} s ({:.0} frames/s) to {}",
+        stats.frames,
+        stats.wall,
+        stats.frames as f64 / stats.wall.max(1e-9),
+        args.output.display()
+    );
+    Ok(())
+}
+
+/// Runs the command line; returns the process exit code.
+pub fn main() -> i32 {
+    // SIGINT/SIGTERM: stop starting frames; in-flight frames finish their atomic write.
+    let _ = ctrlc::set_handler(|| pipeline::INTERRUPTED.store(true, Ordering::SeqCst));
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    let result = match &cli.command {
+        Command::Render(a) => render(a),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            if pipeline::INTERRUPTED.load(Ordering::SeqCst) {
+                130
+            } else {
+                1
+            }
+        }
+    }
+}

@@ -1,0 +1,492 @@
+//! Figures: the strider figure XML format, the built-in default figure, and the raw joint
+//! tree both turn into before a [`Skeleton`] is built.
+//!
+//! The figure format (documented in `docs/scene-format.md`):
+//!
+//! ```xml
+//! <figure name="tall" height="1.90">
+//!   <joint name="HumanoidRoot" center="0 0.824 0.0277">
+//!     <joint name="l_hip" center="0.0961 0.9124 -0.0001">
+//!       <limit axis="x" min="-120" max="20"/>
+//!       ...
+//!     </joint>
+//!   </joint>
+//!   <site name="l_heel" joint="l_ankle" position="0.1101 0 -0.117"/>
+//! </figure>
+//! ```
+//!
+//! `center` is the joint's absolute rest position in the H-Anim humanoid frame (metres,
+//! +Y up, +Z forward, +X the figure's left, origin on the ground between the feet), as in
+//! H-Anim. Joint names are H-Anim 1.1, 200x or V2 spellings.
+
+pub mod x3d;
+
+use std::path::Path;
+
+use glam::DVec3;
+
+use crate::hanim::{JointName, DEFAULT_HEIGHT, JOINTS};
+use crate::skeleton::{JointLimits, JointSpec, Skeleton, SkeletonError};
+use crate::xml::{self, Element, FileError, Loc, XmlError, XmlLimits};
+
+/// One joint of a raw (not yet validated) figure tree.
+#[derive(Debug, Clone)]
+pub struct RawJoint {
+    /// The joint.
+    pub name: JointName,
+    /// Where it was declared, for error messages (`None` for built-in figures).
+    pub loc: Option<Loc>,
+    /// Absolute rest centre, humanoid frame, metres.
+    pub center: DVec3,
+    /// Limits, radians.
+    pub limits: JointLimits,
+    /// Child joints.
+    pub children: Vec<RawJoint>,
+}
+
+/// A site declared on a raw figure.
+#[derive(Debug, Clone)]
+pub struct RawSite {
+    /// Site name.
+    pub name: String,
+    /// Joint whose segment carries it.
+    pub joint: JointName,
+    /// Absolute rest position, humanoid frame, metres.
+    pub position: DVec3,
+}
+
+/// A raw figure: a joint tree, sites and an optional declared height.
+#[derive(Debug, Clone)]
+pub struct RawFigure {
+    /// The root joint.
+    pub root: RawJoint,
+    /// Sites.
+    pub sites: Vec<RawSite>,
+    /// Declared body height, metres (top of the head above the ground).
+    pub height: Option<f64>,
+}
+
+/// Errors loading a figure.
+#[derive(Debug, thiserror::Error)]
+pub enum FigureError {
+    /// The file could not be read.
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// The XML is malformed or has an invalid element, attribute or value.
+    #[error(transparent)]
+    Xml(#[from] XmlError),
+    /// The joint tree is not a valid skeleton.
+    #[error("{file}: {source}")]
+    Skeleton {
+        /// The figure file.
+        file: String,
+        /// What is wrong.
+        source: SkeletonError,
+    },
+    /// A requested body height is not usable.
+    #[error("figure height {0} m is out of range; valid: 0.3 to 3.0 m")]
+    Height(f64),
+}
+
+/// Valid body heights, metres.
+pub const HEIGHT_RANGE: (f64, f64) = (0.3, 3.0);
+
+impl RawFigure {
+    /// The figure's body height: declared, else the `skull_tip` site, else estimated from
+    /// the skull base with the H-Anim default proportions.
+    pub fn natural_height(&self) -> f64 {
+        if let Some(h) = self.height {
+            return h;
+        }
+        if let Some(s) = self.sites.iter().find(|s| s.name == "skull_tip") {
+            return s.position.y;
+        }
+        let skullbase = JOINTS[JointName::Skullbase as usize].center[1];
+        let mut best: Option<f64> = None;
+        let mut highest = 0.0f64;
+        walk(&self.root, &mut |j| {
+            highest = highest.max(j.center.y);
+            if j.name == JointName::Skullbase {
+                best = Some(j.center.y * DEFAULT_HEIGHT / skullbase);
+            }
+        });
+        best.unwrap_or(highest * 1.08)
+    }
+
+    /// Builds the skeleton, scaled to `height` metres when given. Heel and toe sites the
+    /// figure lacks are derived from its ankles with the H-Anim default foot proportions.
+    pub fn build(&self, height: Option<f64>, file: &str) -> Result<Skeleton, FigureError> {
+        let natural = self.natural_height();
+        let target = height.unwrap_or(natural);
+        if !(HEIGHT_RANGE.0..=HEIGHT_RANGE.1).contains(&target) || !target.is_finite() {
+            return Err(FigureError::Height(target));
+        }
+        let scale = if natural > 0.0 { target / natural } else { 1.0 };
+        let mut specs = Vec::new();
+        flatten(&self.root, None, scale, &mut specs);
+        let mut sites: Vec<(String, JointName, DVec3)> = self
+            .sites
+            .iter()
+            .map(|s| (s.name.clone(), s.joint, s.position * scale))
+            .collect();
+        // Derived contact sites: relative to the ankle, from the 200x default model
+        // (calcaneus posterior at z −0.117, forefoot tip at z +0.148, ankle at z −0.074),
+        // on the ground plane of the rest pose.
+        let k = target / DEFAULT_HEIGHT;
+        for (prefix, ankle) in [("l", JointName::LAnkle), ("r", JointName::RAnkle)] {
+            let Some(a) = specs.iter().find(|s| s.name == ankle).map(|s| s.center) else {
+                continue;
+            };
+            for (site, dz) in [("heel", -0.0435), ("toe", 0.2212)] {
+                let name = format!("{prefix}_{site}");
+                if !sites.iter().any(|s| s.0 == name) {
+                    sites.push((name, ankle, DVec3::new(a.x, 0.0, a.z + dz * k)));
+                }
+            }
+        }
+        Skeleton::from_parts(specs, sites, target).map_err(|source| FigureError::Skeleton {
+            file: file.to_string(),
+            source,
+        })
+    }
+}
+
+fn walk(j: &RawJoint, f: &mut impl FnMut(&RawJoint)) {
+    f(j);
+    for c in &j.children {
+        walk(c, f);
+    }
+}
+
+fn flatten(j: &RawJoint, parent: Option<usize>, scale: f64, out: &mut Vec<JointSpec>) {
+    let me = out.len();
+    out.push(JointSpec {
+        name: j.name,
+        parent,
+        center: j.center * scale,
+        limits: j.limits,
+    });
+    for c in &j.children {
+        flatten(c, Some(me), scale, out);
+    }
+}
+
+/// The H-Anim LOA1 joints of the built-in figure, with their LOA1 parents.
+const LOA1: [(JointName, Option<JointName>); 18] = [
+    (JointName::HumanoidRoot, None),
+    (JointName::Sacroiliac, Some(JointName::HumanoidRoot)),
+    (JointName::LHip, Some(JointName::Sacroiliac)),
+    (JointName::LKnee, Some(JointName::LHip)),
+    (JointName::LAnkle, Some(JointName::LKnee)),
+    (JointName::LMidtarsal, Some(JointName::LAnkle)),
+    (JointName::RHip, Some(JointName::Sacroiliac)),
+    (JointName::RKnee, Some(JointName::RHip)),
+    (JointName::RAnkle, Some(JointName::RKnee)),
+    (JointName::RMidtarsal, Some(JointName::RAnkle)),
+    (JointName::Vl5, Some(JointName::HumanoidRoot)),
+    (JointName::Skullbase, Some(JointName::Vl5)),
+    (JointName::LShoulder, Some(JointName::Vl5)),
+    (JointName::LElbow, Some(JointName::LShoulder)),
+    (JointName::LWrist, Some(JointName::LElbow)),
+    (JointName::RShoulder, Some(JointName::Vl5)),
+    (JointName::RElbow, Some(JointName::RShoulder)),
+    (JointName::RWrist, Some(JointName::RElbow)),
+];
+
+/// Default limits of the built-in figure, degrees, YXZ Euler axes (x = flexion axis:
+/// negative x swings a limb forward).
+fn default_limits(name: JointName) -> JointLimits {
+    let r = |lo: f64, hi: f64| Some((lo.to_radians(), hi.to_radians()));
+    match name {
+        JointName::LHip | JointName::RHip => JointLimits {
+            x: r(-125.0, 30.0),
+            y: r(-45.0, 45.0),
+            z: r(-45.0, 45.0),
+        },
+        JointName::LKnee | JointName::RKnee => JointLimits {
+            x: r(-5.0, 150.0),
+            y: None,
+            z: None,
+        },
+        JointName::LElbow | JointName::RElbow => JointLimits {
+            x: r(-150.0, 5.0),
+            y: None,
+            z: None,
+        },
+        _ => JointLimits::default(),
+    }
+}
+
+/// The built-in figure as a raw tree: H-Anim LOA1 joints at the 200x default centres
+/// (1.7504 m tall), with the default limits, plus heel and toe sites.
+pub fn builtin_raw() -> RawFigure {
+    fn build(name: JointName) -> RawJoint {
+        let c = JOINTS[name as usize].center;
+        RawJoint {
+            name,
+            loc: None,
+            center: DVec3::new(c[0], c[1], c[2]),
+            limits: default_limits(name),
+            children: LOA1
+                .iter()
+                .filter(|(_, p)| *p == Some(name))
+                .map(|(j, _)| build(*j))
+                .collect(),
+        }
+    }
+    RawFigure {
+        root: build(JointName::HumanoidRoot),
+        sites: Vec::new(),
+        height: Some(DEFAULT_HEIGHT),
+    }
+}
+
+/// The built-in figure scaled to `height` metres.
+pub fn builtin_skeleton(height: f64) -> Result<Skeleton, FigureError> {
+    builtin_raw().build(Some(height), "<built-in figure>")
+}
+
+/// Loads a figure file: strider figure XML or an X3D H-Anim humanoid, recognised by
+/// content (the root element), not by extension.
+pub fn load_file(path: &Path) -> Result<RawFigure, FigureError> {
+    let bytes = xml::read_limited(path, XmlLimits::X3D.max_bytes)?;
+    let head = String::from_utf8_lossy(&bytes[..bytes.len().min(4096)]).to_string();
+    let limits = if head.contains("<X3D") || head.contains("<HAnimHumanoid") {
+        XmlLimits::X3D
+    } else {
+        XmlLimits::SCENE
+    };
+    let root = xml::parse_document(&bytes, path, limits)?;
+    parse_root(&root)
+}
+
+/// Parses a parsed document's root as a figure: `<figure>` or X3D.
+pub fn parse_root(root: &Element) -> Result<RawFigure, FigureError> {
+    match root.name.as_str() {
+        "figure" => Ok(parse_figure(root)?),
+        "X3D" | "HAnimHumanoid" => x3d::parse_x3d(root),
+        other => Err(root
+            .error(format!(
+                "the root element is <{other}>; a figure file has <figure> (strider format) or <X3D> (an H-Anim humanoid)"
+            ))
+            .into()),
+    }
+}
+
+/// Parses the strider `<figure>` element.
+pub fn parse_figure(el: &Element) -> Result<RawFigure, XmlError> {
+    el.check_attrs(&["name", "height"])?;
+    el.check_children(&["joint", "site"])?;
+    let height = el.f64_in("height", HEIGHT_RANGE.0, HEIGHT_RANGE.1, "m")?;
+    let mut joints = el.children_named("joint");
+    let root_el = joints
+        .next()
+        .ok_or_else(|| el.error("<figure> needs one root <joint>"))?;
+    if let Some(second) = joints.next() {
+        return Err(
+            second.error("a figure has exactly one root <joint>; nest the others inside it")
+        );
+    }
+    let root = parse_joint(root_el)?;
+    let mut sites = Vec::new();
+    for s in el.children_named("site") {
+        s.check_attrs(&["name", "joint", "position"])?;
+        s.check_children(&[])?;
+        let name = s.required("name")?.value.trim().to_string();
+        let joint = joint_name(s.required("joint")?)?;
+        let p: [f64; 3] = xml::parse_vec(s.required("position")?)?;
+        sites.push(RawSite {
+            name,
+            joint,
+            position: DVec3::from_array(p),
+        });
+    }
+    Ok(RawFigure {
+        root,
+        sites,
+        height,
+    })
+}
+
+/// Parses a joint name attribute, with a suggestion for typos.
+pub fn joint_name(a: &xml::Attr) -> Result<JointName, XmlError> {
+    JointName::parse(a.value.trim()).ok_or_else(|| XmlError {
+        loc: a.loc.clone(),
+        message: format!(
+            "unknown joint name `{}`{}; joint names are H-Anim 1.1, 200x or V2 names such as HumanoidRoot, l_hip, l_knee, l_ankle",
+            xml::truncate(a.value.trim(), 60),
+            xml::suggestion(a.value.trim(), JointName::spellings())
+        ),
+    })
+}
+
+fn parse_joint(el: &Element) -> Result<RawJoint, XmlError> {
+    el.check_attrs(&["name", "center"])?;
+    el.check_children(&["joint", "limit"])?;
+    let name = joint_name(el.required("name")?)?;
+    let c: [f64; 3] = xml::parse_vec(el.required("center")?)?;
+    if c.iter().any(|v| v.abs() > 100.0) {
+        return Err(el.error(format!(
+            "joint `{name}` centre {c:?} is more than 100 m from the origin; centres are in metres"
+        )));
+    }
+    let mut limits = JointLimits::default();
+    for l in el.children_named("limit") {
+        l.check_attrs(&["axis", "min", "max"])?;
+        l.check_children(&[])?;
+        let axis = l
+            .choice("axis", &["x", "y", "z"])?
+            .ok_or_else(|| l.error("<limit> needs `axis` (x, y or z)"))?;
+        let min = l
+            .f64_in("min", -360.0, 360.0, "degrees")?
+            .ok_or_else(|| l.error("<limit> needs `min` (degrees)"))?;
+        let max = l
+            .f64_in("max", -360.0, 360.0, "degrees")?
+            .ok_or_else(|| l.error("<limit> needs `max` (degrees)"))?;
+        if min > max {
+            return Err(l.error(format!("limit min {min}° is greater than max {max}°")));
+        }
+        let slot = match axis {
+            "x" => &mut limits.x,
+            "y" => &mut limits.y,
+            _ => &mut limits.z,
+        };
+        if slot.is_some() {
+            return Err(l.error(format!("a second limit on axis {axis} for joint `{name}`")));
+        }
+        *slot = Some((min.to_radians(), max.to_radians()));
+    }
+    let mut children = Vec::new();
+    for c in el.children_named("joint") {
+        children.push(parse_joint(c)?);
+    }
+    Ok(RawJoint {
+        name,
+        loc: Some(el.loc.clone()),
+        center: DVec3::from_array(c),
+        limits,
+        children,
+    })
+}
+
+/// Writes a raw figure as strider figure XML (used to ship example figures and in tests).
+pub fn to_xml(fig: &RawFigure) -> String {
+    fn joint(j: &RawJoint, depth: usize, out: &mut String) {
+        let pad = "  ".repeat(depth);
+        out.push_str(&format!(
+            "{pad}<joint name=\"{}\" center=\"{:.4} {:.4} {:.4}\"",
+            j.name, j.center.x, j.center.y, j.center.z
+        ));
+        let lims: Vec<(char, (f64, f64))> =
+            [('x', j.limits.x), ('y', j.limits.y), ('z', j.limits.z)]
+                .into_iter()
+                .filter_map(|(a, l)| l.map(|l| (a, l)))
+                .collect();
+        if j.children.is_empty() && lims.is_empty() {
+            out.push_str("/>\n");
+            return;
+        }
+        out.push_str(">\n");
+        for (a, (lo, hi)) in lims {
+            out.push_str(&format!(
+                "{pad}  <limit axis=\"{a}\" min=\"{:.1}\" max=\"{:.1}\"/>\n",
+                lo.to_degrees(),
+                hi.to_degrees()
+            ));
+        }
+        for c in &j.children {
+            joint(c, depth + 1, out);
+        }
+        out.push_str(&format!("{pad}</joint>\n"));
+    }
+    let mut out = String::from("<figure");
+    if let Some(h) = fig.height {
+        out.push_str(&format!(" height=\"{h:.4}\""));
+    }
+    out.push_str(">\n");
+    joint(&fig.root, 1, &mut out);
+    for s in &fig.sites {
+        out.push_str(&format!(
+            "  <site name=\"{}\" joint=\"{}\" position=\"{:.4} {:.4} {:.4}\"/>\n",
+            s.name, s.joint, s.position.x, s.position.y, s.position.z
+        ));
+    }
+    out.push_str("</figure>\n");
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtin_has_loa1_joints_and_contact_sites() {
+        let sk = builtin_skeleton(1.75).unwrap();
+        assert_eq!(sk.len(), 18);
+        assert!(sk.missing_for_walk().is_empty());
+        let leg = sk.leg(crate::skeleton::Side::Left).unwrap();
+        let heel = sk.sites()[leg.heel].rest;
+        let toe = sk.sites()[leg.toe].rest;
+        assert!(heel.z < -0.1 && toe.z > 0.14, "{heel} {toe}");
+        assert_eq!(heel.y, 0.0);
+    }
+
+    #[test]
+    fn builtin_scales_with_height() {
+        let a = builtin_skeleton(1.75).unwrap();
+        let b = builtin_skeleton(1.75 * 2.0 / 1.75).unwrap();
+        let k = b.height() / a.height();
+        for (p, q) in a.rest().iter().zip(b.rest()) {
+            assert!((*p * k).distance(*q) < 1e-12);
+        }
+        assert!(builtin_skeleton(0.1).is_err());
+    }
+
+    #[test]
+    fn figure_xml_round_trips() {
+        let raw = builtin_raw();
+        let text = to_xml(&raw);
+        let el =
+            xml::parse_document(text.as_bytes(), Path::new("f.xml"), XmlLimits::SCENE).unwrap();
+        let back = parse_figure(&el).unwrap();
+        let a = raw.build(None, "a").unwrap();
+        let b = back.build(None, "b").unwrap();
+        assert_eq!(a.names(), b.names());
+        for (p, q) in a.rest().iter().zip(b.rest()) {
+            assert!(p.distance(*q) < 1e-4);
+        }
+    }
+
+    #[test]
+    fn bad_figures_are_refused_with_positions() {
+        let cases = [
+            (
+                "<figure><joint name=\"l_hipp\" center=\"0 1 0\"/></figure>",
+                "did you mean `l_hip`",
+            ),
+            (
+                "<figure><joint name=\"l_hip\" center=\"0 1\"/></figure>",
+                "needs 3 numbers",
+            ),
+            (
+                "<figure><joint name=\"l_hip\" centre=\"0 1 0\"/></figure>",
+                "unknown attribute `centre`",
+            ),
+            (
+                "<figure><joint name=\"l_hip\" center=\"0 NaN 0\"/></figure>",
+                "finite",
+            ),
+        ];
+        for (src, want) in cases {
+            let el =
+                xml::parse_document(src.as_bytes(), Path::new("f.xml"), XmlLimits::SCENE).unwrap();
+            let err = parse_figure(&el).unwrap_err().to_string();
+            assert!(err.contains(want), "{err}");
+            assert!(err.starts_with("f.xml:1:"), "{err}");
+        }
+        let dup = "<figure><joint name=\"HumanoidRoot\" center=\"0 1 0\"><joint name=\"humanoid_root\" center=\"0 2 0\"/></joint></figure>";
+        let el = xml::parse_document(dup.as_bytes(), Path::new("f.xml"), XmlLimits::SCENE).unwrap();
+        let err = parse_figure(&el).unwrap().build(None, "f.xml").unwrap_err();
+        assert!(err.to_string().contains("appears twice"), "{err}");
+    }
+}

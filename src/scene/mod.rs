@@ -1,0 +1,442 @@
+//! Scene files: loading, validation and resolution into a [`Scene`] with no optional
+//! defaults left. The format is documented in `docs/scene-format.md`.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use glam::DVec3;
+
+use crate::figure::{self, FigureError};
+use crate::skeleton::Skeleton;
+use crate::xml::{self, Element, FileError, Loc, XmlError, XmlLimits};
+
+/// Most frames one scene may have.
+pub const MAX_FRAMES: usize = 1_000_000;
+/// Largest image side, pixels.
+pub const MAX_SIDE: u32 = 8192;
+/// Largest image area, pixels.
+pub const MAX_PIXELS: u64 = 8192 * 4608;
+/// Frame-rate range, frames per second.
+pub const FPS_RANGE: (f64, f64) = (1.0, 1000.0);
+/// Longest scene, seconds.
+pub const MAX_DURATION: f64 = 3600.0;
+
+/// An sRGB colour with alpha, 8 bits per channel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Rgba {
+    /// Red.
+    pub r: u8,
+    /// Green.
+    pub g: u8,
+    /// Blue.
+    pub b: u8,
+    /// Alpha (255 = opaque).
+    pub a: u8,
+}
+
+impl Rgba {
+    /// An opaque colour.
+    pub const fn rgb(r: u8, g: u8, b: u8) -> Rgba {
+        Rgba { r, g, b, a: 255 }
+    }
+
+    /// Parses `#rrggbb`, `#rrggbbaa` or `#rgb`.
+    pub fn parse(s: &str) -> Option<Rgba> {
+        let h = s.trim().strip_prefix('#')?;
+        let byte = |i: usize| u8::from_str_radix(h.get(i..i + 2)?, 16).ok();
+        match h.len() {
+            6 => Some(Rgba::rgb(byte(0)?, byte(2)?, byte(4)?)),
+            8 => Some(Rgba {
+                r: byte(0)?,
+                g: byte(2)?,
+                b: byte(4)?,
+                a: byte(6)?,
+            }),
+            3 => {
+                let n = |i: usize| {
+                    u8::from_str_radix(h.get(i..i + 1)?, 16)
+                        .ok()
+                        .map(|v| v * 17)
+                };
+                Some(Rgba::rgb(n(0)?, n(1)?, n(2)?))
+            }
+            _ => None,
+        }
+    }
+}
+
+/// Which way the camera looks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum View {
+    /// Orthographic, from the figure's right side (looking along +X), walking left→right.
+    Side,
+    /// Orthographic, from in front (looking along −Z).
+    Front,
+    /// Orthographic, from above (looking down −Y), +Z up the image.
+    Top,
+    /// Perspective three-quarter view from front-right and slightly above.
+    ThreeQuarter,
+}
+
+/// The camera as the scene asks for it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CameraSpec {
+    /// View direction.
+    pub view: View,
+    /// Follow the pelvis (smoothed over one gait cycle) instead of staying fixed.
+    pub follow: bool,
+    /// Point the camera looks at (world, m); followed cameras add the pelvis travel.
+    pub target: Option<DVec3>,
+    /// Eye position (world, m) for the perspective view.
+    pub position: Option<DVec3>,
+    /// Orthographic scale, pixels per metre at the reference 480 px image height.
+    pub scale: Option<f64>,
+    /// Perspective vertical field of view, degrees.
+    pub fov: f64,
+}
+
+/// Output image settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImageSpec {
+    /// Width, pixels (1..=8192).
+    pub width: u32,
+    /// Height, pixels (1..=8192).
+    pub height: u32,
+    /// Opaque background colour.
+    pub background: Rgba,
+}
+
+/// The `<walk>` attributes as given (validated individually; the gait laws resolve them
+/// together, see [`crate::motion`]).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct WalkSpec {
+    /// Mean speed, m/s.
+    pub velocity: Option<f64>,
+    /// Step length, m.
+    pub step_length: Option<f64>,
+    /// Step frequency, steps/min.
+    pub step_frequency: Option<f64>,
+    /// Double-support time, s.
+    pub double_support: Option<f64>,
+    /// Pelvic rotation amplitude, degrees.
+    pub pelvic_rotation: Option<f64>,
+    /// Pelvic tilt (list) amplitude, degrees.
+    pub pelvic_tilt: Option<f64>,
+    /// Lateral pelvic displacement amplitude, m.
+    pub lateral_displacement: Option<f64>,
+    /// Start from standing and accelerate over the first steps.
+    pub start_from_rest: bool,
+    /// Time to come to a stop, s from the scene start (None: walk to the end).
+    pub stop_at: Option<f64>,
+    /// Where the element is, for errors the laws find.
+    pub loc: Option<Loc>,
+}
+
+/// A fully resolved scene.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// Where the scene came from (a path or `<built-in>`), for messages.
+    pub source: String,
+    /// Frames per second.
+    pub fps: f64,
+    /// Length, seconds.
+    pub duration: f64,
+    /// Number of frames: frame i is at time i / fps, for i in 0..frame_count.
+    pub frame_count: usize,
+    /// The figure.
+    pub skeleton: Arc<Skeleton>,
+    /// The walk, if any.
+    pub walk: Option<WalkSpec>,
+    /// The camera.
+    pub camera: CameraSpec,
+    /// Output image.
+    pub image: ImageSpec,
+}
+
+/// Errors loading a scene.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    /// The scene file could not be read.
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// A syntax or value error at a position.
+    #[error(transparent)]
+    Xml(#[from] XmlError),
+    /// The figure the scene names could not be loaded.
+    #[error("{loc}: figure: {source}")]
+    Figure {
+        /// The `<figure>` element.
+        loc: Loc,
+        /// Why.
+        source: FigureError,
+    },
+}
+
+/// The built-in default scene: a 1.75 m figure walking at 1.3 m/s for 10 s at 30 fps,
+/// seen from the side by a following camera, 640×480.
+pub const DEFAULT_SCENE: &str = r##"<scene fps="30" duration="10">
+  <figure height="1.75"/>
+  <walk velocity="1.3"/>
+  <camera view="side" follow="true"/>
+  <image width="640" height="480" background="#f4f1ea"/>
+</scene>
+"##;
+
+/// Loads a scene file; relative figure paths resolve against the scene's directory.
+pub fn load(path: &Path) -> Result<Scene, SceneError> {
+    let bytes = xml::read_limited(path, XmlLimits::SCENE.max_bytes)?;
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    parse(&bytes, path, &base)
+}
+
+/// The built-in default scene.
+pub fn builtin() -> Scene {
+    // The built-in scene is a constant this crate tests; failing to parse it is a bug.
+    parse(
+        DEFAULT_SCENE.as_bytes(),
+        Path::new("<built-in scene>"),
+        Path::new("."),
+    )
+    .expect("the built-in scene is valid")
+}
+
+/// Parses scene XML. `file` names it in messages; `base` resolves relative paths.
+pub fn parse(src: &[u8], file: &Path, base: &Path) -> Result<Scene, SceneError> {
+    let root = xml::parse_document(src, file, XmlLimits::SCENE)?;
+    if root.name != "scene" {
+        return Err(root
+            .error(format!(
+                "the root element is <{}>; a scene file starts with <scene>",
+                root.name
+            ))
+            .into());
+    }
+    root.check_attrs(&["fps", "duration"])?;
+    root.check_children(&["figure", "walk", "camera", "image"])?;
+    let fps = root
+        .f64_in("fps", FPS_RANGE.0, FPS_RANGE.1, "frames/s")?
+        .unwrap_or(30.0);
+    let duration = root
+        .positive("duration", MAX_DURATION, "s")?
+        .unwrap_or(10.0);
+    let frames = (duration * fps).round();
+    if frames < 1.0 || frames > MAX_FRAMES as f64 {
+        return Err(root
+            .error(format!(
+                "duration × fps = {frames} frames; valid: 1 to {MAX_FRAMES} frames"
+            ))
+            .into());
+    }
+    let skeleton = Arc::new(parse_figure(root.single_child("figure")?, base, &root)?);
+    let walk = root.single_child("walk")?.map(parse_walk).transpose()?;
+    let camera = parse_camera(root.single_child("camera")?)?;
+    let image = parse_image(root.single_child("image")?)?;
+    Ok(Scene {
+        source: file.display().to_string(),
+        fps,
+        duration,
+        frame_count: frames as usize,
+        skeleton,
+        walk,
+        camera,
+        image,
+    })
+}
+
+fn parse_figure(el: Option<&Element>, base: &Path, root: &Element) -> Result<Skeleton, SceneError> {
+    let Some(el) = el else {
+        return figure::builtin_skeleton(1.75).map_err(|source| SceneError::Figure {
+            loc: root.loc.clone(),
+            source,
+        });
+    };
+    el.check_attrs(&["height", "src"])?;
+    el.check_children(&[])?;
+    let height = el.f64_in(
+        "height",
+        figure::HEIGHT_RANGE.0,
+        figure::HEIGHT_RANGE.1,
+        "m",
+    )?;
+    let wrap = |source| SceneError::Figure {
+        loc: el.loc.clone(),
+        source,
+    };
+    match el.attr("src") {
+        None => figure::builtin_skeleton(height.unwrap_or(1.75)).map_err(wrap),
+        Some(src) => {
+            let path: PathBuf = base.join(src.value.trim());
+            let raw = figure::load_file(&path).map_err(wrap)?;
+            raw.build(height, &path.display().to_string()).map_err(wrap)
+        }
+    }
+}
+
+fn parse_walk(el: &Element) -> Result<WalkSpec, XmlError> {
+    el.check_attrs(&[
+        "velocity",
+        "step-length",
+        "step-frequency",
+        "double-support",
+        "pelvic-rotation",
+        "pelvic-tilt",
+        "lateral-displacement",
+        "start",
+        "stop-at",
+    ])?;
+    el.check_children(&[])?;
+    Ok(WalkSpec {
+        velocity: el.positive("velocity", 5.0, "m/s")?,
+        step_length: el.positive("step-length", 3.0, "m")?,
+        // The 182 steps/min ceiling is checked where the laws are applied, so the message
+        // can state it with the other parameters; here only the type and sign.
+        step_frequency: el.positive("step-frequency", 1000.0, "steps/min")?,
+        double_support: el.positive("double-support", 10.0, "s")?,
+        pelvic_rotation: el.f64_in("pelvic-rotation", 0.0, 30.0, "degrees")?,
+        pelvic_tilt: el.f64_in("pelvic-tilt", 0.0, 30.0, "degrees")?,
+        lateral_displacement: el.f64_in("lateral-displacement", 0.0, 0.3, "m")?,
+        start_from_rest: matches!(
+            el.choice("start", &["walking", "standing"])?,
+            Some("standing")
+        ),
+        stop_at: el.positive("stop-at", MAX_DURATION, "s")?,
+        loc: Some(el.loc.clone()),
+    })
+}
+
+fn parse_vec3(el: &Element, name: &str) -> Result<Option<DVec3>, XmlError> {
+    el.attr(name)
+        .map(|a| xml::parse_vec::<3>(a).map(DVec3::from_array))
+        .transpose()
+}
+
+fn parse_camera(el: Option<&Element>) -> Result<CameraSpec, XmlError> {
+    let mut cam = CameraSpec {
+        view: View::Side,
+        follow: true,
+        target: None,
+        position: None,
+        scale: None,
+        fov: 40.0,
+    };
+    let Some(el) = el else {
+        return Ok(cam);
+    };
+    el.check_attrs(&["view", "follow", "target", "position", "scale", "fov"])?;
+    el.check_children(&[])?;
+    if let Some(v) = el.choice("view", &["side", "front", "top", "three-quarter"])? {
+        cam.view = match v {
+            "side" => View::Side,
+            "front" => View::Front,
+            "top" => View::Top,
+            _ => View::ThreeQuarter,
+        };
+    }
+    cam.follow = el.bool("follow")?.unwrap_or(true);
+    cam.target = parse_vec3(el, "target")?;
+    cam.position = parse_vec3(el, "position")?;
+    cam.scale = el.positive("scale", 100_000.0, "pixels per metre")?;
+    cam.fov = el.f64_in("fov", 1.0, 170.0, "degrees")?.unwrap_or(40.0);
+    Ok(cam)
+}
+
+fn parse_image(el: Option<&Element>) -> Result<ImageSpec, XmlError> {
+    let mut img = ImageSpec {
+        width: 640,
+        height: 480,
+        background: Rgba::rgb(0xf4, 0xf1, 0xea),
+    };
+    let Some(el) = el else {
+        return Ok(img);
+    };
+    el.check_attrs(&["width", "height", "background"])?;
+    el.check_children(&[])?;
+    let side = |name: &str| -> Result<Option<u32>, XmlError> {
+        match el.f64_in(name, 1.0, MAX_SIDE as f64, "pixels")? {
+            Some(v) if v.fract() != 0.0 => {
+                Err(el.error(format!("`{name}` = {v} must be a whole number of pixels")))
+            }
+            Some(v) => Ok(Some(v as u32)),
+            None => Ok(None),
+        }
+    };
+    img.width = side("width")?.unwrap_or(img.width);
+    img.height = side("height")?.unwrap_or(img.height);
+    if u64::from(img.width) * u64::from(img.height) > MAX_PIXELS {
+        return Err(el.error(format!(
+            "{}×{} pixels exceeds the limit of {MAX_PIXELS} pixels per frame",
+            img.width, img.height
+        )));
+    }
+    if let Some(a) = el.attr("background") {
+        let c = Rgba::parse(&a.value).ok_or_else(|| XmlError {
+            loc: a.loc.clone(),
+            message: format!(
+                "`background` = `{}` is not a colour; valid: #rrggbb",
+                xml::truncate(&a.value, 40)
+            ),
+        })?;
+        // The background is opaque so that frames compare and encode as plain RGB.
+        img.background = Rgba { a: 255, ..c };
+    }
+    Ok(img)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse_str(s: &str) -> Result<Scene, SceneError> {
+        parse(s.as_bytes(), Path::new("s.xml"), Path::new("."))
+    }
+
+    #[test]
+    fn builtin_scene_is_valid() {
+        let s = builtin();
+        assert_eq!(s.frame_count, 300);
+        assert_eq!((s.image.width, s.image.height), (640, 480));
+        assert_eq!(s.walk.as_ref().and_then(|w| w.velocity), Some(1.3));
+    }
+
+    #[test]
+    fn misspelled_attribute_is_an_error_naming_it() {
+        let e = parse_str("<scene>\n  <walk velocty=\"1.3\"/>\n</scene>")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("s.xml:2:9:"), "{e}");
+        assert!(
+            e.contains("velocty") && e.contains("did you mean `velocity`"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn values_out_of_range_name_the_range() {
+        let e = parse_str("<scene fps=\"0\"/>").unwrap_err().to_string();
+        assert!(e.contains("valid: 1 to 1000"), "{e}");
+        let e = parse_str("<scene duration=\"1e9\"/>")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("out of range"), "{e}");
+        let e = parse_str("<scene><image width=\"1000000\"/></scene>")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("8192"), "{e}");
+        let e = parse_str("<scene><walk velocity=\"-1\"/></scene>")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("greater than 0"), "{e}");
+        let e = parse_str("<scene><image background=\"red\"/></scene>")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("#rrggbb"), "{e}");
+    }
+
+    #[test]
+    fn missing_figure_file_names_the_path() {
+        let e = parse_str("<scene><figure src=\"nope/missing.xml\"/></scene>")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("nope/missing.xml"), "{e}");
+    }
+}

@@ -7,7 +7,9 @@
 pub mod camera;
 pub mod cli;
 pub mod figure;
+pub mod gait;
 pub mod hanim;
+pub mod ik;
 pub mod motion;
 pub mod pipeline;
 pub mod render;

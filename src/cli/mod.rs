@@ -1,5 +1,7 @@
 //! The command line: argument definitions and dispatch. `main.rs` only calls [`main`].
 
+pub mod ik;
+
 use std::io::IsTerminal;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
@@ -25,6 +27,8 @@ pub struct Cli {
 pub enum Command {
     /// Render a scene (or the built-in default walk) to frames.
     Render(RenderArgs),
+    /// Solve one limb with its root at the origin (scripting and debugging).
+    Ik(ik::IkArgs),
 }
 
 /// `strider render`.
@@ -176,6 +180,7 @@ pub fn main() -> i32 {
     };
     let result = match &cli.command {
         Command::Render(a) => render(a),
+        Command::Ik(a) => ik::run(a, &mut std::io::stdout().lock()),
     };
     match result {
         Ok(()) => 0,

@@ -1,2 +1,3 @@
 //! strider: realistic human walking from a few locomotion parameters, rendered headless.
+pub mod curves;
 pub mod hanim;

@@ -280,6 +280,18 @@ impl DistanceCurve {
         self.pieces.values()
     }
 
+    /// The same curve with every key time shifted by `offset` seconds.
+    pub fn shifted(&self, offset: f64) -> Result<Self, CurveError> {
+        check_finite("time offset", 0, offset)?;
+        let keys: Vec<(f64, f64)> = self
+            .times()
+            .iter()
+            .zip(self.distances())
+            .map(|(&t, &s)| (t + offset, s))
+            .collect();
+        Self::new(&keys)
+    }
+
     /// `S(t)` in metres, held at the end keys outside the key range.
     pub fn distance(&self, t: f64) -> f64 {
         self.pieces.eval(t)
@@ -356,6 +368,14 @@ impl SpeedProfile {
             SpeedProfile::Velocity(v) => v.end(),
             SpeedProfile::Distance(d) => d.end(),
         }
+    }
+
+    /// The same profile with every key time shifted by `offset` seconds.
+    pub fn shifted(&self, offset: f64) -> Result<Self, CurveError> {
+        Ok(match self {
+            SpeedProfile::Velocity(v) => SpeedProfile::Velocity(v.shifted(offset)?),
+            SpeedProfile::Distance(d) => SpeedProfile::Distance(d.shifted(offset)?),
+        })
     }
 
     /// Distance from the first key to `t`, metres (held outside the key range).
@@ -449,10 +469,10 @@ impl DoubleInterpolant {
     /// the span is its whole key range shifted by `t0`.
     pub fn starting_at(
         path: CardinalSpline<DVec3>,
-        profile: VelocityCurve,
+        profile: impl Into<SpeedProfile>,
         t0: f64,
     ) -> Result<Self, CurveError> {
-        let shifted = profile.shifted(t0)?;
+        let shifted = profile.into().shifted(t0)?;
         let span = TimeSpan::new(shifted.start(), shifted.end())?;
         Self::new(path, shifted, span)
     }

@@ -140,11 +140,11 @@ proptest! {
     fn c1_at_joins(p in points3(3), tau in -1.0..=1.0f64) {
         let s = CardinalSpline::new(&p, tau).unwrap();
         let e = 1e-9;
-        for i in 1..p.len() - 1 {
+        for (i, &q) in p.iter().enumerate().take(p.len() - 1).skip(1) {
             let u = i as f64;
             // Value: both one-sided limits equal the control point (O(e) apart).
-            prop_assert!((s.eval(u - e) - p[i]).length() < 1e-7);
-            prop_assert!((s.eval(u + e) - p[i]).length() < 1e-7);
+            prop_assert!((s.eval(u - e) - q).length() < 1e-7);
+            prop_assert!((s.eval(u + e) - q).length() < 1e-7);
             // Derivative: left and right limits agree (second derivative bounded, so O(e)).
             let (l, r) = (s.derivative(u - e), s.derivative(u + e));
             prop_assert!((l - r).length() < 1e-6, "join {}: {} vs {}", i, l, r);
@@ -327,7 +327,10 @@ fn constant_velocity_gives_equal_arc_length_in_equal_time() {
         let piece = path
             .arc_length_between(di.path_param(ta), di.path_param(tb), 1e-12)
             .unwrap();
-        assert!((piece - want).abs() < 1e-8, "interval {k}: {piece} vs {want}");
+        assert!(
+            (piece - want).abs() < 1e-8,
+            "interval {k}: {piece} vs {want}"
+        );
     }
 }
 
@@ -375,7 +378,11 @@ fn velocity_vector_matches_finite_difference_of_position() {
         let t = 2.0 * k as f64 / 40.0;
         let fd = (di.position(t + h) - di.position(t - h)) / (2.0 * h);
         // Position accuracy 3 nm → finite-difference noise ≤ 6e-9/2e-5 = 3e-4.
-        assert!((fd - di.velocity(t)).length() < 1e-3, "t = {t}: {fd} vs {}", di.velocity(t));
+        assert!(
+            (fd - di.velocity(t)).length() < 1e-3,
+            "t = {t}: {fd} vs {}",
+            di.velocity(t)
+        );
     }
 }
 
@@ -383,7 +390,8 @@ fn velocity_vector_matches_finite_difference_of_position() {
 fn path_timing_can_start_at_an_offset() {
     let path = wavy_path();
     let len = ArcLengthTable::new(path.clone(), TOL).unwrap().length();
-    let local = VelocityCurve::ease_in_out(len, TimeSpan::new(0.0, 1.5).unwrap(), 0.3, 0.3).unwrap();
+    let local =
+        VelocityCurve::ease_in_out(len, TimeSpan::new(0.0, 1.5).unwrap(), 0.3, 0.3).unwrap();
     let di = DoubleInterpolant::starting_at(path.clone(), local.clone(), 10.0).unwrap();
     assert_eq!(di.span(), TimeSpan::new(10.0, 11.5).unwrap());
     assert_eq!(di.position(9.0), path.points()[0]);
@@ -396,11 +404,18 @@ fn distance_curve_drives_a_path() {
     let path = wavy_path();
     let len = ArcLengthTable::new(path.clone(), TOL).unwrap().length();
     let keys = [(0.0, 0.0), (0.5, 0.1 * len), (1.0, 0.9 * len), (1.5, len)];
-    let di = DoubleInterpolant::new(path, DistanceCurve::new(&keys).unwrap(), TimeSpan::new(0.0, 1.5).unwrap())
-        .unwrap();
+    let di = DoubleInterpolant::new(
+        path,
+        DistanceCurve::new(&keys).unwrap(),
+        TimeSpan::new(0.0, 1.5).unwrap(),
+    )
+    .unwrap();
     for (t, s) in keys {
         assert!((di.distance(t) - s).abs() < 1e-12);
-        let exact = di.path().arc_length_between(0.0, di.path_param(t), 1e-13).unwrap();
+        let exact = di
+            .path()
+            .arc_length_between(0.0, di.path_param(t), 1e-13)
+            .unwrap();
         assert!((exact - s).abs() <= 3.0 * TOL + 1e-12);
     }
 }
@@ -413,12 +428,24 @@ fn errors_carry_the_numbers() {
 
     let short = VelocityCurve::new(&[(0.0, 1.0), (1.0, 1.0)]).unwrap();
     match DoubleInterpolant::new(path.clone(), short, span) {
-        Err(CurveError::LengthMismatch { path_length, curve_distance, tolerance }) => {
+        Err(CurveError::LengthMismatch {
+            path_length,
+            curve_distance,
+            tolerance,
+        }) => {
             assert!((path_length - len).abs() < 1e-12);
             assert_eq!(curve_distance, 1.0);
             assert_eq!(tolerance, length_tolerance(len));
-            let msg = CurveError::LengthMismatch { path_length, curve_distance, tolerance }.to_string();
-            assert!(msg.contains("1 m") && msg.contains(&format!("{path_length}")), "{msg}");
+            let msg = CurveError::LengthMismatch {
+                path_length,
+                curve_distance,
+                tolerance,
+            }
+            .to_string();
+            assert!(
+                msg.contains("1 m") && msg.contains(&format!("{path_length}")),
+                "{msg}"
+            );
         }
         other => panic!("expected LengthMismatch, got {other:?}"),
     }
@@ -426,16 +453,29 @@ fn errors_carry_the_numbers() {
     let late = VelocityCurve::new(&[(0.5, len), (1.5, len)]).unwrap();
     assert_eq!(
         DoubleInterpolant::new(path.clone(), late, span),
-        Err(CurveError::NotCovered { needed_start: 0.0, needed_end: 1.0, curve_start: 0.5, curve_end: 1.5 })
+        Err(CurveError::NotCovered {
+            needed_start: 0.0,
+            needed_end: 1.0,
+            curve_start: 0.5,
+            curve_end: 1.5
+        })
     );
 
     assert_eq!(
         VelocityCurve::new(&[(0.0, 1.0), (1.0, -0.5)]),
-        Err(CurveError::NegativeVelocity { index: 1, time: 1.0, velocity: -0.5 })
+        Err(CurveError::NegativeVelocity {
+            index: 1,
+            time: 1.0,
+            velocity: -0.5
+        })
     );
     assert_eq!(
         VelocityCurve::new(&[(0.0, 1.0), (1.0, 1.0), (0.5, 1.0)]),
-        Err(CurveError::TimesNotIncreasing { index: 2, previous: 1.0, time: 0.5 })
+        Err(CurveError::TimesNotIncreasing {
+            index: 2,
+            previous: 1.0,
+            time: 0.5
+        })
     );
     assert!(matches!(
         VelocityCurve::new(&[(0.0, 1.0), (f64::NAN, 1.0)]),
@@ -443,24 +483,46 @@ fn errors_carry_the_numbers() {
     ));
     assert_eq!(
         VelocityCurve::new(&[(0.0, 1.0), (1.0, f64::INFINITY)]),
-        Err(CurveError::NonFinite { what: "velocity", index: 1, value: f64::INFINITY })
+        Err(CurveError::NonFinite {
+            what: "velocity",
+            index: 1,
+            value: f64::INFINITY
+        })
     );
     assert_eq!(
         DistanceCurve::new(&[(0.0, 1.0), (1.0, 0.5)]),
-        Err(CurveError::DistanceDecreasing { index: 1, previous: 1.0, distance: 0.5 })
+        Err(CurveError::DistanceDecreasing {
+            index: 1,
+            previous: 1.0,
+            distance: 0.5
+        })
     );
     assert_eq!(
         VelocityCurve::ease_in_out(1.0, span, 0.6, 0.6),
-        Err(CurveError::BadEase { ease_in: 0.6, ease_out: 0.6, duration: 1.0 })
+        Err(CurveError::BadEase {
+            ease_in: 0.6,
+            ease_out: 0.6,
+            duration: 1.0
+        })
     );
     assert_eq!(
         VelocityCurve::ease_in_out(-1.0, span, 0.1, 0.1),
         Err(CurveError::NegativeDistance { distance: -1.0 })
     );
-    assert_eq!(TimeSpan::new(2.0, 1.0), Err(CurveError::EmptySpan { start: 2.0, end: 1.0 }));
+    assert_eq!(
+        TimeSpan::new(2.0, 1.0),
+        Err(CurveError::EmptySpan {
+            start: 2.0,
+            end: 1.0
+        })
+    );
     assert_eq!(
         CardinalSpline::new(&[DVec3::ZERO, DVec3::new(0.0, f64::NEG_INFINITY, 0.0)], 0.0),
-        Err(CurveError::NonFinite { what: "control point", index: 1, value: f64::NEG_INFINITY })
+        Err(CurveError::NonFinite {
+            what: "control point",
+            index: 1,
+            value: f64::NEG_INFINITY
+        })
     );
     assert_eq!(
         ArcLengthTable::new(path, 0.0),
@@ -468,6 +530,25 @@ fn errors_carry_the_numbers() {
     );
     assert_eq!(
         KeyframeTrack::new(&[], 0.0),
-        Err(CurveError::TooFewPoints { what: "keyframes", got: 0, min: 1 })
+        Err(CurveError::TooFewPoints {
+            what: "keyframes",
+            got: 0,
+            min: 1
+        })
     );
+}
+
+#[test]
+fn eased_motion_starts_and_ends_at_rest_on_the_path_ends() {
+    let path = wavy_path();
+    let span = TimeSpan::new(0.3, 0.73).unwrap();
+    let di = DoubleInterpolant::eased(path.clone(), span, 0.1, 0.15).unwrap();
+    assert_eq!(di.speed(0.3), 0.0);
+    assert_eq!(di.speed(0.73), 0.0);
+    assert_eq!(di.position(0.3), path.points()[0]);
+    assert_eq!(di.position(0.73), path.points()[4]);
+    assert!((di.distance(0.73) - di.path_length()).abs() < 1e-15);
+    // Tiny ramps that cannot move the window ends still give a valid curve.
+    let v = VelocityCurve::ease_in_out(1.0, TimeSpan::new(1e6, 1e6 + 1.0).unwrap(), 1e-12, 0.0);
+    assert!(v.is_ok(), "{v:?}");
 }

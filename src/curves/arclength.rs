@@ -1,37 +1,6 @@
 //! Arc length of Cardinal splines and its inverse.
 //!
-//! # Accuracy argument
-//!
-//! On each segment the speed `|p'(u)|` is the norm of a quadratic polynomial in `u`: analytic
-//! wherever `p' ≠ 0`, and Lipschitz (a kink, never a jump) at an isolated cusp where `p' = 0`.
-//!
-//! [`integrate`] is adaptive 8-point Gauss–Legendre (exact for polynomials of degree 15). On an
-//! interval it compares the one-panel estimate `Q₁` with the two-half-panel estimate `Q₂` and
-//! accepts `Q₂` when `|Q₂ − Q₁| ≤ tol`, otherwise it recurses into both halves with `tol / 2`
-//! each, so the accepted pieces' estimates sum to at most the requested `tol`. For a smooth
-//! integrand the error of `Q₂` is about `2⁻¹⁶` of that of `Q₁`, so `|Q₂ − Q₁|` bounds the error
-//! of `Q₂` with a wide margin (the standard assumption of adaptive quadrature: it can be fooled
-//! only by features narrower than a panel that all 16 nodes miss, which a cubic's speed does not
-//! have). Near a cusp the integrand is Lipschitz with constant `L = max|p''|`, so any rule exact
-//! for constants errs by at most `L·w²/2` on a panel of width `w`; that falls by 4 per halving
-//! while the tolerance falls by 2, so the recursion terminates. Two guards keep it finite in
-//! floating point: a depth limit of [`MAX_DEPTH`] halvings (panel width `2⁻³⁰` of a segment, error
-//! ≲ `L·10⁻¹⁸`), and acceptance once `|Q₂ − Q₁|` is at rounding level (64 ulp of `|Q₂|`), so the
-//! effective tolerance is never below about `10⁻¹⁴` relative.
-//!
-//! [`ArcLengthTable`] stores cumulative lengths at [`TABLE_SUBDIVISIONS`] equal parameter
-//! steps per segment, each step integrated with `tol / (number of steps)`: every stored
-//! cumulative length is within `tol` of the true one. A partial step is integrated with `tol`,
-//! so [`ArcLengthTable::length_at`] is within `2·tol`.
-//!
-//! The inverse ([`ArcLengthTable::param_at`]) finds the step whose cumulative lengths bracket
-//! `s`, then solves `f(u) = L(u) − s = 0` by Newton's method (`f' = |p'(u)| ≥ 0`, so `f` is
-//! non-decreasing) inside the bracket, falling back to bisection whenever a Newton step leaves
-//! the bracket or the speed vanishes. It stops when `|f(u)| ≤ tol`, so the returned `u`
-//! satisfies `|L(u) − s| ≤ 3·tol` (table + partial integral + stopping test). Because a chord is
-//! never longer than its arc, the returned point is within `3·tol` (in space) of the exact
-//! point at arc length `s`. Where the speed is bounded below by `v`, the parameter itself is
-//! within `3·tol / v`.
+//! (The accuracy argument is on [`ArcLengthTable`], where it is rendered publicly.)
 
 use super::cardinal::{CardinalSpline, Piecewise};
 use super::{CurveError, SplinePoint};
@@ -52,12 +21,12 @@ const MAX_INVERSE_ITERATIONS: u32 = 100;
 /// 8-point Gauss–Legendre nodes on `[-1, 1]` (positive half) and their weights.
 const GL_NODES: [f64; 4] = [
     0.183_434_642_495_649_8,
-    0.525_532_409_916_329_0,
+    0.525_532_409_916_329,
     0.796_666_477_413_626_7,
     0.960_289_856_497_536_3,
 ];
 const GL_WEIGHTS: [f64; 4] = [
-    0.362_683_783_378_362_0,
+    0.362_683_783_378_362,
     0.313_706_645_877_887_3,
     0.222_381_034_453_374_5,
     0.101_228_536_290_376_3,
@@ -119,7 +88,7 @@ fn check_tolerance(tolerance: f64) -> Result<(), CurveError> {
 
 impl<P: SplinePoint> CardinalSpline<P> {
     /// Total arc length, within absolute `tolerance` (point units; see the accuracy argument
-    /// in [`ArcLengthTable`]'s module docs).
+    /// on [`ArcLengthTable`]).
     pub fn arc_length(&self, tolerance: f64) -> Result<f64, CurveError> {
         self.arc_length_between(0.0, self.param_end(), tolerance)
     }
@@ -159,7 +128,42 @@ impl<P: SplinePoint> CardinalSpline<P> {
 /// Built once in `O(segments)`; each lookup is a binary search plus a few short quadratures.
 /// Accuracy: [`length_at`](Self::length_at) within `2·tolerance`; [`param_at`](Self::param_at)
 /// returns `u` with `|L(u) − s| ≤ 3·tolerance`, hence a point within `3·tolerance` of the exact
-/// one (module docs give the argument).
+/// one (argument below).
+///
+/// # Accuracy argument
+///
+/// On each segment the speed `|p'(u)|` is the norm of a quadratic polynomial in `u`: analytic
+/// wherever `p' ≠ 0`, and Lipschitz (a kink, never a jump) at an isolated cusp where `p' = 0`.
+///
+/// The quadrature is adaptive 8-point Gauss–Legendre (exact for polynomials of degree 15). On an
+/// interval it compares the one-panel estimate `Q₁` with the two-half-panel estimate `Q₂` and
+/// accepts `Q₂` when `|Q₂ − Q₁| ≤ tol`, otherwise it recurses into both halves with `tol / 2`
+/// each, so the accepted pieces' estimates sum to at most the requested `tol`. For a smooth
+/// integrand the error of `Q₂` is about `2⁻¹⁶` of that of `Q₁`, so `|Q₂ − Q₁|` bounds the error
+/// of `Q₂` with a wide margin (the standard assumption of adaptive quadrature: it can be fooled
+/// only by features narrower than a panel that all 16 nodes miss, which a cubic's speed does not
+/// have). Near a cusp the integrand is Lipschitz with constant `L = max|p''|`, so a rule with
+/// positive weights exact for constants errs by at most `L·w²` on a panel of width `w` (at
+/// most `L·w²/4` for the integral and `L·w²/2` for the rule, each against the midpoint
+/// value); that falls by 4 per halving while the tolerance falls by 2, so the recursion
+/// terminates. Two guards keep it finite in floating point: a depth limit of 30 halvings
+/// (`MAX_DEPTH`; panel width `2⁻³⁰` of a segment, error ≲ `L·10⁻¹⁸`), and acceptance once
+/// `|Q₂ − Q₁|` is at rounding level (64 ulp of `|Q₂|`), so the
+/// effective tolerance is never below about `10⁻¹⁴` relative.
+///
+/// [`ArcLengthTable`] stores cumulative lengths at [`TABLE_SUBDIVISIONS`] equal parameter
+/// steps per segment, each step integrated with `tol / (number of steps)`: every stored
+/// cumulative length is within `tol` of the true one. A partial step is integrated with `tol`,
+/// so [`ArcLengthTable::length_at`] is within `2·tol`.
+///
+/// The inverse ([`ArcLengthTable::param_at`]) finds the step whose cumulative lengths bracket
+/// `s`, then solves `f(u) = L(u) − s = 0` by Newton's method (`f' = |p'(u)| ≥ 0`, so `f` is
+/// non-decreasing) inside the bracket, falling back to bisection whenever a Newton step leaves
+/// the bracket or the speed vanishes. It stops when `|f(u)| ≤ tol`, so the returned `u`
+/// satisfies `|L(u) − s| ≤ 3·tol` (table + partial integral + stopping test). Because a chord is
+/// never longer than its arc, the returned point is within `3·tol` (in space) of the exact
+/// point at arc length `s`. Where the speed is bounded below by `v`, the parameter itself is
+/// within `3·tol / v`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArcLengthTable<P> {
     spline: CardinalSpline<P>,

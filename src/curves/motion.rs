@@ -141,9 +141,12 @@ impl VelocityCurve {
         if ease_out > 0.0 {
             keys.push((t1, 0.0));
         }
+        // An ease time too small to move `t0` or `t1` in floating point would repeat a key
+        // time; drop such keys (the distance changes by at most rounding).
+        keys.dedup_by(|later, earlier| later.0 <= earlier.0);
         if keys.len() < 2 {
-            // Only possible if the window were empty, which TimeSpan rules out; keep a line.
-            keys.push((t1, cruise));
+            // Both ramps rounded away: cruise across the window.
+            keys = vec![(t0, cruise), (t1, cruise)];
         }
         Self::new(&keys)
     }
@@ -436,6 +439,21 @@ impl DoubleInterpolant {
         profile: impl Into<SpeedProfile>,
         span: TimeSpan,
     ) -> Result<Self, CurveError> {
+        Self::with_table(
+            ArcLengthTable::new(path, DEFAULT_ARC_TOLERANCE)?,
+            profile,
+            span,
+        )
+    }
+
+    /// As [`new`](Self::new), reusing an arc-length table already built for the path (for
+    /// example to measure its length before making the velocity curve); the table's tolerance
+    /// sets the position accuracy (`3 ×` tolerance).
+    pub fn with_table(
+        table: ArcLengthTable<DVec3>,
+        profile: impl Into<SpeedProfile>,
+        span: TimeSpan,
+    ) -> Result<Self, CurveError> {
         let profile = profile.into();
         if profile.start() > span.start() || profile.end() < span.end() {
             return Err(CurveError::NotCovered {
@@ -445,7 +463,6 @@ impl DoubleInterpolant {
                 curve_end: profile.end(),
             });
         }
-        let table = ArcLengthTable::new(path, DEFAULT_ARC_TOLERANCE)?;
         let offset = profile.cumulative(span.start());
         let curve_distance = profile.cumulative(span.end()) - offset;
         let path_length = table.length();
@@ -463,6 +480,20 @@ impl DoubleInterpolant {
             span,
             offset,
         })
+    }
+
+    /// The walk's swing-foot motion: along `path` over `span`, at rest at both ends, with a
+    /// [`VelocityCurve::ease_in_out`] profile (`ease_in`, `ease_out` seconds) that covers the
+    /// path's measured length exactly.
+    pub fn eased(
+        path: CardinalSpline<DVec3>,
+        span: TimeSpan,
+        ease_in: f64,
+        ease_out: f64,
+    ) -> Result<Self, CurveError> {
+        let table = ArcLengthTable::new(path, DEFAULT_ARC_TOLERANCE)?;
+        let profile = VelocityCurve::ease_in_out(table.length(), span, ease_in, ease_out)?;
+        Self::with_table(table, profile, span)
     }
 
     /// "Path timing starts at `t0`": `profile`'s key times are local (seconds since `t0`) and

@@ -6,6 +6,7 @@
 //! camera projection ([`camera`]) → raster ([`render`]) → encode ([`encode`]).
 pub mod camera;
 pub mod cli;
+pub mod curves;
 pub mod figure;
 pub mod gait;
 pub mod hanim;

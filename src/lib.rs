@@ -4,6 +4,7 @@
 //! Pipeline, one module per stage, data flowing one way:
 //! scene XML ([`scene`]) → skeleton ([`figure`], [`skeleton`]) → motion ([`motion`]) →
 //! camera projection ([`camera`]) → raster ([`render`]) → encode ([`encode`]).
+pub mod analyze;
 pub mod camera;
 pub mod cli;
 pub mod curves;

@@ -1,42 +1,237 @@
 //! Motion: the pose of the figure at any time, a pure function of (scene, t).
 //!
-//! Until the walk lands, a `<walk>` moves the rest-pose figure along +Z at its velocity.
+//! A scene without `<walk>` stands in its rest pose. With `<walk>`, the [`WalkPlan`]
+//! gives the pelvis and foot targets, the legs are solved by analytical IK (hip, knee,
+//! ankle), the toes stay flat while the heel rises, the arms swing opposite to the legs
+//! from keyframed angle curves, and the spine and head counter-rotate so the head stays
+//! steady.
 
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 
+use crate::curves::{CurveError, EulerKey, KeyframeTrack};
+use crate::gait::{GaitError, GaitParams, PlanError, WalkPlan};
+use crate::hanim::JointName;
+use crate::ik::LimbSolution;
 use crate::scene::Scene;
-use crate::skeleton::{Pose, Skeleton};
-
-/// Evaluates the scene's motion at any time.
-#[derive(Debug, Clone)]
-pub struct Animator {
-    velocity: f64,
-}
+use crate::skeleton::{Pose, Side, Skeleton, WorldPose};
 
 /// Errors building the motion of a scene.
 #[derive(Debug, thiserror::Error)]
 pub enum MotionError {
     /// Walk parameters that contradict each other or the laws.
-    #[error("{0}")]
-    Walk(String),
+    #[error("{loc}<walk>: {source}")]
+    Walk {
+        /// `file:line:col: ` of the `<walk>` element, or empty.
+        loc: String,
+        /// What is wrong.
+        source: GaitError,
+    },
+    /// The figure cannot walk, or the plan failed.
+    #[error("{loc}<walk>: {source}")]
+    Plan {
+        /// `file:line:col: ` of the `<walk>` element, or empty.
+        loc: String,
+        /// What is wrong.
+        source: PlanError,
+    },
+    /// A keyframe curve could not be built.
+    #[error("keyframes: {0}")]
+    Curve(#[from] CurveError),
+}
+
+/// Arm joints of one side and their swing curves.
+#[derive(Debug, Clone)]
+struct ArmTracks {
+    shoulder: usize,
+    elbow: usize,
+    shoulder_track: KeyframeTrack,
+    elbow_track: KeyframeTrack,
+}
+
+#[derive(Debug, Clone)]
+struct Walk {
+    plan: WalkPlan,
+    arms: Vec<ArmTracks>,
+    legs: [(usize, usize, usize, Option<usize>); 2],
+    spine: Option<usize>,
+    head: Option<usize>,
+}
+
+/// Evaluates the scene's motion at any time.
+#[derive(Debug, Clone)]
+pub struct Animator {
+    walk: Option<Walk>,
 }
 
 impl Animator {
     /// Builds the motion for a scene.
     pub fn new(scene: &Scene) -> Result<Animator, MotionError> {
-        let velocity = scene.walk.as_ref().and_then(|w| w.velocity).unwrap_or(0.0);
-        Ok(Animator { velocity })
+        let Some(spec) = &scene.walk else {
+            return Ok(Animator { walk: None });
+        };
+        let loc = spec
+            .loc
+            .as_ref()
+            .map(|l| format!("{l}: "))
+            .unwrap_or_default();
+        let sk = &scene.skeleton;
+        let params = GaitParams::resolve(spec, sk.height()).map_err(|source| MotionError::Walk {
+            loc: loc.clone(),
+            source,
+        })?;
+        let plan = WalkPlan::new(sk, params).map_err(|source| MotionError::Plan {
+            loc: loc.clone(),
+            source,
+        })?;
+        let leg = |side: Side| {
+            sk.leg(side)
+                .map(|l| (l.hip, l.knee, l.ankle, l.toe_joint))
+                .ok_or_else(|| MotionError::Plan {
+                    loc: loc.clone(),
+                    source: PlanError::Figure(format!("the {side:?} leg")),
+                })
+        };
+        let legs = [leg(Side::Left)?, leg(Side::Right)?];
+        let mut arms = Vec::new();
+        for side in Side::BOTH {
+            if let Some(arm) = sk.arm(side) {
+                let (s, e) = arm_tracks(&params, side, scene.duration)?;
+                arms.push(ArmTracks {
+                    shoulder: arm.shoulder,
+                    elbow: arm.elbow,
+                    shoulder_track: s,
+                    elbow_track: e,
+                });
+            }
+        }
+        Ok(Animator {
+            walk: Some(Walk {
+                plan,
+                arms,
+                legs,
+                spine: sk.index_of(JointName::Vl5),
+                head: sk.index_of(JointName::Skullbase),
+            }),
+        })
+    }
+
+    /// The walk plan, when the scene walks.
+    pub fn plan(&self) -> Option<&WalkPlan> {
+        self.walk.as_ref().map(|w| &w.plan)
     }
 
     /// The pose at time `t` seconds, written into `pose` (resized as needed).
     pub fn pose_at(&self, skeleton: &Skeleton, t: f64, pose: &mut Pose) {
         pose.local.clear();
-        pose.local.resize(skeleton.len(), glam::DQuat::IDENTITY);
-        pose.root_position = skeleton.rest()[0] + DVec3::new(0.0, 0.0, self.velocity * t);
+        pose.local.resize(skeleton.len(), DQuat::IDENTITY);
+        pose.root_position = skeleton.rest()[0];
+        let Some(walk) = &self.walk else {
+            return;
+        };
+        let plan = &walk.plan;
+        let pelvis = plan.pelvis(t);
+        let prot = pelvis.rotation();
+        pose.root_position = pelvis.position;
+        pose.local[0] = prot;
+        let mut sol = LimbSolution::default();
+        for side in Side::BOTH {
+            let (hip, knee, ankle, toe) = walk.legs[side.index()];
+            let foot = plan.foot(side, t);
+            plan.solve_leg(side, &pelvis, &foot, &mut sol);
+            // The hip's parent frame is the pelvis (the root, through an unrotated
+            // sacroiliac where the figure has one), which is the IK's limb frame.
+            pose.local[hip] = sol.root_rot;
+            pose.local[knee] = sol.mid_rot;
+            pose.local[ankle] = match foot.rotation {
+                Some(_) => sol.end_rot,
+                None => DQuat::from_rotation_x(-foot.ankle_angle),
+            };
+            if let Some(toe) = toe {
+                pose.local[toe] = DQuat::from_rotation_x(-foot.toe_bend);
+            }
+        }
+        // The thorax counter-rotates against the pelvis (arms and shoulders swing
+        // opposite to it) and stays upright against the list.
+        if let Some(spine) = walk.spine {
+            let thorax = DQuat::from_rotation_y(-0.6 * pelvis.yaw);
+            pose.local[spine] = prot.inverse() * thorax;
+        }
+        let w = std::f64::consts::TAU / plan.params().t_cycle;
+        let _ = w;
+        for arm in &walk.arms {
+            pose.local[arm.shoulder] = arm.shoulder_track.rotation(t);
+            pose.local[arm.elbow] = arm.elbow_track.rotation(t);
+        }
+        // The head looks straight ahead, level: its world rotation is the identity.
+        if let Some(head) = walk.head {
+            let mut parent_world = DQuat::IDENTITY;
+            let mut chain = Vec::new();
+            let mut j = skeleton.parents()[head];
+            while let Some(p) = j {
+                chain.push(p);
+                j = skeleton.parents()[p];
+            }
+            for &p in chain.iter().rev() {
+                parent_world = parent_world * pose.local[p];
+            }
+            pose.local[head] = parent_world.inverse().normalize();
+        }
     }
 
-    /// The pelvis position smoothed over a gait cycle, for following cameras (world, m).
+    /// The pelvis position averaged over one gait cycle centred on `t`, for following
+    /// cameras (world, m): the camera glides instead of bobbing with each step.
     pub fn smoothed_root(&self, skeleton: &Skeleton, t: f64) -> DVec3 {
-        skeleton.rest()[0] + DVec3::new(0.0, 0.0, self.velocity * t)
+        match &self.walk {
+            None => skeleton.rest()[0],
+            Some(w) => {
+                let tc = w.plan.params().t_cycle;
+                let n = 8;
+                let mut sum = DVec3::ZERO;
+                for i in 0..n {
+                    let dt = (i as f64 + 0.5) / n as f64 - 0.5;
+                    sum += w.plan.pelvis(t + dt * tc).position;
+                }
+                sum / n as f64
+            }
+        }
     }
+
+    /// Forward kinematics convenience: pose at `t` and world positions.
+    pub fn world_at(&self, skeleton: &Skeleton, t: f64, pose: &mut Pose, world: &mut WorldPose) {
+        self.pose_at(skeleton, t, pose);
+        skeleton.forward(pose, world);
+    }
+}
+
+/// Keyframed arm swing for one side: shoulder flexion opposite to the same-side leg, the
+/// elbow bending more as the arm comes forward. Amplitude grows with speed. Keys every
+/// eighth of a cycle over the whole scene, interpolated by Catmull–Rom splines.
+fn arm_tracks(p: &GaitParams, side: Side, duration: f64) -> Result<(KeyframeTrack, KeyframeTrack), MotionError> {
+    let speed = (p.velocity / 1.3).clamp(0.3, 2.0);
+    let swing = (16.0 * speed).clamp(4.0, 30.0).to_radians();
+    let elbow_mean = (16.0 + 6.0 * speed).to_radians();
+    let elbow_amp = (8.0 * speed).clamp(2.0, 16.0).to_radians();
+    let abduct = match side {
+        Side::Left => 6f64.to_radians(),
+        Side::Right => -6f64.to_radians(),
+    };
+    // Arms lag the legs by ~5 % of the cycle.
+    let phase0 = match side {
+        Side::Left => 0.0,
+        Side::Right => std::f64::consts::PI,
+    } + 0.05 * std::f64::consts::TAU;
+    let tc = p.t_cycle;
+    let per_cycle = 8;
+    let first = -(per_cycle as i64);
+    let last = ((duration / tc).ceil() as i64 + 1) * per_cycle as i64;
+    let mut sh = Vec::new();
+    let mut el = Vec::new();
+    for k in first..=last {
+        let t = k as f64 * tc / per_cycle as f64;
+        let c = (std::f64::consts::TAU * t / tc - phase0).cos();
+        // +x swings the arm back: at its own leg's heel strike the arm is back.
+        sh.push(EulerKey::new(t, swing * c - 2f64.to_radians(), 0.0, abduct));
+        el.push(EulerKey::new(t, -(elbow_mean - elbow_amp * c), 0.0, 0.0));
+    }
+    Ok((KeyframeTrack::new(&sh, 0.0)?, KeyframeTrack::new(&el, 0.0)?))
 }

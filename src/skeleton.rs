@@ -98,6 +98,9 @@ pub struct Leg {
     pub toe: usize,
     /// Ball of the foot (toe-off pivot), model space rest position, metres.
     pub ball: DVec3,
+    /// The toe joint at the ball (metatarsal, else midtarsal), if the figure has one
+    /// between heel and toe: it keeps the toes flat while the heel rises.
+    pub toe_joint: Option<usize>,
 }
 
 /// Indices of one arm's joints.
@@ -324,12 +327,12 @@ impl Skeleton {
         // The ball (metatarsophalangeal line) is where the foot rolls at toe-off: the
         // metatarsal joint when the figure has one, else ~73 % of the way heel → toe,
         // the proportion of the H-Anim default foot. Always on the sole (heel height).
-        let ball = ball_joint
+        let toe_joint = ball_joint
             .iter()
             .filter_map(|j| self.index_of(*j))
-            .map(|j| self.rest[j])
-            .find(|p| p.z > heel_p.z && p.z < toe_p.z)
-            .map(|p| DVec3::new(p.x, heel_p.y, p.z))
+            .find(|&j| self.rest[j].z > heel_p.z && self.rest[j].z < toe_p.z);
+        let ball = toe_joint
+            .map(|j| DVec3::new(self.rest[j].x, heel_p.y, self.rest[j].z))
             .unwrap_or_else(|| heel_p.lerp(toe_p, 0.73));
         Some(Leg {
             hip,
@@ -338,6 +341,7 @@ impl Skeleton {
             heel,
             toe,
             ball,
+            toe_joint,
         })
     }
 

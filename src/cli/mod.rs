@@ -29,6 +29,31 @@ pub enum Command {
     Render(RenderArgs),
     /// Solve one limb with its root at the origin (scripting and debugging).
     Ik(ik::IkArgs),
+    /// Measure a scene's walk: timing, foot slide, clearance, pelvis, knee and hip curves.
+    Analyze(AnalyzeArgs),
+}
+
+/// `strider analyze`.
+#[derive(Debug, clap::Args)]
+pub struct AnalyzeArgs {
+    /// Scene file (XML). Without it, the built-in default scene.
+    pub scene: Option<PathBuf>,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn analyze(args: &AnalyzeArgs) -> anyhow::Result<()> {
+    let scene = load_scene(args.scene.as_deref())?;
+    // Validate the motion first so walk errors keep their own message.
+    crate::motion::Animator::new(&scene)?;
+    let report = crate::analyze::analyze(&scene, 1)?;
+    if args.json {
+        println!("{}", report.to_json());
+    } else {
+        print!("{}", report.to_text());
+    }
+    Ok(())
 }
 
 /// `strider render`.
@@ -181,6 +206,7 @@ pub fn main() -> i32 {
     let result = match &cli.command {
         Command::Render(a) => render(a),
         Command::Ik(a) => ik::run(a, &mut std::io::stdout().lock()),
+        Command::Analyze(a) => analyze(a),
     };
     match result {
         Ok(()) => 0,

@@ -133,14 +133,25 @@ impl RawFigure {
         // (calcaneus posterior at z −0.117, forefoot tip at z +0.148, ankle at z −0.074),
         // on the ground plane of the rest pose.
         let k = target / DEFAULT_HEIGHT;
-        for (prefix, ankle) in [("l", JointName::LAnkle), ("r", JointName::RAnkle)] {
+        // The toe site rides on the toe joint (metatarsal, else midtarsal) when the figure
+        // has one, so it stays on the ground while the heel rises.
+        let sides = [
+            ("l", JointName::LAnkle, [JointName::LMetatarsal, JointName::LMidtarsal]),
+            ("r", JointName::RAnkle, [JointName::RMetatarsal, JointName::RMidtarsal]),
+        ];
+        for (prefix, ankle, toes) in sides {
             let Some(a) = specs.iter().find(|s| s.name == ankle).map(|s| s.center) else {
                 continue;
             };
-            for (site, dz) in [("heel", -0.0435), ("toe", 0.2212)] {
+            let toe_joint = toes
+                .iter()
+                .copied()
+                .find(|t| specs.iter().any(|s| s.name == *t))
+                .unwrap_or(ankle);
+            for (site, dz, joint) in [("heel", -0.0435, ankle), ("toe", 0.2212, toe_joint)] {
                 let name = format!("{prefix}_{site}");
                 if !sites.iter().any(|s| s.0 == name) {
-                    sites.push((name, ankle, DVec3::new(a.x, 0.0, a.z + dz * k)));
+                    sites.push((name, joint, DVec3::new(a.x, 0.0, a.z + dz * k)));
                 }
             }
         }

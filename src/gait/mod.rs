@@ -1,2 +1,10 @@
 //! The walk: high-level locomotion from a few parameters (paper §4.2).
+//!
+//! [`params`] resolves the `<walk>` attributes with the timing laws; [`plan`] turns them
+//! into footsteps, foot roll, swing paths (Cardinal splines timed by ease-in/ease-out
+//! velocity curves) and the pelvis with the gait determinants.
 pub mod params;
+pub mod plan;
+
+pub use params::{GaitError, GaitParams};
+pub use plan::{Contact, FootTarget, PelvisTarget, PlanError, WalkPlan};

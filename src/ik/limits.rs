@@ -163,6 +163,13 @@ impl SwivelIntervals {
         s
     }
 
+    /// Makes this the whole circle `[0, 2π]`.
+    pub fn set_full(&mut self) {
+        self.len = 1;
+        self.lo[0] = 0.0;
+        self.hi[0] = TAU;
+    }
+
     /// Removes every interval.
     pub fn clear(&mut self) {
         self.len = 0;
@@ -271,6 +278,7 @@ fn sort_small(v: &mut [f64]) {
     }
 }
 
+#[allow(clippy::needless_range_loop)]
 /// Builds a feasible set from breakpoints and a predicate tested once per sub-interval.
 fn sweep(
     roots: &mut [f64; MAX_ROOTS],

@@ -24,6 +24,9 @@
 //! paths through the reference axis, set [`LimbGoal::transport_frame`], which carries the
 //! previous solve's `u` over to the new `n` (parallel transport).
 
+// `!(x > y)` is deliberate throughout: it is also true when x is NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 mod limits;
 
 pub use limits::{
@@ -310,6 +313,12 @@ fn finite(v: DVec3, what: &'static str) -> Result<DVec3, IkError> {
 
 /// Length and direction of `v` without overflow or underflow; direction `None` for zero.
 fn robust_len_dir(v: DVec3) -> (f64, Option<DVec3>) {
+    // Fast path: no overflow or underflow possible.
+    let l2 = v.length_squared();
+    if l2 > 1e-200 && l2 < 1e200 {
+        let l = l2.sqrt();
+        return (l, Some(v / l));
+    }
     let m = v.abs().max_element();
     if !(m > 0.0) || !m.is_finite() {
         return (if m.is_finite() { 0.0 } else { f64::INFINITY }, None);
@@ -664,29 +673,33 @@ impl LimbRig {
         };
 
         // --- 7. limits → feasible intervals → ψ.
-        let root_tm = TrigMat {
-            g: outer(n, n0),
-            a: outer(u, b0) + outer(v, m0),
-            b: outer(v, b0) - outer(u, m0),
-        };
         let mid_q = DQuat::from_axis_angle(self.k, delta);
         let use_limits = goal.apply_limits
             && (self.limits.root.is_some()
                 || self.limits.end.is_some()
                 || self.limits.mid.is_some());
-        let mid_m = DMat3::from_quat(mid_q);
-        let end_tm = orient_q.map(|q| {
-            // R_end = R_midᵀ R_root(ψ)ᵀ Q.
-            let qm = DMat3::from_quat(q);
-            let mt = mid_m.transpose();
-            TrigMat {
-                g: mt * root_tm.g.transpose() * qm,
-                a: mt * root_tm.a.transpose() * qm,
-                b: mt * root_tm.b.transpose() * qm,
-            }
-        });
         let mut psi = pref;
         if use_limits {
+            // R_root(ψ) = n n0ᵀ + cos ψ (u b0ᵀ + v m0ᵀ) + sin ψ (v b0ᵀ − u m0ᵀ).
+            let root_tm = TrigMat {
+                g: outer(n, n0),
+                a: outer(u, b0) + outer(v, m0),
+                b: outer(v, b0) - outer(u, m0),
+            };
+            let mid_m = DMat3::from_quat(mid_q);
+            let end_tm = match (orient_q, self.limits.end) {
+                (Some(q), Some(_)) => {
+                    // R_end(ψ) = R_midᵀ R_root(ψ)ᵀ Q.
+                    let qm = DMat3::from_quat(q);
+                    let mt = mid_m.transpose();
+                    Some(TrigMat {
+                        g: mt * root_tm.g.transpose() * qm,
+                        a: mt * root_tm.a.transpose() * qm,
+                        b: mt * root_tm.b.transpose() * qm,
+                    })
+                }
+                _ => None,
+            };
             let root_j = self.limits.root.as_ref().map(|l| (&root_tm, l));
             let end_j = match (&end_tm, self.limits.end.as_ref()) {
                 (Some(m), Some(l)) => Some((m, l)),
@@ -708,7 +721,7 @@ impl LimbRig {
                 psi = p;
             }
         } else {
-            out.feasible = SwivelIntervals::full();
+            out.feasible.set_full();
         }
 
         // --- 8. rotations and forward kinematics.

@@ -1,0 +1,292 @@
+//! Animated PNG through the png crate's native APNG support.
+
+use std::fs::File;
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use super::util::{
+    check_size, create_file, prepare_file_output, remove_quietly, rename, temp_path_for,
+    OwnedFrame, Reorder,
+};
+use super::{add_nanos, check_fps, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
+
+/// A `Write` that adds the time spent in the inner writer to a counter, so the APNG sink can
+/// report compression and file writing separately although the png crate interleaves them.
+pub(crate) struct TimedWriter<W> {
+    pub inner: W,
+    pub nanos: Arc<AtomicU64>,
+    pub bytes: Arc<AtomicU64>,
+}
+
+impl<W: Write> Write for TimedWriter<W> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let t = Instant::now();
+        let n = self.inner.write(buf)?;
+        add_nanos(&self.nanos, t.elapsed());
+        self.bytes.fetch_add(n as u64, Ordering::Relaxed);
+        Ok(n)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        let t = Instant::now();
+        let r = self.inner.flush();
+        add_nanos(&self.nanos, t.elapsed());
+        r
+    }
+}
+
+type PngWriter = ::png::Writer<TimedWriter<BufWriter<File>>>;
+
+struct ApngState {
+    closed: bool,
+    writer: Option<PngWriter>,
+    reorder: Reorder<OwnedFrame>,
+    clip: Option<(u32, u32)>,
+    written: u32,
+}
+
+/// One animated PNG (`.apng`, or `.png` with `--format apng`).
+///
+/// Streams frames **in index order** (`first_index ..first_index + frame_count`); frames that
+/// arrive early are copied and held until their turn. The frame count goes into the file header,
+/// so it is needed up front. The delay of every frame is `1 / fps` seconds (exactly `1/fps` for
+/// integer rates, else in units of 1/10 000 s). Written to `.NAME.tmp`, renamed on `finish`.
+pub struct ApngSink {
+    path: PathBuf,
+    tmp: PathBuf,
+    delay: (u16, u16),
+    frame_count: u32,
+    first_index: u32,
+    state: Mutex<ApngState>,
+    frames: AtomicU64,
+    total_nanos: AtomicU64,
+    write_nanos: Arc<AtomicU64>,
+    bytes: Arc<AtomicU64>,
+}
+
+/// The APNG delay fraction for `fps`.
+pub(crate) fn apng_delay(fps: f64) -> (u16, u16) {
+    if fps.fract() == 0.0 && fps >= 1.0 && fps <= f64::from(u16::MAX) {
+        (1, fps as u16)
+    } else {
+        let num = (10_000.0 / fps).round().clamp(1.0, f64::from(u16::MAX));
+        (num as u16, 10_000)
+    }
+}
+
+impl ApngSink {
+    /// Prepares `path` (its directory is created if missing). Nothing is written until the
+    /// first frame arrives.
+    pub fn new(
+        path: impl AsRef<Path>,
+        fps: f64,
+        first_index: u32,
+        frame_count: u32,
+    ) -> Result<Self, EncodeError> {
+        let path = path.as_ref().to_path_buf();
+        check_fps(fps)?;
+        if frame_count == 0 {
+            return Err(EncodeError::NoFrames { path });
+        }
+        prepare_file_output(&path)?;
+        Ok(ApngSink {
+            tmp: temp_path_for(&path),
+            path,
+            delay: apng_delay(fps),
+            frame_count,
+            first_index,
+            state: Mutex::new(ApngState {
+                closed: false,
+                writer: None,
+                reorder: Reorder::new(first_index),
+                clip: None,
+                written: 0,
+            }),
+            frames: AtomicU64::new(0),
+            total_nanos: AtomicU64::new(0),
+            write_nanos: Arc::new(AtomicU64::new(0)),
+            bytes: Arc::new(AtomicU64::new(0)),
+        })
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, ApngState> {
+        self.state.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    fn png_err(&self, source: ::png::EncodingError) -> EncodeError {
+        match source {
+            ::png::EncodingError::IoError(e) => super::util::io_err(&self.tmp, e),
+            source => EncodeError::Png {
+                path: self.path.clone(),
+                source,
+            },
+        }
+    }
+
+    fn start(&self, width: u32, height: u32) -> Result<PngWriter, EncodeError> {
+        let file = create_file(&self.tmp)?;
+        let out = TimedWriter {
+            inner: BufWriter::with_capacity(1 << 16, file),
+            nanos: Arc::clone(&self.write_nanos),
+            bytes: Arc::clone(&self.bytes),
+        };
+        let mut enc = ::png::Encoder::new(out, width, height);
+        enc.set_color(::png::ColorType::Rgba);
+        enc.set_depth(::png::BitDepth::Eight);
+        enc.set_compression(::png::Compression::Fast);
+        enc.set_filter(::png::Filter::Adaptive);
+        enc.set_animated(self.frame_count, 0)
+            .map_err(|e| self.png_err(e))?;
+        enc.set_frame_delay(self.delay.0, self.delay.1)
+            .map_err(|e| self.png_err(e))?;
+        enc.write_header().map_err(|e| self.png_err(e))
+    }
+
+    fn consume(&self, st: &mut ApngState, frame: &Frame<'_>) -> Result<(), EncodeError> {
+        if st.writer.is_none() {
+            st.writer = Some(self.start(frame.width, frame.height)?);
+        }
+        let Some(writer) = st.writer.as_mut() else {
+            return Err(EncodeError::Closed {
+                path: self.path.clone(),
+            });
+        };
+        writer
+            .write_image_data(frame.rgba)
+            .map_err(|e| self.png_err(e))?;
+        st.written += 1;
+        Ok(())
+    }
+}
+
+impl FrameSink for ApngSink {
+    fn write(&self, index: u32, frame: &Frame<'_>) -> Result<(), EncodeError> {
+        frame.validate()?;
+        let t0 = Instant::now();
+        let end = self.first_index.saturating_add(self.frame_count);
+        if index < self.first_index || index >= end {
+            return Err(EncodeError::BadFrameIndex {
+                path: self.path.clone(),
+                index,
+                reason: format!("the clip is frames {}..{end}", self.first_index),
+            });
+        }
+        let mut st = self.lock();
+        if st.closed {
+            return Err(EncodeError::Closed {
+                path: self.path.clone(),
+            });
+        }
+        check_size(&mut st.clip, &self.path, index, frame)?;
+        let result = if index == st.reorder.next {
+            st.reorder.next += 1;
+            let mut r = self.consume(&mut st, frame);
+            while r.is_ok() {
+                let Some(next) = st.reorder.pop_ready() else {
+                    break;
+                };
+                r = self.consume(&mut st, &next.as_frame());
+            }
+            r
+        } else {
+            st.reorder
+                .push(&self.path, index, OwnedFrame::from_frame(frame))
+        };
+        drop(st);
+        if result.is_ok() {
+            self.frames.fetch_add(1, Ordering::Relaxed);
+        }
+        add_nanos(&self.total_nanos, t0.elapsed());
+        result
+    }
+
+    fn finish(&self) -> Result<SinkStats, EncodeError> {
+        let t0 = Instant::now();
+        let mut st = self.lock();
+        if st.closed {
+            return Err(EncodeError::Closed {
+                path: self.path.clone(),
+            });
+        }
+        st.closed = true;
+        if st.written != self.frame_count {
+            let first = st.reorder.next;
+            let missing = self.frame_count - st.written;
+            drop(st);
+            self.abort();
+            return Err(EncodeError::MissingFrames {
+                path: self.path.clone(),
+                missing,
+                first,
+            });
+        }
+        let result = match st.writer.take() {
+            Some(w) => w.finish().map_err(|e| self.png_err(e)),
+            None => Err(EncodeError::NoFrames {
+                path: self.path.clone(),
+            }),
+        };
+        drop(st);
+        let result = result.and_then(|()| {
+            let t = Instant::now();
+            let r = rename(&self.tmp, &self.path);
+            add_nanos(&self.write_nanos, t.elapsed());
+            r
+        });
+        add_nanos(&self.total_nanos, t0.elapsed());
+        match result {
+            Ok(()) => Ok(self.stats()),
+            Err(e) => {
+                remove_quietly(&self.tmp);
+                Err(e)
+            }
+        }
+    }
+
+    fn abort(&self) {
+        self.cleanup();
+    }
+
+    fn cleanup(&self) {
+        let mut st = self.lock();
+        st.closed = true;
+        // Drop the writer (closing the file) before removing it.
+        st.writer = None;
+        st.reorder.clear();
+        drop(st);
+        remove_quietly(&self.tmp);
+    }
+
+    fn stats(&self) -> SinkStats {
+        let total = self.total_nanos.load(Ordering::Relaxed);
+        let write = self.write_nanos.load(Ordering::Relaxed);
+        SinkStats {
+            frames: self.frames.load(Ordering::Relaxed),
+            encode_seconds: total.saturating_sub(write) as f64 * 1e-9,
+            write_seconds: write as f64 * 1e-9,
+            bytes_written: self.bytes.load(Ordering::Relaxed),
+        }
+    }
+
+    fn order(&self) -> FrameOrder {
+        FrameOrder::InOrder
+    }
+
+    fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::apng_delay;
+
+    #[test]
+    fn delays() {
+        assert_eq!(apng_delay(30.0), (1, 30));
+        assert_eq!(apng_delay(29.97), (334, 10_000));
+        assert_eq!(apng_delay(0.5), (20_000, 10_000));
+    }
+}

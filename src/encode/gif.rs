@@ -1,0 +1,702 @@
+//! Animated GIF with one palette for the whole clip.
+//!
+//! The palette is built once from a few sample frames (median cut over the exact colours,
+//! weighted by pixel count; if the samples have ≤ 256 colours they are used as they are). Each
+//! frame is then mapped to its nearest palette entry (exact nearest in RGB, ties to the lowest
+//! index) through a 32 768-entry RGB555 table of candidate entries, so a frame costs a table
+//! look-up and a handful of distance checks per pixel. Everything is integer or plain `f64`
+//! arithmetic over sorted data: the same samples give the same palette and the same bytes.
+
+use std::borrow::Cow;
+use std::collections::HashMap;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use super::apng::TimedWriter;
+use super::util::{
+    check_size, create_file, io_err, prepare_file_output, remove_quietly, rename, temp_path_for,
+    Reorder,
+};
+use super::{add_nanos, check_fps, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
+
+/// Number of RGB555 bins in the look-up table.
+const BINS: usize = 1 << 15;
+
+/// A fixed palette of at most 256 colours with a fast nearest-colour look-up.
+#[derive(Debug, Clone)]
+pub struct Palette {
+    colors: Vec<[u8; 3]>,
+    /// For each RGB555 bin, `candidates[offsets[bin]..offsets[bin + 1]]` are the palette
+    /// entries that can be nearest to some colour in the bin (ascending index).
+    offsets: Vec<u32>,
+    candidates: Vec<u8>,
+}
+
+#[inline]
+fn bin_of(r: u8, g: u8, b: u8) -> usize {
+    (usize::from(r >> 3) << 10) | (usize::from(g >> 3) << 5) | usize::from(b >> 3)
+}
+
+#[inline]
+fn dist2(a: [u8; 3], b: [i32; 3]) -> i32 {
+    let dr = i32::from(a[0]) - b[0];
+    let dg = i32::from(a[1]) - b[1];
+    let db = i32::from(a[2]) - b[2];
+    dr * dr + dg * dg + db * db
+}
+
+/// 4×4 Bayer matrix for ordered dithering.
+const BAYER4: [[i32; 4]; 4] = [[0, 8, 2, 10], [12, 4, 14, 6], [3, 11, 1, 9], [15, 7, 13, 5]];
+
+impl Palette {
+    /// Builds a palette of at most `max_colors` (1..=256) colours from sample frames.
+    /// Returns `None` if there are no samples.
+    pub fn from_frames(samples: &[Frame<'_>], max_colors: usize) -> Option<Palette> {
+        if samples.is_empty() {
+            return None;
+        }
+        let max_colors = max_colors.clamp(1, 256);
+        let mut hist: HashMap<u32, u32> = HashMap::new();
+        for frame in samples {
+            for px in frame.rgba.chunks_exact(4) {
+                let key = u32::from(px[0]) << 16 | u32::from(px[1]) << 8 | u32::from(px[2]);
+                *hist.entry(key).or_insert(0) += 1;
+            }
+        }
+        let mut colors: Vec<(u32, u64)> =
+            hist.into_iter().map(|(k, c)| (k, u64::from(c))).collect();
+        // HashMap order is random: sort before anything depends on the order.
+        colors.sort_unstable_by_key(|&(k, _)| k);
+        let unpack = |k: u32| [(k >> 16) as u8, (k >> 8) as u8, k as u8];
+        let palette: Vec<[u8; 3]> = if colors.len() <= max_colors {
+            colors.iter().map(|&(k, _)| unpack(k)).collect()
+        } else {
+            median_cut(&mut colors, max_colors).into_iter().collect()
+        };
+        Some(Palette::from_colors(palette))
+    }
+
+    /// A palette of the given colours (at most 256; extra colours are dropped).
+    pub fn from_colors(mut colors: Vec<[u8; 3]>) -> Palette {
+        colors.truncate(256);
+        if colors.is_empty() {
+            colors.push([0, 0, 0]);
+        }
+        // Candidate lists: for a bin with centre c, an entry p can be nearest to some x in the
+        // bin only if |c - p| <= d + 2h, where d is the distance from c to its nearest entry and
+        // h the bin's half-diagonal (|x - p*| <= |x - p_c| <= d + h, |c - p*| <= |x - p*| + h).
+        // Work in doubled coordinates so the centre (8k + 3.5) is an integer.
+        let half_diag2 = (3.0f64 * 7.0 * 7.0).sqrt(); // half-diagonal, doubled coordinates
+        let doubled: Vec<[i64; 3]> = colors
+            .iter()
+            .map(|c| {
+                [
+                    2 * i64::from(c[0]),
+                    2 * i64::from(c[1]),
+                    2 * i64::from(c[2]),
+                ]
+            })
+            .collect();
+        let mut offsets = Vec::with_capacity(BINS + 1);
+        let mut candidates = Vec::new();
+        let mut d2 = vec![0i64; colors.len()];
+        for bin in 0..BINS {
+            offsets.push(candidates.len() as u32);
+            let c = [
+                ((bin >> 10) & 31) as i64 * 16 + 7,
+                ((bin >> 5) & 31) as i64 * 16 + 7,
+                (bin & 31) as i64 * 16 + 7,
+            ];
+            let mut best = i64::MAX;
+            for (slot, p) in d2.iter_mut().zip(&doubled) {
+                let (dr, dg, db) = (c[0] - p[0], c[1] - p[1], c[2] - p[2]);
+                *slot = dr * dr + dg * dg + db * db;
+                best = best.min(*slot);
+            }
+            let limit = (best as f64).sqrt() + 2.0 * half_diag2 + 1.0;
+            let limit2 = (limit * limit).ceil() as i64;
+            for (i, &d) in d2.iter().enumerate() {
+                if d <= limit2 {
+                    candidates.push(i as u8);
+                }
+            }
+        }
+        offsets.push(candidates.len() as u32);
+        Palette {
+            colors,
+            offsets,
+            candidates,
+        }
+    }
+
+    /// The colours, in palette order.
+    pub fn colors(&self) -> &[[u8; 3]] {
+        &self.colors
+    }
+
+    /// `r, g, b, r, g, b, …` as the gif crate wants it.
+    pub fn to_rgb_bytes(&self) -> Vec<u8> {
+        self.colors.iter().flatten().copied().collect()
+    }
+
+    /// Index of the nearest palette colour (squared RGB distance; ties to the lowest index).
+    #[inline]
+    pub fn nearest(&self, r: u8, g: u8, b: u8) -> u8 {
+        let bin = bin_of(r, g, b);
+        let (lo, hi) = (self.offsets[bin] as usize, self.offsets[bin + 1] as usize);
+        let cands = &self.candidates[lo..hi];
+        if cands.len() == 1 {
+            return cands[0];
+        }
+        let x = [i32::from(r), i32::from(g), i32::from(b)];
+        let mut best = u8::MAX;
+        let mut best_d = i32::MAX;
+        for &i in cands {
+            let d = dist2(self.colors[usize::from(i)], x);
+            if d < best_d {
+                best_d = d;
+                best = i;
+            }
+        }
+        best
+    }
+
+    /// Maps an RGBA frame to palette indices (alpha is ignored: frames are opaque), writing
+    /// `width * height` bytes into `out` (cleared first). With `dither`, a 4×4 ordered
+    /// (Bayer) dither of ±6 levels is applied before the look-up.
+    pub fn map_frame(&self, frame: &Frame<'_>, dither: bool, out: &mut Vec<u8>) {
+        out.clear();
+        out.reserve(frame.rgba.len() / 4);
+        if !dither {
+            // Flat regions repeat the same colour: remember the last one.
+            let mut last = [0u8, 0, 0];
+            let mut last_idx = self.nearest(0, 0, 0);
+            for px in frame.rgba.chunks_exact(4) {
+                let rgb = [px[0], px[1], px[2]];
+                if rgb != last {
+                    last = rgb;
+                    last_idx = self.nearest(rgb[0], rgb[1], rgb[2]);
+                }
+                out.push(last_idx);
+            }
+            return;
+        }
+        let width = frame.width as usize;
+        for (y, row) in frame.rgba.chunks_exact(width * 4).enumerate() {
+            for (x, px) in row.chunks_exact(4).enumerate() {
+                let off = (BAYER4[y & 3][x & 3] - 8) * 3 / 4;
+                let d = |v: u8| (i32::from(v) + off).clamp(0, 255) as u8;
+                out.push(self.nearest(d(px[0]), d(px[1]), d(px[2])));
+            }
+        }
+    }
+}
+
+/// Median cut over `(rgb, count)` sorted by rgb: splits the box with the largest
+/// `count × longest side` at the weighted median of its longest side until there are
+/// `max_colors` boxes or none can be split. Each box becomes its count-weighted mean colour.
+fn median_cut(colors: &mut [(u32, u64)], max_colors: usize) -> Vec<[u8; 3]> {
+    #[derive(Clone, Copy)]
+    struct Cut {
+        start: usize,
+        end: usize,
+        weight: u64,
+        axis: usize,
+        range: u32,
+    }
+    let channel = |k: u32, axis: usize| (k >> (16 - 8 * axis)) & 0xff;
+    let describe = |colors: &[(u32, u64)], start: usize, end: usize| -> Cut {
+        let mut lo = [255u32; 3];
+        let mut hi = [0u32; 3];
+        let mut weight = 0;
+        for &(k, c) in &colors[start..end] {
+            weight += c;
+            for a in 0..3 {
+                lo[a] = lo[a].min(channel(k, a));
+                hi[a] = hi[a].max(channel(k, a));
+            }
+        }
+        let mut axis = 0;
+        for a in 1..3 {
+            if hi[a] - lo[a] > hi[axis] - lo[axis] {
+                axis = a;
+            }
+        }
+        Cut {
+            start,
+            end,
+            weight,
+            axis,
+            range: hi[axis] - lo[axis],
+        }
+    };
+    let mut boxes = vec![describe(colors, 0, colors.len())];
+    while boxes.len() < max_colors {
+        let mut pick: Option<usize> = None;
+        let mut best = 0u128;
+        for (i, b) in boxes.iter().enumerate() {
+            if b.end - b.start < 2 {
+                continue;
+            }
+            let p = u128::from(b.weight) * u128::from(b.range.max(1));
+            if pick.is_none() || p > best {
+                best = p;
+                pick = Some(i);
+            }
+        }
+        let Some(i) = pick else { break };
+        let b = boxes[i];
+        let slice = &mut colors[b.start..b.end];
+        // Keys are unique (rgb), so this order is total and deterministic.
+        slice.sort_unstable_by_key(|&(k, _)| (channel(k, b.axis), k));
+        let half = b.weight.div_ceil(2);
+        let mut acc = 0;
+        let mut split = 1;
+        for (j, &(_, c)) in slice.iter().enumerate() {
+            acc += c;
+            if acc >= half {
+                split = j + 1;
+                break;
+            }
+        }
+        let split = split.clamp(1, slice.len() - 1);
+        boxes[i] = describe(colors, b.start, b.start + split);
+        boxes.push(describe(colors, b.start + split, b.end));
+    }
+    let mut out: Vec<[u8; 3]> = boxes
+        .iter()
+        .map(|b| {
+            let mut sum = [0u64; 3];
+            for &(k, c) in &colors[b.start..b.end] {
+                for (a, s) in sum.iter_mut().enumerate() {
+                    *s += u64::from(channel(k, a)) * c;
+                }
+            }
+            let w = b.weight.max(1);
+            [
+                ((sum[0] + w / 2) / w) as u8,
+                ((sum[1] + w / 2) / w) as u8,
+                ((sum[2] + w / 2) / w) as u8,
+            ]
+        })
+        .collect();
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+/// GIF settings.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct GifOptions {
+    /// Ordered 4×4 dithering before palette mapping. Off by default: it costs compression on
+    /// flat backgrounds and can shimmer between frames.
+    pub dither: bool,
+    /// Palette size, 2..=256.
+    pub max_colors: u16,
+    /// Write only the rectangle that changed since the previous frame (smaller files).
+    pub delta: bool,
+    /// Loop forever (`true`, default) or play once.
+    pub repeat: bool,
+}
+
+impl Default for GifOptions {
+    fn default() -> Self {
+        GifOptions {
+            dither: false,
+            max_colors: 256,
+            delta: true,
+            repeat: true,
+        }
+    }
+}
+
+type GifEncoder = ::gif::Encoder<TimedWriter<BufWriter<File>>>;
+
+struct GifState {
+    closed: bool,
+    encoder: Option<GifEncoder>,
+    reorder: Reorder<Vec<u8>>,
+    clip: Option<(u32, u32)>,
+    prev: Vec<u8>,
+    scratch: Vec<u8>,
+    /// Frames written so far (for the delay schedule).
+    written: u64,
+}
+
+/// One animated GIF, with one palette for the clip built from sample frames given up front.
+///
+/// Palette mapping runs in the calling thread (in parallel when called from many workers);
+/// the LZW compression and the file writes are streamed **in index order** under a lock.
+/// Frames that arrive early wait as palette indices (one byte per pixel). With
+/// [`GifOptions::delta`] each frame after the first only stores the rectangle that changed.
+///
+/// Delays are in GIF's 1/100 s units, scheduled so frame `k` starts at `round(k·100/fps)`
+/// (no drift); GIF cannot express more than 100 frames/s and browsers slow delays under
+/// 2/100 s, so keep GIFs at ≤ 50 frames/s.
+pub struct GifSink {
+    path: PathBuf,
+    tmp: PathBuf,
+    fps: f64,
+    options: GifOptions,
+    palette: Palette,
+    palette_bytes: Vec<u8>,
+    state: Mutex<GifState>,
+    frames: AtomicU64,
+    encode_nanos: AtomicU64,
+    write_nanos: Arc<AtomicU64>,
+    bytes: Arc<AtomicU64>,
+}
+
+thread_local! {
+    static INDEX_BUF: std::cell::RefCell<Vec<u8>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+impl GifSink {
+    /// A GIF at `path` with default [`GifOptions`], frames numbered from 0, and a palette
+    /// from `sample_frames` (for example the first, middle and last frames of the clip).
+    pub fn new(
+        path: impl AsRef<Path>,
+        fps: f64,
+        sample_frames: &[Frame<'_>],
+    ) -> Result<Self, EncodeError> {
+        Self::with_options(path, fps, 0, sample_frames, &GifOptions::default())
+    }
+
+    /// A GIF whose first frame has index `first_index`.
+    pub fn with_options(
+        path: impl AsRef<Path>,
+        fps: f64,
+        first_index: u32,
+        sample_frames: &[Frame<'_>],
+        options: &GifOptions,
+    ) -> Result<Self, EncodeError> {
+        let path = path.as_ref().to_path_buf();
+        check_fps(fps)?;
+        for f in sample_frames {
+            f.validate()?;
+        }
+        let t = Instant::now();
+        let palette = Palette::from_frames(sample_frames, usize::from(options.max_colors.max(2)))
+            .ok_or_else(|| EncodeError::NoSampleFrames { path: path.clone() })?;
+        let encode_nanos = AtomicU64::new(0);
+        add_nanos(&encode_nanos, t.elapsed());
+        prepare_file_output(&path)?;
+        Ok(GifSink {
+            tmp: temp_path_for(&path),
+            palette_bytes: palette.to_rgb_bytes(),
+            palette,
+            path,
+            fps,
+            options: options.clone(),
+            state: Mutex::new(GifState {
+                closed: false,
+                encoder: None,
+                reorder: Reorder::new(first_index),
+                clip: None,
+                prev: Vec::new(),
+                scratch: Vec::new(),
+                written: 0,
+            }),
+            frames: AtomicU64::new(0),
+            encode_nanos,
+            write_nanos: Arc::new(AtomicU64::new(0)),
+            bytes: Arc::new(AtomicU64::new(0)),
+        })
+    }
+
+    /// The clip's palette.
+    pub fn palette(&self) -> &Palette {
+        &self.palette
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, GifState> {
+        self.state.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    fn gif_err(&self, source: ::gif::EncodingError) -> EncodeError {
+        match source {
+            ::gif::EncodingError::Io(e) => io_err(&self.tmp, e),
+            source => EncodeError::Gif {
+                path: self.path.clone(),
+                source,
+            },
+        }
+    }
+
+    /// Delay of the `k`-th frame, in 1/100 s, so that frame k starts at round(k·100/fps).
+    fn delay(&self, k: u64) -> u16 {
+        let at = |k: u64| (k as f64 * 100.0 / self.fps).round();
+        (at(k + 1) - at(k)).clamp(1.0, f64::from(u16::MAX)) as u16
+    }
+
+    /// Writes one frame; returns the previous frame's index buffer for reuse.
+    fn consume(&self, st: &mut GifState, indices: Vec<u8>) -> Result<Vec<u8>, EncodeError> {
+        let Some((width, height)) = st.clip else {
+            return Err(EncodeError::NoFrames {
+                path: self.path.clone(),
+            });
+        };
+        let (w, h) = (width as usize, height as usize);
+        if st.encoder.is_none() {
+            let file = create_file(&self.tmp)?;
+            let out = TimedWriter {
+                inner: BufWriter::with_capacity(1 << 16, file),
+                nanos: Arc::clone(&self.write_nanos),
+                bytes: Arc::clone(&self.bytes),
+            };
+            let mut enc =
+                ::gif::Encoder::new(out, width as u16, height as u16, &self.palette_bytes)
+                    .map_err(|e| self.gif_err(e))?;
+            let repeat = if self.options.repeat {
+                ::gif::Repeat::Infinite
+            } else {
+                ::gif::Repeat::Finite(0)
+            };
+            enc.set_repeat(repeat).map_err(|e| self.gif_err(e))?;
+            st.encoder = Some(enc);
+        }
+        // Changed rectangle relative to the previous frame.
+        let rect = if self.options.delta && st.prev.len() == indices.len() {
+            let mut x0 = w;
+            let mut x1 = 0;
+            let mut y0 = h;
+            let mut y1 = 0;
+            for y in 0..h {
+                let a = &indices[y * w..(y + 1) * w];
+                let b = &st.prev[y * w..(y + 1) * w];
+                if a == b {
+                    continue;
+                }
+                let first = a.iter().zip(b).position(|(p, q)| p != q).unwrap_or(0);
+                let last = a.iter().zip(b).rposition(|(p, q)| p != q).unwrap_or(w - 1);
+                x0 = x0.min(first);
+                x1 = x1.max(last + 1);
+                y0 = y0.min(y);
+                y1 = y + 1;
+            }
+            if y1 == 0 {
+                // Nothing changed: a 1×1 frame repeating the top-left pixel.
+                (0, 0, 1, 1)
+            } else {
+                (x0, y0, x1 - x0, y1 - y0)
+            }
+        } else {
+            (0, 0, w, h)
+        };
+        let (rx, ry, rw, rh) = rect;
+        let buffer: Cow<'_, [u8]> = if rect == (0, 0, w, h) {
+            Cow::Borrowed(&indices)
+        } else {
+            st.scratch.clear();
+            for y in ry..ry + rh {
+                st.scratch
+                    .extend_from_slice(&indices[y * w + rx..y * w + rx + rw]);
+            }
+            Cow::Borrowed(&st.scratch)
+        };
+        let frame = ::gif::Frame {
+            delay: self.delay(st.written),
+            dispose: ::gif::DisposalMethod::Keep,
+            left: rx as u16,
+            top: ry as u16,
+            width: rw as u16,
+            height: rh as u16,
+            buffer,
+            ..::gif::Frame::default()
+        };
+        let Some(enc) = st.encoder.as_mut() else {
+            return Err(EncodeError::Closed {
+                path: self.path.clone(),
+            });
+        };
+        enc.write_frame(&frame).map_err(|e| self.gif_err(e))?;
+        drop(frame);
+        st.written += 1;
+        Ok(std::mem::replace(&mut st.prev, indices))
+    }
+}
+
+impl FrameSink for GifSink {
+    fn write(&self, index: u32, frame: &Frame<'_>) -> Result<(), EncodeError> {
+        frame.validate()?;
+        let t0 = Instant::now();
+        let mut indices = INDEX_BUF.with(|b| std::mem::take(&mut *b.borrow_mut()));
+        self.palette
+            .map_frame(frame, self.options.dither, &mut indices);
+        add_nanos(&self.encode_nanos, t0.elapsed());
+
+        let mut st = self.lock();
+        let t1 = Instant::now();
+        let write_before = self.write_nanos.load(Ordering::Relaxed);
+        if st.closed {
+            return Err(EncodeError::Closed {
+                path: self.path.clone(),
+            });
+        }
+        check_size(&mut st.clip, &self.path, index, frame)?;
+        let mut result = st.reorder.push(&self.path, index, indices);
+        let mut spare = None;
+        while result.is_ok() {
+            let Some(next) = st.reorder.pop_ready() else {
+                break;
+            };
+            match self.consume(&mut st, next) {
+                // Hand the previous frame's buffer back to this thread for the next frame.
+                Ok(old) => spare = Some(old),
+                Err(e) => result = Err(e),
+            }
+        }
+        let write_delta = self.write_nanos.load(Ordering::Relaxed) - write_before;
+        let locked = u64::try_from(t1.elapsed().as_nanos()).unwrap_or(u64::MAX);
+        self.encode_nanos
+            .fetch_add(locked.saturating_sub(write_delta), Ordering::Relaxed);
+        drop(st);
+        if let Some(spare) = spare {
+            INDEX_BUF.with(|b| *b.borrow_mut() = spare);
+        }
+        if result.is_ok() {
+            self.frames.fetch_add(1, Ordering::Relaxed);
+        }
+        result
+    }
+
+    fn finish(&self) -> Result<SinkStats, EncodeError> {
+        let mut st = self.lock();
+        if st.closed {
+            return Err(EncodeError::Closed {
+                path: self.path.clone(),
+            });
+        }
+        st.closed = true;
+        if st.reorder.pending_len() > 0 {
+            let first = st.reorder.next;
+            let missing = 1;
+            drop(st);
+            self.abort();
+            return Err(EncodeError::MissingFrames {
+                path: self.path.clone(),
+                missing,
+                first,
+            });
+        }
+        let Some(enc) = st.encoder.take() else {
+            drop(st);
+            self.abort();
+            return Err(EncodeError::NoFrames {
+                path: self.path.clone(),
+            });
+        };
+        drop(st);
+        let t = Instant::now();
+        let result = enc
+            .into_inner()
+            .and_then(|mut w| w.flush())
+            .map_err(|e| io_err(&self.tmp, e))
+            .and_then(|()| rename(&self.tmp, &self.path));
+        add_nanos(&self.write_nanos, t.elapsed());
+        match result {
+            Ok(()) => Ok(self.stats()),
+            Err(e) => {
+                remove_quietly(&self.tmp);
+                Err(e)
+            }
+        }
+    }
+
+    fn abort(&self) {
+        self.cleanup();
+    }
+
+    fn cleanup(&self) {
+        let mut st = self.lock();
+        st.closed = true;
+        st.encoder = None;
+        st.reorder.clear();
+        drop(st);
+        remove_quietly(&self.tmp);
+    }
+
+    fn stats(&self) -> SinkStats {
+        SinkStats {
+            frames: self.frames.load(Ordering::Relaxed),
+            encode_seconds: self.encode_nanos.load(Ordering::Relaxed) as f64 * 1e-9,
+            write_seconds: self.write_nanos.load(Ordering::Relaxed) as f64 * 1e-9,
+            bytes_written: self.bytes.load(Ordering::Relaxed),
+        }
+    }
+
+    fn order(&self) -> FrameOrder {
+        FrameOrder::InOrder
+    }
+
+    fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn brute_nearest(p: &Palette, r: u8, g: u8, b: u8) -> u8 {
+        let x = [i32::from(r), i32::from(g), i32::from(b)];
+        let mut best = 0;
+        let mut best_d = i32::MAX;
+        for (i, c) in p.colors().iter().enumerate() {
+            let d = dist2(*c, x);
+            if d < best_d {
+                best_d = d;
+                best = i as u8;
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn lookup_matches_brute_force() {
+        let colors: Vec<[u8; 3]> = (0..200u32)
+            .map(|i| {
+                let h = i.wrapping_mul(2_654_435_761);
+                [(h >> 8) as u8, (h >> 16) as u8, (h >> 24) as u8]
+            })
+            .collect();
+        let p = Palette::from_colors(colors);
+        let mut s = 12345u32;
+        for _ in 0..200_000 {
+            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            let (r, g, b) = ((s >> 8) as u8, (s >> 16) as u8, (s >> 24) as u8);
+            let fast = p.nearest(r, g, b);
+            let slow = brute_nearest(&p, r, g, b);
+            assert_eq!(
+                dist2(
+                    p.colors()[usize::from(fast)],
+                    [r.into(), g.into(), b.into()]
+                ),
+                dist2(
+                    p.colors()[usize::from(slow)],
+                    [r.into(), g.into(), b.into()]
+                ),
+            );
+            assert_eq!(fast, slow, "tie-break must match too");
+        }
+    }
+
+    #[test]
+    fn median_cut_is_deterministic_and_bounded() {
+        let mut rgba = Vec::new();
+        for y in 0..64u32 {
+            for x in 0..64u32 {
+                rgba.extend_from_slice(&[(x * 4) as u8, (y * 4) as u8, ((x + y) * 2) as u8, 255]);
+            }
+        }
+        let f = Frame::new(64, 64, &rgba).expect("frame");
+        let a = Palette::from_frames(&[f], 256).expect("palette");
+        let b = Palette::from_frames(&[f], 256).expect("palette");
+        assert_eq!(a.colors(), b.colors());
+        assert!(a.colors().len() <= 256 && a.colors().len() > 200);
+    }
+}

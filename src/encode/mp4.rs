@@ -1,0 +1,440 @@
+//! H.264 MP4 by piping raw RGBA frames into ffmpeg.
+
+use std::io::{self, Read, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, Command, Stdio};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
+use std::thread::JoinHandle;
+use std::time::Instant;
+
+use super::util::{
+    check_size, prepare_file_output, remove_quietly, rename, temp_path_for, OwnedFrame, Reorder,
+};
+use super::{add_nanos, check_fps, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
+
+/// How much of ffmpeg's stderr is kept for error messages, in bytes.
+const STDERR_TAIL: usize = 4096;
+
+/// MP4 settings.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Mp4Options {
+    /// The ffmpeg program (a name looked up on `PATH`, or a path).
+    pub ffmpeg: String,
+    /// x264 constant rate factor, 0..=51 (lower is better quality). Default 20: line art
+    /// over flat backgrounds shows blocking at the usual 23.
+    pub crf: u8,
+    /// x264 preset (`ultrafast` … `veryslow`). Default `medium`.
+    pub preset: String,
+    /// x264 threads. Fixed (default 2) rather than "all cores", because x264's output depends
+    /// on its thread count and files must not depend on the machine.
+    pub threads: u32,
+}
+
+impl Default for Mp4Options {
+    fn default() -> Self {
+        Mp4Options {
+            ffmpeg: "ffmpeg".into(),
+            crf: 20,
+            preset: "medium".into(),
+            threads: 2,
+        }
+    }
+}
+
+struct Running {
+    child: Child,
+    stdin: Option<ChildStdin>,
+    stderr: Option<JoinHandle<Vec<u8>>>,
+}
+
+struct Mp4State {
+    closed: bool,
+    running: Option<Running>,
+    reorder: Reorder<OwnedFrame>,
+    clip: Option<(u32, u32)>,
+    /// Scratch for odd-sized frames padded to even size.
+    padded: Vec<u8>,
+    written: u64,
+}
+
+/// An H.264 MP4 (yuv420p, so players and browsers take it) written by ffmpeg from raw RGBA on
+/// its stdin:
+/// `ffmpeg -f rawvideo -pix_fmt rgba -s WxH -r FPS -i - -c:v libx264 -pix_fmt yuv420p -f mp4 -y .NAME.tmp`,
+/// renamed on `finish`.
+///
+/// yuv420p needs even dimensions: an odd width or height is padded by one column/row that
+/// repeats the last one, so the video is up to one pixel wider/taller than the frames.
+/// Streams **in index order** (early frames are copied and held). ffmpeg's presence is checked
+/// when the sink is created ([`EncodeError::FfmpegMissing`]); ffmpeg itself starts on the first
+/// frame. `write_seconds` includes the time ffmpeg takes to accept the data and to finish; the
+/// H.264 encoding itself runs in ffmpeg's process and is not in `encode_seconds`.
+pub struct Mp4Sink {
+    path: PathBuf,
+    tmp: PathBuf,
+    fps: f64,
+    options: Mp4Options,
+    state: Mutex<Mp4State>,
+    frames: AtomicU64,
+    encode_nanos: AtomicU64,
+    write_nanos: AtomicU64,
+    bytes: AtomicU64,
+}
+
+/// Checks that `program` can be started (`program -version`).
+pub(crate) fn ffmpeg_available(program: &str, path: &Path) -> Result<(), EncodeError> {
+    let status = Command::new(program)
+        .arg("-version")
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status();
+    match status {
+        Ok(s) if s.success() => Ok(()),
+        Ok(s) => Err(EncodeError::FfmpegFailed {
+            path: path.to_path_buf(),
+            status: format!("`{program} -version` exited with {s}"),
+            stderr: String::new(),
+        }),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => Err(EncodeError::FfmpegMissing {
+            program: program.to_string(),
+            path: path.to_path_buf(),
+        }),
+        Err(e) => Err(EncodeError::FfmpegFailed {
+            path: path.to_path_buf(),
+            status: format!("cannot start `{program}`: {e}"),
+            stderr: String::new(),
+        }),
+    }
+}
+
+fn tail(bytes: &[u8]) -> String {
+    let start = bytes.len().saturating_sub(STDERR_TAIL);
+    String::from_utf8_lossy(&bytes[start..])
+        .trim_end()
+        .to_string()
+}
+
+impl Mp4Sink {
+    /// An MP4 at `path` with default [`Mp4Options`], frames numbered from 0.
+    pub fn new(path: impl AsRef<Path>, fps: f64) -> Result<Self, EncodeError> {
+        Self::with_options(path, fps, 0, &Mp4Options::default())
+    }
+
+    /// An MP4 whose first frame has index `first_index`.
+    pub fn with_options(
+        path: impl AsRef<Path>,
+        fps: f64,
+        first_index: u32,
+        options: &Mp4Options,
+    ) -> Result<Self, EncodeError> {
+        let path = path.as_ref().to_path_buf();
+        check_fps(fps)?;
+        prepare_file_output(&path)?;
+        ffmpeg_available(&options.ffmpeg, &path)?;
+        Ok(Mp4Sink {
+            tmp: temp_path_for(&path),
+            path,
+            fps,
+            options: options.clone(),
+            state: Mutex::new(Mp4State {
+                closed: false,
+                running: None,
+                reorder: Reorder::new(first_index),
+                clip: None,
+                padded: Vec::new(),
+                written: 0,
+            }),
+            frames: AtomicU64::new(0),
+            encode_nanos: AtomicU64::new(0),
+            write_nanos: AtomicU64::new(0),
+            bytes: AtomicU64::new(0),
+        })
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Mp4State> {
+        self.state.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    fn spawn(&self, width: u32, height: u32) -> Result<Running, EncodeError> {
+        let mut cmd = Command::new(&self.options.ffmpeg);
+        cmd.args(["-hide_banner", "-loglevel", "error", "-nostats"])
+            .args(["-f", "rawvideo", "-pix_fmt", "rgba"])
+            .arg("-s")
+            .arg(format!("{width}x{height}"))
+            .arg("-r")
+            .arg(format!("{}", self.fps))
+            .args(["-i", "-", "-an", "-c:v", "libx264", "-pix_fmt", "yuv420p"])
+            .arg("-preset")
+            .arg(&self.options.preset)
+            .arg("-crf")
+            .arg(self.options.crf.to_string())
+            .arg("-threads")
+            .arg(self.options.threads.max(1).to_string())
+            // No version strings in the container: same frames, same bytes.
+            .args(["-fflags", "+bitexact", "-map_metadata", "-1"])
+            .args(["-f", "mp4", "-y"])
+            .arg(&self.tmp)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped());
+        let mut child = cmd.spawn().map_err(|e| {
+            if e.kind() == io::ErrorKind::NotFound {
+                EncodeError::FfmpegMissing {
+                    program: self.options.ffmpeg.clone(),
+                    path: self.path.clone(),
+                }
+            } else {
+                EncodeError::FfmpegFailed {
+                    path: self.path.clone(),
+                    status: format!("cannot start `{}`: {e}", self.options.ffmpeg),
+                    stderr: String::new(),
+                }
+            }
+        })?;
+        let stdin = child.stdin.take();
+        // Drain stderr on a thread so ffmpeg never blocks on a full pipe.
+        let stderr = child.stderr.take().map(|mut err| {
+            std::thread::spawn(move || {
+                let mut kept = Vec::new();
+                let mut buf = [0u8; 4096];
+                while let Ok(n) = err.read(&mut buf) {
+                    if n == 0 {
+                        break;
+                    }
+                    kept.extend_from_slice(&buf[..n]);
+                    if kept.len() > 2 * STDERR_TAIL {
+                        kept.drain(..kept.len() - STDERR_TAIL);
+                    }
+                }
+                kept
+            })
+        });
+        Ok(Running {
+            child,
+            stdin,
+            stderr,
+        })
+    }
+
+    /// Stops ffmpeg (closing its stdin first so it can finish) and returns its failure, if any.
+    fn wait(&self, mut running: Running, kill: bool) -> Result<(), EncodeError> {
+        drop(running.stdin.take());
+        if kill {
+            let _ = running.child.kill();
+        }
+        let status = running.child.wait();
+        let stderr = running
+            .stderr
+            .take()
+            .and_then(|h| h.join().ok())
+            .map(|b| tail(&b))
+            .unwrap_or_default();
+        match status {
+            Ok(s) if s.success() => Ok(()),
+            Ok(s) => Err(EncodeError::FfmpegFailed {
+                path: self.path.clone(),
+                status: s.to_string(),
+                stderr,
+            }),
+            Err(e) => Err(EncodeError::FfmpegFailed {
+                path: self.path.clone(),
+                status: format!("waiting for ffmpeg failed: {e}"),
+                stderr,
+            }),
+        }
+    }
+
+    fn consume(&self, st: &mut Mp4State, frame: &Frame<'_>) -> Result<(), EncodeError> {
+        let (w, h) = (frame.width, frame.height);
+        let (ew, eh) = (w + (w & 1), h + (h & 1));
+        if st.running.is_none() {
+            st.running = Some(self.spawn(ew, eh)?);
+        }
+        let data: &[u8] = if (ew, eh) == (w, h) {
+            frame.rgba
+        } else {
+            let t = Instant::now();
+            pad_even(frame, &mut st.padded);
+            add_nanos(&self.encode_nanos, t.elapsed());
+            &st.padded
+        };
+        let t = Instant::now();
+        let result = match st.running.as_mut().and_then(|r| r.stdin.as_mut()) {
+            Some(stdin) => stdin.write_all(data),
+            None => Err(io::Error::from(io::ErrorKind::BrokenPipe)),
+        };
+        add_nanos(&self.write_nanos, t.elapsed());
+        match result {
+            Ok(()) => {
+                self.bytes.fetch_add(data.len() as u64, Ordering::Relaxed);
+                st.written += 1;
+                Ok(())
+            }
+            Err(e) => {
+                // ffmpeg died: its stderr says why.
+                let err = match st.running.take() {
+                    Some(r) => match self.wait(r, true) {
+                        Err(failed) => failed,
+                        Ok(()) => EncodeError::FfmpegFailed {
+                            path: self.path.clone(),
+                            status: format!("writing to ffmpeg failed: {e}"),
+                            stderr: String::new(),
+                        },
+                    },
+                    None => EncodeError::FfmpegFailed {
+                        path: self.path.clone(),
+                        status: format!("writing to ffmpeg failed: {e}"),
+                        stderr: String::new(),
+                    },
+                };
+                Err(err)
+            }
+        }
+    }
+}
+
+/// Copies `frame` into `out` padded to even dimensions by repeating the last column/row.
+fn pad_even(frame: &Frame<'_>, out: &mut Vec<u8>) {
+    let (w, h) = (frame.width as usize, frame.height as usize);
+    let ew = w + (w & 1);
+    out.clear();
+    for row in frame.rgba.chunks_exact(w * 4) {
+        out.extend_from_slice(row);
+        if ew != w {
+            out.extend_from_slice(&row[(w - 1) * 4..]);
+        }
+    }
+    if h & 1 == 1 {
+        let start = out.len() - ew * 4;
+        out.extend_from_within(start..);
+    }
+}
+
+impl FrameSink for Mp4Sink {
+    fn write(&self, index: u32, frame: &Frame<'_>) -> Result<(), EncodeError> {
+        frame.validate()?;
+        let mut st = self.lock();
+        if st.closed {
+            return Err(EncodeError::Closed {
+                path: self.path.clone(),
+            });
+        }
+        check_size(&mut st.clip, &self.path, index, frame)?;
+        let result = if index == st.reorder.next {
+            st.reorder.next += 1;
+            let mut r = self.consume(&mut st, frame);
+            while r.is_ok() {
+                let Some(next) = st.reorder.pop_ready() else {
+                    break;
+                };
+                r = self.consume(&mut st, &next.as_frame());
+            }
+            r
+        } else {
+            st.reorder
+                .push(&self.path, index, OwnedFrame::from_frame(frame))
+        };
+        if result.is_ok() {
+            self.frames.fetch_add(1, Ordering::Relaxed);
+        }
+        result
+    }
+
+    fn finish(&self) -> Result<SinkStats, EncodeError> {
+        let mut st = self.lock();
+        if st.closed {
+            return Err(EncodeError::Closed {
+                path: self.path.clone(),
+            });
+        }
+        st.closed = true;
+        if st.reorder.pending_len() > 0 {
+            let first = st.reorder.next;
+            drop(st);
+            self.abort();
+            return Err(EncodeError::MissingFrames {
+                path: self.path.clone(),
+                missing: 1,
+                first,
+            });
+        }
+        let Some(running) = st.running.take() else {
+            drop(st);
+            self.abort();
+            return Err(EncodeError::NoFrames {
+                path: self.path.clone(),
+            });
+        };
+        drop(st);
+        let t = Instant::now();
+        let result = self
+            .wait(running, false)
+            .and_then(|()| rename(&self.tmp, &self.path));
+        add_nanos(&self.write_nanos, t.elapsed());
+        match result {
+            Ok(()) => Ok(self.stats()),
+            Err(e) => {
+                remove_quietly(&self.tmp);
+                Err(e)
+            }
+        }
+    }
+
+    fn abort(&self) {
+        self.cleanup();
+    }
+
+    fn cleanup(&self) {
+        let mut st = self.lock();
+        st.closed = true;
+        st.reorder.clear();
+        let running = st.running.take();
+        drop(st);
+        if let Some(r) = running {
+            let _ = self.wait(r, true);
+        }
+        remove_quietly(&self.tmp);
+    }
+
+    fn stats(&self) -> SinkStats {
+        SinkStats {
+            frames: self.frames.load(Ordering::Relaxed),
+            encode_seconds: self.encode_nanos.load(Ordering::Relaxed) as f64 * 1e-9,
+            write_seconds: self.write_nanos.load(Ordering::Relaxed) as f64 * 1e-9,
+            bytes_written: self.bytes.load(Ordering::Relaxed),
+        }
+    }
+
+    fn order(&self) -> FrameOrder {
+        FrameOrder::InOrder
+    }
+
+    fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pads_odd_frames_by_repeating_edges() {
+        // 3x1: pixels 1,2,3 → 4x2: 1,2,3,3 / 1,2,3,3
+        let rgba: Vec<u8> = [1u8, 2, 3].iter().flat_map(|&v| [v, v, v, 255]).collect();
+        let f = Frame::new(3, 1, &rgba).expect("frame");
+        let mut out = Vec::new();
+        pad_even(&f, &mut out);
+        let firsts: Vec<u8> = out.chunks_exact(4).map(|p| p[0]).collect();
+        assert_eq!(firsts, [1, 2, 3, 3, 1, 2, 3, 3]);
+    }
+
+    #[test]
+    fn missing_program_is_reported_with_hint() {
+        let err = ffmpeg_available("strider-no-such-ffmpeg", Path::new("out.mp4"))
+            .expect_err("must fail");
+        assert!(matches!(err, EncodeError::FfmpegMissing { .. }));
+        assert!(err.to_string().contains("apt-get install ffmpeg"));
+    }
+}

@@ -1,0 +1,285 @@
+//! Contact sheet: one PNG with a grid of frames, for documentation.
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use super::png::encode_png;
+use super::util::{
+    check_size, create_file, io_err, prepare_file_output, remove_quietly, rename, temp_path_for,
+    OwnedFrame,
+};
+use super::{add_nanos, EncodeError, Frame, FrameOrder, FrameSink, SinkStats, MAX_DIMENSION};
+
+/// Contact sheet settings.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SheetOptions {
+    /// Number of columns; `None` → `ceil(sqrt(n))` for `n` frames.
+    pub columns: Option<u32>,
+    /// Frames wider than this are shrunk by the smallest integer factor that fits (box
+    /// filter), so a 1280-wide clip gives 320-wide cells. Default 320.
+    pub max_cell_width: u32,
+    /// Gutter between cells and around the sheet, in pixels. Default 2.
+    pub gutter: u32,
+    /// Gutter colour, opaque RGB.
+    pub gutter_rgb: [u8; 3],
+}
+
+impl Default for SheetOptions {
+    fn default() -> Self {
+        SheetOptions {
+            columns: None,
+            max_cell_width: 320,
+            gutter: 2,
+            gutter_rgb: [160, 160, 160],
+        }
+    }
+}
+
+struct SheetState {
+    closed: bool,
+    clip: Option<(u32, u32)>,
+    cells: BTreeMap<u32, OwnedFrame>,
+}
+
+/// One PNG with the frames it is given laid out in index order, left to right, top to bottom.
+///
+/// Holds **every frame in memory, scaled down** to its cell size, until `finish`; give it the
+/// handful of frames you want on the sheet (e.g. every 10th), not a whole long clip. Frames
+/// may arrive in any order from any thread (scaling runs in the caller's thread). Written to
+/// `.NAME.tmp` and renamed.
+pub struct SheetSink {
+    path: PathBuf,
+    tmp: PathBuf,
+    options: SheetOptions,
+    state: Mutex<SheetState>,
+    frames: AtomicU64,
+    encode_nanos: AtomicU64,
+    write_nanos: AtomicU64,
+    bytes: AtomicU64,
+}
+
+/// Integer shrink factor for a frame `width` wide.
+fn factor(width: u32, max_cell_width: u32) -> u32 {
+    width.div_ceil(max_cell_width.max(1)).max(1)
+}
+
+/// Box-filter shrink by an integer factor (edge blocks average the pixels they have).
+fn shrink(frame: &Frame<'_>, f: u32) -> OwnedFrame {
+    if f == 1 {
+        return OwnedFrame::from_frame(frame);
+    }
+    let (w, h) = (frame.width as usize, frame.height as usize);
+    let f = f as usize;
+    let (cw, ch) = (w.div_ceil(f), h.div_ceil(f));
+    let mut rgba = Vec::with_capacity(cw * ch * 4);
+    for cy in 0..ch {
+        let y1 = ((cy + 1) * f).min(h);
+        for cx in 0..cw {
+            let x1 = ((cx + 1) * f).min(w);
+            let mut sum = [0u32; 4];
+            let mut n = 0u32;
+            for y in cy * f..y1 {
+                let row = &frame.rgba[(y * w + cx * f) * 4..(y * w + x1) * 4];
+                for px in row.chunks_exact(4) {
+                    for (s, &v) in sum.iter_mut().zip(px) {
+                        *s += u32::from(v);
+                    }
+                    n += 1;
+                }
+            }
+            for s in sum {
+                rgba.push(((s + n / 2) / n) as u8);
+            }
+        }
+    }
+    OwnedFrame {
+        width: cw as u32,
+        height: ch as u32,
+        rgba,
+    }
+}
+
+impl SheetSink {
+    /// A sheet at `path` (a `.png`; its directory is created if missing).
+    pub fn new(path: impl AsRef<Path>, options: SheetOptions) -> Result<Self, EncodeError> {
+        let path = path.as_ref().to_path_buf();
+        prepare_file_output(&path)?;
+        Ok(SheetSink {
+            tmp: temp_path_for(&path),
+            path,
+            options,
+            state: Mutex::new(SheetState {
+                closed: false,
+                clip: None,
+                cells: BTreeMap::new(),
+            }),
+            frames: AtomicU64::new(0),
+            encode_nanos: AtomicU64::new(0),
+            write_nanos: AtomicU64::new(0),
+            bytes: AtomicU64::new(0),
+        })
+    }
+
+    /// The sheet's size in pixels for `n` frames of `width × height`.
+    pub fn sheet_size(&self, n: u32, width: u32, height: u32) -> (u64, u64, u32) {
+        let f = factor(width, self.options.max_cell_width);
+        let (cw, ch) = (u64::from(width.div_ceil(f)), u64::from(height.div_ceil(f)));
+        let cols = self
+            .options
+            .columns
+            .unwrap_or_else(|| (f64::from(n).sqrt().ceil()) as u32)
+            .clamp(1, n.max(1));
+        let rows = n.div_ceil(cols).max(1);
+        let g = u64::from(self.options.gutter);
+        (
+            u64::from(cols) * cw + (u64::from(cols) + 1) * g,
+            u64::from(rows) * ch + (u64::from(rows) + 1) * g,
+            cols,
+        )
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, SheetState> {
+        self.state.lock().unwrap_or_else(|p| p.into_inner())
+    }
+}
+
+impl FrameSink for SheetSink {
+    fn write(&self, index: u32, frame: &Frame<'_>) -> Result<(), EncodeError> {
+        frame.validate()?;
+        let t = Instant::now();
+        let cell = shrink(frame, factor(frame.width, self.options.max_cell_width));
+        add_nanos(&self.encode_nanos, t.elapsed());
+        let mut st = self.lock();
+        if st.closed {
+            return Err(EncodeError::Closed {
+                path: self.path.clone(),
+            });
+        }
+        check_size(&mut st.clip, &self.path, index, frame)?;
+        if st.cells.insert(index, cell).is_some() {
+            return Err(EncodeError::BadFrameIndex {
+                path: self.path.clone(),
+                index,
+                reason: "written twice".into(),
+            });
+        }
+        self.frames.fetch_add(1, Ordering::Relaxed);
+        Ok(())
+    }
+
+    fn finish(&self) -> Result<SinkStats, EncodeError> {
+        let mut st = self.lock();
+        if st.closed {
+            return Err(EncodeError::Closed {
+                path: self.path.clone(),
+            });
+        }
+        st.closed = true;
+        let cells = std::mem::take(&mut st.cells);
+        let clip = st.clip;
+        drop(st);
+        let Some((w, h)) = clip.filter(|_| !cells.is_empty()) else {
+            return Err(EncodeError::NoFrames {
+                path: self.path.clone(),
+            });
+        };
+        let t = Instant::now();
+        let n = u32::try_from(cells.len()).unwrap_or(u32::MAX);
+        let (sw, sh, cols) = self.sheet_size(n, w, h);
+        if sw > u64::from(MAX_DIMENSION) || sh > u64::from(MAX_DIMENSION) {
+            return Err(EncodeError::SheetTooLarge {
+                path: self.path.clone(),
+                width: sw,
+                height: sh,
+            });
+        }
+        let (sw, sh) = (sw as usize, sh as usize);
+        let g = self.options.gutter as usize;
+        let [r, gr, b] = self.options.gutter_rgb;
+        let mut rgba = [r, gr, b, 255].repeat(sw * sh);
+        for (slot, cell) in cells.values().enumerate() {
+            let (col, row) = (slot % cols as usize, slot / cols as usize);
+            let (cw, ch) = (cell.width as usize, cell.height as usize);
+            let x0 = g + col * (cw + g);
+            let y0 = g + row * (ch + g);
+            for y in 0..ch {
+                let dst = ((y0 + y) * sw + x0) * 4;
+                rgba[dst..dst + cw * 4].copy_from_slice(&cell.rgba[y * cw * 4..(y + 1) * cw * 4]);
+            }
+        }
+        let frame = Frame {
+            width: sw as u32,
+            height: sh as u32,
+            rgba: &rgba,
+        };
+        let mut png = Vec::new();
+        encode_png(&frame, &mut png)?;
+        add_nanos(&self.encode_nanos, t.elapsed());
+        let t = Instant::now();
+        let result = create_file(&self.tmp)
+            .and_then(|mut f| f.write_all(&png).map_err(|e| io_err(&self.tmp, e)))
+            .and_then(|()| rename(&self.tmp, &self.path));
+        add_nanos(&self.write_nanos, t.elapsed());
+        match result {
+            Ok(()) => {
+                self.bytes.fetch_add(png.len() as u64, Ordering::Relaxed);
+                Ok(self.stats())
+            }
+            Err(e) => {
+                remove_quietly(&self.tmp);
+                Err(e)
+            }
+        }
+    }
+
+    fn abort(&self) {
+        self.cleanup();
+    }
+
+    fn cleanup(&self) {
+        let mut st = self.lock();
+        st.closed = true;
+        st.cells.clear();
+        drop(st);
+        remove_quietly(&self.tmp);
+    }
+
+    fn stats(&self) -> SinkStats {
+        SinkStats {
+            frames: self.frames.load(Ordering::Relaxed),
+            encode_seconds: self.encode_nanos.load(Ordering::Relaxed) as f64 * 1e-9,
+            write_seconds: self.write_nanos.load(Ordering::Relaxed) as f64 * 1e-9,
+            bytes_written: self.bytes.load(Ordering::Relaxed),
+        }
+    }
+
+    fn order(&self) -> FrameOrder {
+        FrameOrder::Any
+    }
+
+    fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shrink_averages_blocks() {
+        // 3x1 → factor 2 → 2x1: (10+20)/2 = 15, 30
+        let rgba: Vec<u8> = [10u8, 20, 30]
+            .iter()
+            .flat_map(|&v| [v, v, v, 255])
+            .collect();
+        let f = Frame::new(3, 1, &rgba).expect("frame");
+        let s = shrink(&f, 2);
+        assert_eq!((s.width, s.height), (2, 1));
+        assert_eq!(s.rgba, [15, 15, 15, 255, 30, 30, 30, 255]);
+    }
+}

@@ -1,0 +1,197 @@
+//! Shared helpers: temporary names, directory checks, in-order frame buffering.
+
+use std::collections::BTreeMap;
+use std::ffi::OsString;
+use std::fs;
+use std::io;
+use std::path::{Path, PathBuf};
+
+use super::{EncodeError, Frame};
+
+/// `dir/.NAME.tmp` for `dir/NAME`: hidden, same directory (so the rename is atomic), and with
+/// an extension no encoder or ffmpeg pattern picks up.
+pub(crate) fn temp_path_for(path: &Path) -> PathBuf {
+    let mut name = OsString::from(".");
+    name.push(path.file_name().unwrap_or_else(|| "output".as_ref()));
+    name.push(".tmp");
+    path.with_file_name(name)
+}
+
+/// The directory a file output lives in (`.` for a bare file name).
+pub(crate) fn parent_dir(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// Checks that `path` can become an output file: not a directory, and its parent exists (it is
+/// created if missing) and is a directory.
+pub(crate) fn prepare_file_output(path: &Path) -> Result<(), EncodeError> {
+    if path.is_dir() {
+        return Err(EncodeError::IsADirectory {
+            path: path.to_path_buf(),
+        });
+    }
+    ensure_dir(&parent_dir(path)).map(|_| ())
+}
+
+/// Creates `dir` (and its parents) if missing. Returns whether it was created.
+pub(crate) fn ensure_dir(dir: &Path) -> Result<bool, EncodeError> {
+    match fs::metadata(dir) {
+        Ok(m) if m.is_dir() => return Ok(false),
+        Ok(_) => {
+            return Err(EncodeError::NotADirectory {
+                path: dir.to_path_buf(),
+            })
+        }
+        Err(_) => {}
+    }
+    // A file somewhere up the chain gives a confusing "Not a directory" from the OS: name it.
+    for ancestor in dir.ancestors().skip(1) {
+        if ancestor.as_os_str().is_empty() {
+            break;
+        }
+        if let Ok(m) = fs::metadata(ancestor) {
+            if !m.is_dir() {
+                return Err(EncodeError::NotADirectory {
+                    path: ancestor.to_path_buf(),
+                });
+            }
+            break;
+        }
+    }
+    fs::create_dir_all(dir).map_err(|source| EncodeError::UnwritableDirectory {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    Ok(true)
+}
+
+/// Maps an I/O error on `path` to the most helpful variant.
+pub(crate) fn io_err(path: &Path, source: io::Error) -> EncodeError {
+    if source.kind() == io::ErrorKind::PermissionDenied {
+        EncodeError::UnwritableDirectory {
+            path: parent_dir(path),
+            source,
+        }
+    } else {
+        EncodeError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}
+
+/// Creates (truncating) a temporary file.
+pub(crate) fn create_file(path: &Path) -> Result<fs::File, EncodeError> {
+    fs::File::create(path).map_err(|e| io_err(path, e))
+}
+
+/// Renames a finished temporary to its final name.
+pub(crate) fn rename(from: &Path, to: &Path) -> Result<(), EncodeError> {
+    fs::rename(from, to).map_err(|e| io_err(to, e))
+}
+
+/// Removes a file, ignoring "not found" and every other error (used on error paths).
+pub(crate) fn remove_quietly(path: &Path) {
+    let _ = fs::remove_file(path);
+}
+
+/// Holds frames that arrived before their turn so an in-order sink can take frames in any
+/// order and still produce the same bytes.
+#[derive(Debug)]
+pub(crate) struct Reorder<T> {
+    /// The next index the sink will consume.
+    pub next: u32,
+    /// Frames waiting for their turn, by index.
+    pending: BTreeMap<u32, T>,
+}
+
+impl<T> Reorder<T> {
+    pub fn new(first: u32) -> Self {
+        Reorder {
+            next: first,
+            pending: BTreeMap::new(),
+        }
+    }
+
+    /// Queues `item` for `index`; errors on an index already consumed or queued.
+    pub fn push(&mut self, path: &Path, index: u32, item: T) -> Result<(), EncodeError> {
+        if index < self.next || self.pending.contains_key(&index) {
+            return Err(EncodeError::BadFrameIndex {
+                path: path.to_path_buf(),
+                index,
+                reason: format!("already written or before the first frame {}", self.next),
+            });
+        }
+        self.pending.insert(index, item);
+        Ok(())
+    }
+
+    /// Takes the next frame if it has arrived.
+    pub fn pop_ready(&mut self) -> Option<T> {
+        let item = self.pending.remove(&self.next)?;
+        self.next = self.next.saturating_add(1);
+        Some(item)
+    }
+
+    /// The first index still waiting, if any frame is queued (a gap before it).
+    pub fn pending_len(&self) -> usize {
+        self.pending.len()
+    }
+
+    pub fn clear(&mut self) {
+        self.pending.clear();
+    }
+}
+
+/// Owned copy of a frame for the reorder buffer.
+#[derive(Debug, Clone)]
+pub(crate) struct OwnedFrame {
+    pub width: u32,
+    pub height: u32,
+    pub rgba: Vec<u8>,
+}
+
+impl OwnedFrame {
+    pub fn from_frame(frame: &Frame<'_>) -> Self {
+        OwnedFrame {
+            width: frame.width,
+            height: frame.height,
+            rgba: frame.rgba.to_vec(),
+        }
+    }
+
+    pub fn as_frame(&self) -> Frame<'_> {
+        Frame {
+            width: self.width,
+            height: self.height,
+            rgba: &self.rgba,
+        }
+    }
+}
+
+/// Checks that a frame matches the clip's size, recording the size on the first frame.
+pub(crate) fn check_size(
+    clip: &mut Option<(u32, u32)>,
+    path: &Path,
+    index: u32,
+    frame: &Frame<'_>,
+) -> Result<(), EncodeError> {
+    match *clip {
+        None => {
+            *clip = Some((frame.width, frame.height));
+            Ok(())
+        }
+        Some((w, h)) if (w, h) == (frame.width, frame.height) => Ok(()),
+        Some((w, h)) => Err(EncodeError::FrameSizeMismatch {
+            path: path.to_path_buf(),
+            index,
+            width: frame.width,
+            height: frame.height,
+            clip_width: w,
+            clip_height: h,
+        }),
+    }
+}

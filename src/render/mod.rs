@@ -1,0 +1,3 @@
+//! Rasterisation stage (tiny-skia).
+
+pub mod text;

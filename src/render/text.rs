@@ -1,0 +1,402 @@
+//! Text labels on a tiny-skia pixmap, with fontdue and the embedded DejaVu Sans.
+//!
+//! Glyphs are rasterised once per (character, pixel size) and kept in the [`TextRenderer`]'s
+//! cache, which the caller owns: keep one renderer per worker (clone it; clones share the
+//! parsed font) and per-frame labels cost only the blending. Glyph origins are snapped to whole
+//! pixels, so the output is a pure function of (text, position, size, colour).
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use tiny_skia::{ColorU8, Pixmap};
+
+/// DejaVu Sans (Bitstream Vera licence, see `assets/fonts/LICENSE-DejaVu.txt`).
+static DEJAVU_SANS: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+
+/// Horizontal alignment of the text box relative to the anchor point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum HAlign {
+    /// The box's left edge is at `x`.
+    #[default]
+    Left,
+    /// The box is centred on `x`.
+    Center,
+    /// The box's right edge is at `x`.
+    Right,
+}
+
+/// Vertical alignment of the text box relative to the anchor point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum VAlign {
+    /// The box's top edge is at `y`.
+    #[default]
+    Top,
+    /// The box is centred on `y`.
+    Middle,
+    /// The text baseline is at `y`.
+    Baseline,
+    /// The box's bottom edge is at `y`.
+    Bottom,
+}
+
+/// Which point of the text box is placed at `(x, y)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Anchor {
+    /// Horizontal alignment.
+    pub h: HAlign,
+    /// Vertical alignment.
+    pub v: VAlign,
+}
+
+impl Anchor {
+    /// Top-left corner at the point.
+    pub const TOP_LEFT: Anchor = Anchor {
+        h: HAlign::Left,
+        v: VAlign::Top,
+    };
+    /// Top-right corner at the point.
+    pub const TOP_RIGHT: Anchor = Anchor {
+        h: HAlign::Right,
+        v: VAlign::Top,
+    };
+    /// Centre of the box at the point.
+    pub const CENTER: Anchor = Anchor {
+        h: HAlign::Center,
+        v: VAlign::Middle,
+    };
+    /// Start of the baseline at the point.
+    pub const BASELINE_LEFT: Anchor = Anchor {
+        h: HAlign::Left,
+        v: VAlign::Baseline,
+    };
+    /// Bottom-left corner at the point.
+    pub const BOTTOM_LEFT: Anchor = Anchor {
+        h: HAlign::Left,
+        v: VAlign::Bottom,
+    };
+}
+
+/// Pixel rectangle covered by a drawn label (may extend outside the pixmap, which clips).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TextBox {
+    /// Left edge, pixels.
+    pub x: i32,
+    /// Top edge, pixels.
+    pub y: i32,
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
+}
+
+#[derive(Debug)]
+struct Glyph {
+    /// Offset of the bitmap's left edge from the pen position, pixels.
+    left: i32,
+    /// Offset of the bitmap's top edge from the baseline (negative = above), pixels.
+    top: i32,
+    width: usize,
+    height: usize,
+    coverage: Vec<u8>,
+    advance: f32,
+}
+
+/// A glyph placed on a line: bitmap origin relative to the line's origin on the baseline.
+struct Placed {
+    key: (char, u32),
+    x: i32,
+    y: i32,
+}
+
+/// A laid-out line: glyph placements and the box, relative to the origin on the baseline.
+struct Layout {
+    glyphs: Vec<Placed>,
+    left: i32,
+    top: i32,
+    right: i32,
+    bottom: i32,
+}
+
+/// Draws and measures single-line text. Cheap to clone (the parsed font is shared).
+#[derive(Clone)]
+pub struct TextRenderer {
+    font: Arc<fontdue::Font>,
+    cache: HashMap<(char, u32), Arc<Glyph>>,
+}
+
+impl std::fmt::Debug for TextRenderer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TextRenderer")
+            .field("cached_glyphs", &self.cache.len())
+            .finish()
+    }
+}
+
+impl Default for TextRenderer {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl TextRenderer {
+    /// Parses the embedded font.
+    pub fn new() -> Self {
+        // The font is a fixed asset checked by the tests; failing to parse it is a build defect,
+        // not a user error.
+        #[allow(clippy::expect_used)]
+        let font = fontdue::Font::from_bytes(DEJAVU_SANS, fontdue::FontSettings::default())
+            .expect("the embedded DejaVu Sans parses");
+        TextRenderer {
+            font: Arc::new(font),
+            cache: HashMap::new(),
+        }
+    }
+
+    /// Number of rasterised glyphs in the cache.
+    pub fn cached_glyphs(&self) -> usize {
+        self.cache.len()
+    }
+
+    fn glyph(&mut self, c: char, px: f32) -> Arc<Glyph> {
+        let key = (c, px.to_bits());
+        if let Some(g) = self.cache.get(&key) {
+            return Arc::clone(g);
+        }
+        let (m, coverage) = self.font.rasterize(c, px);
+        let glyph = Arc::new(Glyph {
+            left: m.xmin,
+            top: -(m.ymin + m.height as i32),
+            width: m.width,
+            height: m.height,
+            coverage,
+            advance: m.advance_width,
+        });
+        self.cache.insert(key, Arc::clone(&glyph));
+        glyph
+    }
+
+    fn layout(&mut self, text: &str, px: f32) -> Layout {
+        let px = if px.is_finite() {
+            px.clamp(1.0, 1000.0)
+        } else {
+            12.0
+        };
+        let (ascent, descent) = match self.font.horizontal_line_metrics(px) {
+            Some(lm) => (lm.ascent, lm.descent),
+            None => (px * 0.8, -px * 0.2),
+        };
+        let mut out = Layout {
+            glyphs: Vec::with_capacity(text.len()),
+            left: 0,
+            top: -(ascent.ceil() as i32),
+            right: 0,
+            bottom: (-descent).ceil() as i32,
+        };
+        let mut pen = 0.0f32;
+        let mut prev: Option<char> = None;
+        for c in text.chars().filter(|c| !c.is_control()) {
+            if let Some(p) = prev {
+                pen += self.font.horizontal_kern(p, c, px).unwrap_or(0.0);
+            }
+            let g = self.glyph(c, px);
+            let x = pen.round() as i32 + g.left;
+            if g.width > 0 && g.height > 0 {
+                out.left = out.left.min(x);
+                out.right = out.right.max(x + g.width as i32);
+                out.top = out.top.min(g.top);
+                out.bottom = out.bottom.max(g.top + g.height as i32);
+                out.glyphs.push(Placed {
+                    key: (c, px.to_bits()),
+                    x,
+                    y: g.top,
+                });
+            }
+            pen += g.advance;
+            prev = Some(c);
+        }
+        out.right = out.right.max(pen.ceil() as i32);
+        out
+    }
+
+    /// Width and height of the box [`draw`](Self::draw) fills for `text` at `px` pixels:
+    /// the advance width by the font's ascent + descent, grown to hold every glyph's ink.
+    pub fn measure(&mut self, text: &str, px: f32) -> (u32, u32) {
+        let l = self.layout(text, px);
+        ((l.right - l.left) as u32, (l.bottom - l.top) as u32)
+    }
+
+    /// Draws `text` (one line; control characters are skipped) at `px` pixels in `colour`
+    /// (its alpha is honoured), with `anchor`'s point of the text box at `(x, y)`, blended
+    /// source-over onto the premultiplied pixmap. Returns the box (same size as
+    /// [`measure`](Self::measure)). Parts outside the pixmap are clipped.
+    #[allow(clippy::too_many_arguments)]
+    pub fn draw(
+        &mut self,
+        pixmap: &mut Pixmap,
+        text: &str,
+        x: f32,
+        y: f32,
+        px: f32,
+        colour: ColorU8,
+        anchor: Anchor,
+    ) -> TextBox {
+        let layout = self.layout(text, px);
+        let (w, h) = (layout.right - layout.left, layout.bottom - layout.top);
+        let snap = |v: f32| if v.is_finite() { v.round() as i32 } else { 0 };
+        let box_x = match anchor.h {
+            HAlign::Left => snap(x),
+            HAlign::Center => snap(x - w as f32 / 2.0),
+            HAlign::Right => snap(x) - w,
+        };
+        let box_y = match anchor.v {
+            VAlign::Top => snap(y),
+            VAlign::Middle => snap(y - h as f32 / 2.0),
+            VAlign::Baseline => snap(y) + layout.top,
+            VAlign::Bottom => snap(y) - h,
+        };
+        // Origin (pen start on the baseline) in pixmap coordinates.
+        let ox = box_x - layout.left;
+        let oy = box_y - layout.top;
+        let (pw, ph) = (pixmap.width() as i32, pixmap.height() as i32);
+        let stride = pixmap.width() as usize * 4;
+        let data = pixmap.data_mut();
+        let ca = u32::from(colour.alpha());
+        let src = [
+            u32::from(colour.red()),
+            u32::from(colour.green()),
+            u32::from(colour.blue()),
+        ];
+        for placed in &layout.glyphs {
+            let Some(g) = self.cache.get(&placed.key) else {
+                continue;
+            };
+            let gx = ox + placed.x;
+            let gy = oy + placed.y;
+            for row in 0..g.height as i32 {
+                let py = gy + row;
+                if py < 0 || py >= ph {
+                    continue;
+                }
+                let cov_row = &g.coverage[row as usize * g.width..(row as usize + 1) * g.width];
+                for (col, &cov) in cov_row.iter().enumerate() {
+                    let px_x = gx + col as i32;
+                    if cov == 0 || px_x < 0 || px_x >= pw {
+                        continue;
+                    }
+                    // Source alpha = coverage × colour alpha; premultiplied source-over.
+                    let a = (u32::from(cov) * ca + 127) / 255;
+                    if a == 0 {
+                        continue;
+                    }
+                    let inv = 255 - a;
+                    let i = py as usize * stride + px_x as usize * 4;
+                    let d = &mut data[i..i + 4];
+                    for c in 0..3 {
+                        d[c] = ((src[c] * a + u32::from(d[c]) * inv + 127) / 255) as u8;
+                    }
+                    d[3] = ((255 * a + u32::from(d[3]) * inv + 127) / 255) as u8;
+                }
+            }
+        }
+        TextBox {
+            x: box_x,
+            y: box_y,
+            width: w as u32,
+            height: h as u32,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn canvas() -> Pixmap {
+        let mut p = Pixmap::new(200, 80).expect("pixmap");
+        p.fill(tiny_skia::Color::from_rgba8(250, 250, 245, 255));
+        p
+    }
+
+    #[test]
+    fn ink_stays_inside_the_measured_box() {
+        let mut tr = TextRenderer::new();
+        let black = ColorU8::from_rgba(0, 0, 0, 255);
+        for anchor in [
+            Anchor::TOP_LEFT,
+            Anchor::CENTER,
+            Anchor::BASELINE_LEFT,
+            Anchor::TOP_RIGHT,
+        ] {
+            let mut p = canvas();
+            let bg = p.data()[..4].to_vec();
+            let text = "Walk 1.4 m/s — Ågj";
+            let bx = tr.draw(&mut p, text, 100.0, 40.0, 14.0, black, anchor);
+            assert_eq!((bx.width, bx.height), tr.measure(text, 14.0));
+            let mut inside = 0;
+            for (i, px) in p.data().chunks_exact(4).enumerate() {
+                let (x, y) = ((i % 200) as i32, (i / 200) as i32);
+                let in_box = x >= bx.x
+                    && x < bx.x + bx.width as i32
+                    && y >= bx.y
+                    && y < bx.y + bx.height as i32;
+                if px != bg.as_slice() {
+                    assert!(in_box, "ink at ({x},{y}) outside {bx:?} for {anchor:?}");
+                    inside += 1;
+                }
+            }
+            assert!(inside > 50, "expected visible text, got {inside} pixels");
+        }
+    }
+
+    #[test]
+    fn deterministic_and_cached() {
+        let mut tr = TextRenderer::new();
+        let red = ColorU8::from_rgba(200, 30, 30, 255);
+        let mut a = canvas();
+        let mut b = canvas();
+        tr.draw(&mut a, "frame 12", 5.0, 5.0, 16.0, red, Anchor::TOP_LEFT);
+        let cached = tr.cached_glyphs();
+        let mut other = tr.clone();
+        other.draw(&mut b, "frame 12", 5.0, 5.0, 16.0, red, Anchor::TOP_LEFT);
+        assert_eq!(a.data(), b.data());
+        assert_eq!(
+            other.cached_glyphs(),
+            cached,
+            "no new glyphs for the same label"
+        );
+    }
+
+    #[test]
+    fn translucent_colour_blends() {
+        let mut tr = TextRenderer::new();
+        let mut p = canvas();
+        tr.draw(
+            &mut p,
+            "I",
+            10.0,
+            10.0,
+            40.0,
+            ColorU8::from_rgba(0, 0, 0, 128),
+            Anchor::TOP_LEFT,
+        );
+        let darkest = p.data().chunks_exact(4).map(|px| px[0]).min().unwrap_or(0);
+        assert!(
+            (120..=130).contains(&darkest),
+            "half-transparent black over 250 → ~125, got {darkest}"
+        );
+        assert!(
+            p.data().chunks_exact(4).all(|px| px[3] == 255),
+            "stays opaque"
+        );
+    }
+
+    #[test]
+    fn clipped_at_the_edges_without_panic() {
+        let mut tr = TextRenderer::new();
+        let mut p = canvas();
+        let black = ColorU8::from_rgba(0, 0, 0, 255);
+        tr.draw(&mut p, "edge", -10.0, -5.0, 20.0, black, Anchor::TOP_LEFT);
+        tr.draw(&mut p, "edge", 195.0, 75.0, 20.0, black, Anchor::TOP_LEFT);
+        tr.draw(&mut p, "", 10.0, 10.0, f32::NAN, black, Anchor::CENTER);
+    }
+}

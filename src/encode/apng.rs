@@ -161,10 +161,17 @@ impl ApngSink {
     }
 }
 
+impl std::fmt::Debug for ApngSink {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ApngSink")
+            .field("path", &self.path)
+            .finish_non_exhaustive()
+    }
+}
+
 impl FrameSink for ApngSink {
     fn write(&self, index: u32, frame: &Frame<'_>) -> Result<(), EncodeError> {
         frame.validate()?;
-        let t0 = Instant::now();
         let end = self.first_index.saturating_add(self.frame_count);
         if index < self.first_index || index >= end {
             return Err(EncodeError::BadFrameIndex {
@@ -174,6 +181,8 @@ impl FrameSink for ApngSink {
             });
         }
         let mut st = self.lock();
+        // Timed from here: waiting for the lock is not encoding.
+        let t0 = Instant::now();
         if st.closed {
             return Err(EncodeError::Closed {
                 path: self.path.clone(),
@@ -194,11 +203,11 @@ impl FrameSink for ApngSink {
             st.reorder
                 .push(&self.path, index, OwnedFrame::from_frame(frame))
         };
+        add_nanos(&self.total_nanos, t0.elapsed());
         drop(st);
         if result.is_ok() {
             self.frames.fetch_add(1, Ordering::Relaxed);
         }
-        add_nanos(&self.total_nanos, t0.elapsed());
         result
     }
 

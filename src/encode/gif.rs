@@ -1,8 +1,8 @@
 //! Animated GIF with one palette for the whole clip.
 //!
 //! The palette is built once from a few sample frames (median cut over the exact colours,
-//! weighted by pixel count; if the samples have ≤ 256 colours they are used as they are). Each
-//! frame is then mapped to its nearest palette entry (exact nearest in RGB, ties to the lowest
+//! splitting the box with the largest pixel count × side²; if the samples have ≤ 256 colours
+//! they are used as they are). Each frame is then mapped to its nearest palette entry (exact nearest in RGB, ties to the lowest
 //! index) through a 32 768-entry RGB555 table of candidate entries, so a frame costs a table
 //! look-up and a handful of distance checks per pixel. Everything is integer or plain `f64`
 //! arithmetic over sorted data: the same samples give the same palette and the same bytes.
@@ -170,34 +170,38 @@ impl Palette {
     /// (Bayer) dither of ±6 levels is applied before the look-up.
     pub fn map_frame(&self, frame: &Frame<'_>, dither: bool, out: &mut Vec<u8>) {
         out.clear();
-        out.reserve(frame.rgba.len() / 4);
+        out.resize(frame.rgba.len() / 4, 0);
         if !dither {
-            // Flat regions repeat the same colour: remember the last one.
-            let mut last = [0u8, 0, 0];
+            // Flat regions repeat the same colour: remember the last one (compared as one
+            // word, alpha masked off).
+            let mut last = 0u32;
             let mut last_idx = self.nearest(0, 0, 0);
-            for px in frame.rgba.chunks_exact(4) {
-                let rgb = [px[0], px[1], px[2]];
+            for (dst, px) in out.iter_mut().zip(frame.rgba.chunks_exact(4)) {
+                let rgb = u32::from_le_bytes([px[0], px[1], px[2], 0]);
                 if rgb != last {
                     last = rgb;
-                    last_idx = self.nearest(rgb[0], rgb[1], rgb[2]);
+                    last_idx = self.nearest(px[0], px[1], px[2]);
                 }
-                out.push(last_idx);
+                *dst = last_idx;
             }
             return;
         }
         let width = frame.width as usize;
-        for (y, row) in frame.rgba.chunks_exact(width * 4).enumerate() {
-            for (x, px) in row.chunks_exact(4).enumerate() {
+        let rows = out
+            .chunks_exact_mut(width)
+            .zip(frame.rgba.chunks_exact(width * 4));
+        for (y, (dst_row, row)) in rows.enumerate() {
+            for (x, (dst, px)) in dst_row.iter_mut().zip(row.chunks_exact(4)).enumerate() {
                 let off = (BAYER4[y & 3][x & 3] - 8) * 3 / 4;
                 let d = |v: u8| (i32::from(v) + off).clamp(0, 255) as u8;
-                out.push(self.nearest(d(px[0]), d(px[1]), d(px[2])));
+                *dst = self.nearest(d(px[0]), d(px[1]), d(px[2]));
             }
         }
     }
 }
 
 /// Median cut over `(rgb, count)` sorted by rgb: splits the box with the largest
-/// `count × longest side` at the weighted median of its longest side until there are
+/// `count × (longest side)²` at the weighted median of its longest side until there are
 /// `max_colors` boxes or none can be split. Each box becomes its count-weighted mean colour.
 fn median_cut(colors: &mut [(u32, u64)], max_colors: usize) -> Vec<[u8; 3]> {
     #[derive(Clone, Copy)]
@@ -242,7 +246,8 @@ fn median_cut(colors: &mut [(u32, u64)], max_colors: usize) -> Vec<[u8; 3]> {
             if b.end - b.start < 2 {
                 continue;
             }
-            let p = u128::from(b.weight) * u128::from(b.range.max(1));
+            let r = u128::from(b.range.max(1));
+            let p = u128::from(b.weight) * r * r;
             if pick.is_none() || p > best {
                 best = p;
                 pick = Some(i);
@@ -517,6 +522,14 @@ impl GifSink {
         drop(frame);
         st.written += 1;
         Ok(std::mem::replace(&mut st.prev, indices))
+    }
+}
+
+impl std::fmt::Debug for GifSink {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GifSink")
+            .field("path", &self.path)
+            .finish_non_exhaustive()
     }
 }
 

@@ -311,6 +311,14 @@ fn pad_even(frame: &Frame<'_>, out: &mut Vec<u8>) {
     }
 }
 
+impl std::fmt::Debug for Mp4Sink {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Mp4Sink")
+            .field("path", &self.path)
+            .finish_non_exhaustive()
+    }
+}
+
 impl FrameSink for Mp4Sink {
     fn write(&self, index: u32, frame: &Frame<'_>) -> Result<(), EncodeError> {
         frame.validate()?;

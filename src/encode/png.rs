@@ -12,18 +12,27 @@ use super::util::{create_file, ensure_dir, io_err, remove_quietly, rename};
 use super::{add_nanos, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
 
 /// PNG row filter used by [`encode_png_with`].
+///
+/// Measured with `Compression::Fast` on figure-like frames (flat background, anti-aliased
+/// strokes; `cargo bench --bench encode -- png_encode`, one thread):
+///
+/// | filter | 640×480 | 1280×720 |
+/// |---|---|---|
+/// | `Up` | ~0.47 ms, 26 KB | ~1.2 ms, 65 KB |
+/// | `Adaptive` | ~1.4 ms, 18 KB | ~4.7 ms, 36 KB |
+/// | `None` | ~3.2 ms, 1.1 MB | ~11 ms, 3.3 MB |
+///
+/// `Up` is the default for frames (3–4× faster for ~1.5× the size); `Adaptive` is used for
+/// single-file outputs that are kept (APNG, contact sheet). `None` is slowest *and* largest:
+/// the fast deflater only finds the long zero runs a filter produces.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum PngFilter {
     /// No filter.
     None,
-    /// "Up" for every row: the png crate's pick for its fastest mode.
+    /// "Up" for every row (the png crate's pick for its fastest mode). Default.
+    #[default]
     Up,
     /// Per-row choice by the png crate (minimum sum of absolute differences).
-    ///
-    /// Measured on figure-like frames (flat background, anti-aliased strokes), 640×480, one
-    /// thread, with `Compression::Fast`: Adaptive was both the fastest and the smallest, see
-    /// `benches/encode.rs` and the numbers in the module docs of [`crate::encode`].
-    #[default]
     Adaptive,
 }
 

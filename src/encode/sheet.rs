@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
-use super::png::encode_png;
+use super::png::{encode_png_with, PngFilter};
 use super::util::{
     check_size, create_file, io_err, prepare_file_output, remove_quietly, rename, temp_path_for,
     OwnedFrame,
@@ -147,6 +147,14 @@ impl SheetSink {
     }
 }
 
+impl std::fmt::Debug for SheetSink {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SheetSink")
+            .field("path", &self.path)
+            .finish_non_exhaustive()
+    }
+}
+
 impl FrameSink for SheetSink {
     fn write(&self, index: u32, frame: &Frame<'_>) -> Result<(), EncodeError> {
         frame.validate()?;
@@ -217,7 +225,7 @@ impl FrameSink for SheetSink {
             rgba: &rgba,
         };
         let mut png = Vec::new();
-        encode_png(&frame, &mut png)?;
+        encode_png_with(&frame, PngFilter::Adaptive, &mut png)?;
         add_nanos(&self.encode_nanos, t.elapsed());
         let t = Instant::now();
         let result = create_file(&self.tmp)

@@ -16,11 +16,13 @@ use super::{add_nanos, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
 /// Measured with `Compression::Fast` on figure-like frames (flat background, anti-aliased
 /// strokes; `cargo bench --bench encode -- png_encode`, one thread):
 ///
-/// | filter | 640×480 | 1280×720 |
-/// |---|---|---|
-/// | `Up` | ~0.47 ms, 26 KB | ~1.2 ms, 65 KB |
-/// | `Adaptive` | ~1.4 ms, 18 KB | ~4.7 ms, 36 KB |
-/// | `None` | ~3.2 ms, 1.1 MB | ~11 ms, 3.3 MB |
+/// | filter | 640×480 | 1280×720 | size 640×480 / 1280×720 |
+/// |---|---|---|---|
+/// | `Up` | 0.27–0.47 ms | 0.60–1.2 ms | 26 KB / 65 KB |
+/// | `Adaptive` | 0.94–1.4 ms | 1.9–4.7 ms | 18 KB / 36 KB |
+/// | `None` | 1.6–3.2 ms | 4.1–10.8 ms | 1.1 MB / 3.3 MB |
+///
+/// (two runs on a shared 2-core machine at load average 4–6; the ratios held in both.)
 ///
 /// `Up` is the default for frames (3–4× faster for ~1.5× the size); `Adaptive` is used for
 /// single-file outputs that are kept (APNG, contact sheet). `None` is slowest *and* largest:

@@ -8,6 +8,7 @@ pub mod analyze;
 pub mod camera;
 pub mod cli;
 pub mod curves;
+pub mod encode;
 pub mod figure;
 pub mod gait;
 pub mod hanim;

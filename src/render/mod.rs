@@ -4,6 +4,8 @@
 //! algorithm on each primitive's mean depth) over an opaque background, so a frame's
 //! bytes are plain RGBA.
 
+pub mod text;
+
 use glam::DVec3;
 use tiny_skia::{Color, FillRule, LineCap, Paint, PathBuilder, Pixmap, Stroke, Transform};
 

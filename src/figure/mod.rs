@@ -136,8 +136,16 @@ impl RawFigure {
         // The toe site rides on the toe joint (metatarsal, else midtarsal) when the figure
         // has one, so it stays on the ground while the heel rises.
         let sides = [
-            ("l", JointName::LAnkle, [JointName::LMetatarsal, JointName::LMidtarsal]),
-            ("r", JointName::RAnkle, [JointName::RMetatarsal, JointName::RMidtarsal]),
+            (
+                "l",
+                JointName::LAnkle,
+                [JointName::LMetatarsal, JointName::LMidtarsal],
+            ),
+            (
+                "r",
+                JointName::RAnkle,
+                [JointName::RMetatarsal, JointName::RMidtarsal],
+            ),
         ];
         for (prefix, ankle, toes) in sides {
             let Some(a) = specs.iter().find(|s| s.name == ankle).map(|s| s.center) else {
@@ -182,18 +190,22 @@ fn flatten(j: &RawJoint, parent: Option<usize>, scale: f64, out: &mut Vec<JointS
     }
 }
 
-/// The H-Anim LOA1 joints of the built-in figure, with their LOA1 parents.
-const LOA1: [(JointName, Option<JointName>); 18] = [
+/// The joints of the built-in figure with their parents: the H-Anim LOA1 set plus the
+/// metatarsals (LOA2), the toe joints at the ball of the foot that let the heel rise while
+/// the toes stay on the ground.
+const LOA1: [(JointName, Option<JointName>); 20] = [
     (JointName::HumanoidRoot, None),
     (JointName::Sacroiliac, Some(JointName::HumanoidRoot)),
     (JointName::LHip, Some(JointName::Sacroiliac)),
     (JointName::LKnee, Some(JointName::LHip)),
     (JointName::LAnkle, Some(JointName::LKnee)),
     (JointName::LMidtarsal, Some(JointName::LAnkle)),
+    (JointName::LMetatarsal, Some(JointName::LMidtarsal)),
     (JointName::RHip, Some(JointName::Sacroiliac)),
     (JointName::RKnee, Some(JointName::RHip)),
     (JointName::RAnkle, Some(JointName::RKnee)),
     (JointName::RMidtarsal, Some(JointName::RAnkle)),
+    (JointName::RMetatarsal, Some(JointName::RMidtarsal)),
     (JointName::Vl5, Some(JointName::HumanoidRoot)),
     (JointName::Skullbase, Some(JointName::Vl5)),
     (JointName::LShoulder, Some(JointName::Vl5)),
@@ -433,7 +445,7 @@ mod tests {
     #[test]
     fn builtin_has_loa1_joints_and_contact_sites() {
         let sk = builtin_skeleton(1.75).unwrap();
-        assert_eq!(sk.len(), 18);
+        assert_eq!(sk.len(), 20);
         assert!(sk.missing_for_walk().is_empty());
         let leg = sk.leg(crate::skeleton::Side::Left).unwrap();
         let heel = sk.sites()[leg.heel].rest;

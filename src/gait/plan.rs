@@ -23,20 +23,22 @@
 use glam::{DQuat, DVec3};
 
 use super::params::GaitParams;
-use crate::curves::{ArcLengthTable, CardinalSpline, CurveError, TimeSpan, TimedCardinal, VelocityCurve};
+use crate::curves::{ArcLengthTable, CardinalSpline, CurveError, TimedCardinal, VelocityCurve};
 use crate::ik::{EndOrientation, LimbGoal, LimbRig, LimbSolution, Swivel, Target};
 use crate::skeleton::{Side, Skeleton};
 
 /// Foot pitch at heel strike (toe up), radians.
 const HEEL_STRIKE_PITCH: f64 = 18.0 * std::f64::consts::PI / 180.0;
 /// Hind-foot pitch at toe off (heel up), radians.
-const TOE_OFF_PITCH: f64 = 40.0 * std::f64::consts::PI / 180.0;
+const TOE_OFF_PITCH: f64 = 52.0 * std::f64::consts::PI / 180.0;
 /// Foot flat, as a fraction of stance (≈ 10 % of the cycle at comfortable speed).
 const FOOT_FLAT: f64 = 0.16;
-/// Heel off, as a fraction of stance (≈ 38 % of the cycle).
-const HEEL_OFF: f64 = 0.62;
-/// Fraction of the swing spent accelerating, and decelerating (ease-in/ease-out).
-const SWING_EASE: f64 = 0.35;
+/// Heel off, as a fraction of stance (≈ 37 % of the cycle).
+const HEEL_OFF: f64 = 0.55;
+/// Start of the toe rocker, as a fraction of stance (pre-swing, ≈ 53 % of the cycle).
+const TOE_ROCK: f64 = 0.85;
+/// Pitch of the toes about the toe tip at toe off, radians.
+const TOE_ROCK_PITCH: f64 = 30.0 * std::f64::consts::PI / 180.0;
 /// Smallest clearance of the swing foot's lowest point in mid swing, m per m of height.
 const CLEARANCE: f64 = 0.012 / 1.75;
 /// Step width between the two feet's centre lines, m per m of body height.
@@ -63,9 +65,9 @@ pub struct FootTarget {
     /// Foot (ankle segment) world rotation relative to rest, when the foot's orientation is
     /// prescribed (stance); `None` in swing, where the ankle angle relative to the shank is.
     pub rotation: Option<DQuat>,
-    /// Ankle plantar(−)/dorsi(+)flexion relative to rest, about the shank's revolute axis,
-    /// used in swing, radians.
-    pub ankle_angle: f64,
+    /// Ankle joint local rotation relative to rest as YXZ Euler angles (x, y, z), radians,
+    /// used in swing (the foot's orientation then follows the shank).
+    pub ankle_euler: DVec3,
     /// Toe joint bend relative to rest (positive = toes up relative to the foot), radians.
     pub toe_bend: f64,
     /// Phase.
@@ -93,7 +95,6 @@ impl PelvisTarget {
 /// Rest geometry of one leg, model space, metres.
 #[derive(Debug, Clone)]
 struct LegGeometry {
-    side: Side,
     /// Hip centre minus root centre, at rest.
     hip_from_root: DVec3,
     /// Rest ankle centre.
@@ -112,8 +113,13 @@ struct SwingPath {
     /// Arc length of the phantom first segment (the path proper starts there).
     s0: f64,
     timing: VelocityCurve,
-    /// Ankle angle relative to rest through the swing, by time since toe off.
-    ankle_angle: TimedCardinal<f64>,
+    /// Ankle local rotation through the swing (YXZ Euler x, y, z), by time since toe off.
+    ankle_euler: TimedCardinal<DVec3>,
+    /// Toe joint bend at toe off, radians (relaxes to 0 in early swing).
+    toe_bend_at_toe_off: f64,
+    /// World rotation of the foot at toe off and at heel strike.
+    foot_at_toe_off: DQuat,
+    foot_at_heel_strike: DQuat,
 }
 
 /// The whole walk as functions of time.
@@ -128,6 +134,17 @@ pub struct WalkPlan {
     plant_z0: f64,
     foot_x: [f64; 2],
     swing: [SwingPath; 2],
+    /// Pelvis height as a Fourier series over the cycle: mean, then (cos, sin) pairs, m.
+    height_series: Vec<f64>,
+}
+
+/// Harmonics of the cycle kept in the pelvis height.
+pub const HEIGHT_HARMONICS: usize = 8;
+
+/// Roll of the foot after heel off by fraction of stance (0 → 1 at toe off).
+fn nominal_roll(f: f64) -> f64 {
+    // The heel rises slowly at first and fastest just before toe off, as in real gait.
+    smoothstep((f - HEEL_OFF) / (1.0 - HEEL_OFF)).powf(1.3)
 }
 
 fn smoothstep(u: f64) -> f64 {
@@ -174,7 +191,6 @@ impl WalkPlan {
                 .and_then(|r| r.with_reference(DVec3::Z, Some(DVec3::NEG_Y)))
                 .map_err(|e| PlanError::Rig(e.to_string()))?;
             Ok(LegGeometry {
-                side,
                 hip_from_root: rest[leg.hip] - root_rest,
                 ankle_rest: a,
                 heel,
@@ -211,11 +227,13 @@ impl WalkPlan {
             plant_z0: 0.0,
             foot_x: [0.5 * STEP_WIDTH * h, -0.5 * STEP_WIDTH * h],
             swing: [placeholder_swing()?, placeholder_swing()?],
+            height_series: vec![root_rest.y],
         };
         // At heel strike the leading ankle is ~42 % of a step ahead of its hip (a thigh
         // ~20° forward of vertical with the knee straight), the trailing one ~58 % behind:
         // real walkers reach further forward than back.
         plan.plant_z0 = plan.legs[0].hip_from_root.z + root_rest.z + 0.42 * params.step_length;
+        plan.fit_height();
         for side in Side::BOTH {
             plan.swing[side.index()] = plan.build_swing(side)?;
         }
@@ -259,28 +277,85 @@ impl WalkPlan {
         let geo = &self.legs[side.index()];
         let plant = self.plant(side, k);
         let f = tau / p.t_stance;
-        let (pitch, pivot, contact, toe_bend) = if f < FOOT_FLAT {
+        if f < FOOT_FLAT {
             let pitch = HEEL_STRIKE_PITCH * (1.0 - smoothstep(f / FOOT_FLAT));
-            (pitch, geo.heel, Contact::Heel, 0.0)
-        } else if f < HEEL_OFF {
-            (0.0, DVec3::ZERO, Contact::Flat, 0.0)
-        } else {
-            let u = (f - HEEL_OFF) / (1.0 - HEEL_OFF);
-            let pitch = -TOE_OFF_PITCH * smoothstep(u);
-            // The toes stay flat while the hind foot rolls over the ball.
-            (pitch, geo.ball, Contact::Ball, -pitch)
-        };
+            let rot = pitch_rotation(pitch);
+            // The heel stays where it was with the foot flat: no sliding.
+            return FootTarget {
+                ankle: plant + geo.heel - rot * geo.heel,
+                rotation: Some(rot),
+                ankle_euler: DVec3::ZERO,
+                toe_bend: 0.0,
+                contact: Contact::Heel,
+            };
+        }
+        if f < HEEL_OFF {
+            return FootTarget {
+                ankle: plant,
+                rotation: Some(DQuat::IDENTITY),
+                ankle_euler: DVec3::ZERO,
+                toe_bend: 0.0,
+                contact: Contact::Flat,
+            };
+        }
+        self.rolled_foot(side, k, nominal_roll(f))
+    }
+
+    /// The foot of `side` in cycle `k` rolled forward by `roll` (0 = flat, 1 = the nominal
+    /// toe-off configuration, more = further). The hind foot rolls over the ball while the
+    /// toes stay flat; late in the roll the toes themselves tip about the toe tip, lifting
+    /// the ball, which is what lets the knee flex towards toe off. The ball (while the toes
+    /// are flat) and the toe tip never move: no sliding.
+    fn rolled_foot(&self, side: Side, k: i64, roll: f64) -> FootTarget {
+        let geo = &self.legs[side.index()];
+        let plant = self.plant(side, k);
+        let pitch = -TOE_OFF_PITCH * roll;
         let rot = pitch_rotation(pitch);
-        // The pivot stays where it was with the foot flat: no sliding.
-        let pivot_world = plant + pivot;
-        let ankle = pivot_world - rot * pivot;
+        let rock_start = nominal_roll(TOE_ROCK);
+        let beta = TOE_ROCK_PITCH * smoothstep((roll - rock_start) / (1.0 - rock_start));
+        let toes = pitch_rotation(-beta);
+        let ball = plant + geo.toe + toes * (geo.ball - geo.toe);
+        let ankle = ball - rot * geo.ball;
         FootTarget {
             ankle,
             rotation: Some(rot),
-            ankle_angle: 0.0,
-            toe_bend,
-            contact,
+            ankle_euler: DVec3::ZERO,
+            // Toe joint relative to the foot: rot⁻¹ · toes = R_x(pitch + β).
+            toe_bend: -(pitch + beta),
+            contact: Contact::Ball,
         }
+    }
+
+    /// The stance foot as the legs see it: in pre-swing (after the opposite heel strike)
+    /// the foot rolls further than nominal when the trailing leg needs it to keep its knee
+    /// flexing towards toe off instead of being pulled straight by the advancing pelvis.
+    fn stance_foot_adjusted(&self, side: Side, k: i64, tau: f64, t: f64) -> FootTarget {
+        let p = &self.params;
+        let nominal = self.stance_foot(side, k, tau);
+        let f = tau / p.t_stance;
+        // From heel off on (in single support the pelvis height already gives this leg its
+        // knee target, so the roll only departs from nominal once the pelvis moves on to the
+        // other leg: continuously).
+        if f < HEEL_OFF {
+            return nominal;
+        }
+        let pelvis = self.pelvis(t);
+        let hip = self.hip(side, &pelvis);
+        let want = self.knee_distance(side, self.stance_knee.eval(f));
+        if hip.distance(nominal.ankle) <= want {
+            return nominal;
+        }
+        // The distance falls monotonically as the foot rolls: bisect for the roll.
+        let (mut lo, mut hi) = (nominal_roll(f), 2.0);
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            if hip.distance(self.rolled_foot(side, k, mid).ankle) > want {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        self.rolled_foot(side, k, hi)
     }
 
     /// Pelvis position and rotation without its height (y is the rest height).
@@ -306,7 +381,11 @@ impl WalkPlan {
     /// horizontally.
     fn height_for(&self, side: Side, pelvis: &PelvisTarget, ankle: DVec3, d: f64) -> Option<f64> {
         let hip_off = pelvis.rotation() * self.legs[side.index()].hip_from_root;
-        let hip_xz = DVec3::new(pelvis.position.x + hip_off.x, 0.0, pelvis.position.z + hip_off.z);
+        let hip_xz = DVec3::new(
+            pelvis.position.x + hip_off.x,
+            0.0,
+            pelvis.position.z + hip_off.z,
+        );
         let dx = hip_xz.x - ankle.x;
         let dz = hip_xz.z - ankle.z;
         let rem = d * d - dx * dx - dz * dz;
@@ -323,7 +402,7 @@ impl WalkPlan {
     /// asks for the height that gives its knee the target flexion; during double support
     /// the two are blended from the trailing to the leading leg, and no stance leg is ever
     /// stretched past 99.5 % of its length.
-    pub fn pelvis(&self, t: f64) -> PelvisTarget {
+    fn pelvis_raw(&self, t: f64) -> PelvisTarget {
         let p = &self.params;
         let mut pelvis = self.pelvis_flat(t);
         let mut weighted = 0.0;
@@ -331,20 +410,32 @@ impl WalkPlan {
         let mut ceiling = f64::INFINITY;
         for side in Side::BOTH {
             let (k, tau) = self.cycle_of(side, t);
+            // Never straighter than 5°: the knee must not snap straight (near full
+            // extension 1 mm of reach is ~5° of knee).
+            let l = self.knee_distance(side, 5f64.to_radians());
+            let handover = 0.5 * p.t_ds;
             if tau >= p.t_stance {
+                // A swing foot about to land already caps the height, so the leg reaches
+                // its landing point with the knee bent and the pelvis settles into double
+                // support instead of dropping at heel strike.
+                let remaining = p.t_cycle - tau;
+                let lead = 0.5 * p.t_swing;
+                if remaining < lead {
+                    let landing = self.stance_foot(side, k + 1, 0.0);
+                    if let Some(y) = self.height_for(side, &pelvis, landing.ankle, l) {
+                        ceiling = ceiling.min(y + 0.3 * smoothstep(remaining / lead).powi(2));
+                    }
+                }
                 continue;
             }
             let foot = self.stance_foot(side, k, tau);
             let knee = self.stance_knee.eval(tau / p.t_stance);
             let d = self.knee_distance(side, knee);
-            // Never straighter than 3°: the knee must not snap straight.
-            let l = self.knee_distance(side, 3f64.to_radians());
-            // Weight: the leg that struck most recently takes over smoothly during the
-            // double support that follows its heel strike.
-            let w = if tau < p.t_ds {
-                smoothstep(tau / p.t_ds)
+            // The weight passes to the leading leg in the first half of double support.
+            let w = if tau < handover {
+                smoothstep(tau / handover)
             } else if tau > p.t_step {
-                1.0 - smoothstep((tau - p.t_step) / p.t_ds)
+                1.0 - smoothstep((tau - p.t_step) / handover)
             } else {
                 1.0
             };
@@ -352,18 +443,71 @@ impl WalkPlan {
                 weighted += w * y;
                 weight += w;
             }
+            // A trailing leg in pre-swing rolls its foot as far as it needs (see
+            // `stance_foot_adjusted`), so its cap is lifted out of the way, smoothly, once the
+            // other foot is down.
             if let Some(y) = self.height_for(side, &pelvis, foot.ankle, l) {
-                ceiling = ceiling.min(y);
+                let release = 0.3 * smoothstep((tau - p.t_step) / handover);
+                ceiling = ceiling.min(y + release);
             }
         }
-        let mut y = if weight > 0.0 { weighted / weight } else { self.root_rest.y };
+        let mut y = if weight > 0.0 {
+            weighted / weight
+        } else {
+            self.root_rest.y
+        };
         if ceiling.is_finite() {
-            // A smooth minimum (within 3 mm of the hard one), so the pelvis never kinks.
-            let k = 0.003;
+            // A smooth minimum (within 1 mm of the hard one), so the pelvis never kinks.
+            let k = 0.001;
             y = 0.5 * (y + ceiling - ((y - ceiling).powi(2) + k * k).sqrt());
         }
         pelvis.position.y = y;
         pelvis
+    }
+
+    /// The pelvis at time `t`. Its height is the constraint height of
+    /// [`WalkPlan::pelvis_raw`] low-passed over the cycle (a Fourier series of
+    /// [`HEIGHT_HARMONICS`] harmonics fitted at load time), lowered by the largest amount
+    /// the smoothing rose above a leg's reach: smooth to every derivative, and every leg
+    /// target stays reachable.
+    pub fn pelvis(&self, t: f64) -> PelvisTarget {
+        let mut pelvis = self.pelvis_flat(t);
+        let w = std::f64::consts::TAU / self.params.t_cycle;
+        let mut y = self.height_series[0];
+        for k in 1..=HEIGHT_HARMONICS {
+            let (s, c) = (k as f64 * w * t).sin_cos();
+            y += self.height_series[2 * k - 1] * c + self.height_series[2 * k] * s;
+        }
+        pelvis.position.y = y;
+        pelvis
+    }
+
+    /// Fits the pelvis height series to the raw constraint height over one cycle.
+    fn fit_height(&mut self) {
+        let n = 256;
+        let tc = self.params.t_cycle;
+        let w = std::f64::consts::TAU / tc;
+        let raw: Vec<f64> = (0..n)
+            .map(|i| self.pelvis_raw(i as f64 * tc / n as f64).position.y)
+            .collect();
+        let mut coef = vec![0.0; 2 * HEIGHT_HARMONICS + 1];
+        coef[0] = raw.iter().sum::<f64>() / n as f64;
+        for k in 1..=HEIGHT_HARMONICS {
+            let (mut a, mut b) = (0.0, 0.0);
+            for (i, y) in raw.iter().enumerate() {
+                let (s, c) = (k as f64 * w * i as f64 * tc / n as f64).sin_cos();
+                a += y * c;
+                b += y * s;
+            }
+            coef[2 * k - 1] = 2.0 * a / n as f64;
+            coef[2 * k] = 2.0 * b / n as f64;
+        }
+        self.height_series = coef;
+        // The raw height never exceeds a leg's reach; where the smooth one does, lower it.
+        let over = (0..n)
+            .map(|i| self.pelvis(i as f64 * tc / n as f64).position.y - raw[i])
+            .fold(0.0f64, f64::max);
+        self.height_series[0] -= over;
     }
 
     /// Hip centre of `side` for a pelvis (world, m).
@@ -376,20 +520,53 @@ impl WalkPlan {
         let p = &self.params;
         let (k, tau) = self.cycle_of(side, t);
         if tau < p.t_stance {
-            return self.stance_foot(side, k, tau);
+            return self.stance_foot_adjusted(side, k, tau, t);
         }
-        let sw = &self.swing[side.index()];
         let shift = DVec3::new(0.0, 0.0, 2.0 * p.step_length * k as f64);
-        let since_toe_off = tau - p.t_stance;
-        let s = sw.s0 + sw.timing.distance(since_toe_off);
-        let u = sw.table.param_at(s);
-        let ankle = sw.table.spline().eval(u) + shift;
-        let toe_release = (since_toe_off / (0.3 * p.t_swing)).clamp(0.0, 1.0);
-        FootTarget {
+        self.swing_target(side, &self.swing[side.index()], tau - p.t_stance, t, shift)
+    }
+
+    /// The swing foot `since` seconds after toe off, at absolute time `t`, with the path
+    /// moved by `shift`. The foot keeps its toe-off orientation as it leaves the ground and
+    /// settles into its heel-strike orientation before landing, blending in between into the
+    /// shank-relative ankle curve: the toe never scuffs and the heel lands without slapping.
+    fn swing_target(
+        &self,
+        side: Side,
+        sw: &SwingPath,
+        since: f64,
+        t: f64,
+        shift: DVec3,
+    ) -> FootTarget {
+        let p = &self.params;
+        let s = sw.s0 + sw.timing.distance(since);
+        let ankle = sw.table.spline().eval(sw.table.param_at(s)) + shift;
+        let ankle_e = sw.ankle_euler.eval(since);
+        let pelvis = self.pelvis(t);
+        let mut sol = LimbSolution::default();
+        let free = FootTarget {
             ankle,
             rotation: None,
-            ankle_angle: sw.ankle_angle.eval(since_toe_off),
-            toe_bend: TOE_OFF_PITCH * (1.0 - smoothstep(toe_release)),
+            ankle_euler: ankle_e,
+            toe_bend: 0.0,
+            contact: Contact::Swing,
+        };
+        self.solve_leg(side, &pelvis, &free, &mut sol);
+        let relative = pelvis.rotation() * swing_foot_rotation(&sol, ankle_e);
+        let sigma = since / p.t_swing;
+        let leave = smoothstep(sigma / 0.3);
+        let land = smoothstep((sigma - 0.8) / 0.2);
+        let rotation = sw
+            .foot_at_toe_off
+            .slerp(relative, leave)
+            .slerp(sw.foot_at_heel_strike, land);
+        // The toes stay bent until the toe tip is clear of the ground, then relax.
+        let toe_release = ((since - 0.1 * p.t_swing) / (0.35 * p.t_swing)).clamp(0.0, 1.0);
+        FootTarget {
+            ankle,
+            rotation: Some(rotation),
+            ankle_euler: ankle_e,
+            toe_bend: sw.toe_bend_at_toe_off * (1.0 - smoothstep(toe_release)),
             contact: Contact::Swing,
         }
     }
@@ -407,7 +584,13 @@ impl WalkPlan {
 
     /// Solves the leg of `side` for an ankle target with the knee forward (ψ = 0 about +Z).
     /// Positions world; returns the solution in the pelvis (limb) frame.
-    pub fn solve_leg(&self, side: Side, pelvis: &PelvisTarget, foot: &FootTarget, out: &mut LimbSolution) {
+    pub fn solve_leg(
+        &self,
+        side: Side,
+        pelvis: &PelvisTarget,
+        foot: &FootTarget,
+        out: &mut LimbSolution,
+    ) {
         let prot = pelvis.rotation();
         let hip = self.hip(side, pelvis);
         let inv = prot.inverse();
@@ -433,55 +616,67 @@ impl WalkPlan {
         let t_hs0 = self.first_heel_strike(side);
         let t_to = t_hs0 + p.t_stance;
         let t_hs1 = t_hs0 + p.t_cycle;
-        let a_to = self.stance_foot(side, 0, p.t_stance).ankle;
+        let foot_to = self.stance_foot_adjusted(side, 0, p.t_stance - 1e-9, t_to - 1e-9);
+        let a_to = foot_to.ankle;
         let a_hs = self.stance_foot(side, 1, 0.0).ankle;
-        // Leg configurations through the swing (thigh angle from the vertical, knee
-        // flexion; degrees), after adult normal-walking kinematics, knee scaled with speed.
+        // Leg configurations through the swing, in the sagittal plane: the thigh's angle
+        // from the vertical moves from its toe-off value to its heel-strike value by the
+        // fractions `hip`, and the knee flexes by `bump` (degrees, scaled with speed) on top
+        // of a straight blend between its toe-off and heel-strike flexion — the shape of
+        // adult normal walking (hip: fast early, done by 75 % of the swing; knee: peak ~30 %).
         let speed = (p.velocity / 1.3).clamp(0.4, 1.8);
-        let knee_scale = 0.9 + 0.1 * speed;
-        let keys: [(f64, f64, f64); 4] = [
-            (0.2, 3.0, 58.0),
-            (0.4, 12.0, 58.0),
-            (0.6, 18.0, 42.0),
-            (0.8, 20.0, 12.0),
+        let knee_scale = 0.85 + 0.15 * speed;
+        let keys: [(f64, f64, f64); 6] = [
+            (0.15, 0.36, 25.0),
+            (0.30, 0.62, 33.0),
+            (0.45, 0.85, 30.0),
+            (0.60, 0.96, 22.0),
+            (0.75, 1.0, 9.0),
+            (0.88, 1.0, 3.0),
         ];
         let l1 = geo.rig.upper_length();
         let l2 = geo.rig.lower_length();
+        let sagittal = |hip: DVec3, ankle: DVec3| -> (f64, f64) {
+            let dz = ankle.z - hip.z;
+            let dy = ankle.y - hip.y;
+            let d = (dz * dz + dy * dy)
+                .sqrt()
+                .clamp((l1 - l2).abs() + 1e-9, l1 + l2);
+            let knee = std::f64::consts::PI
+                - ((l1 * l1 + l2 * l2 - d * d) / (2.0 * l1 * l2))
+                    .clamp(-1.0, 1.0)
+                    .acos();
+            let alpha = ((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d))
+                .clamp(-1.0, 1.0)
+                .acos();
+            (dz.atan2(-dy) + alpha, knee)
+        };
+        let (thigh0, knee0) = sagittal(self.hip(side, &self.pelvis(t_to)), a_to);
+        let (thigh1, knee1) = sagittal(self.hip(side, &self.pelvis(t_hs1)), a_hs);
         let mut interior: Vec<DVec3> = keys
             .iter()
-            .map(|&(sigma, thigh, knee)| {
+            .map(|&(sigma, hip_frac, bump)| {
                 let t = t_to + sigma * p.t_swing;
-                let pelvis = self.pelvis(t);
-                let hip = self.hip(side, &pelvis);
-                let a = thigh.to_radians();
-                let b = a - (knee * knee_scale).to_radians();
-                let template = hip + DVec3::new(0.0, -a.cos() * l1 - b.cos() * l2, a.sin() * l1 + b.sin() * l2);
-                DVec3::new(self.foot_x[side.index()], template.y, template.z)
+                let hip = self.hip(side, &self.pelvis(t));
+                let a = thigh0 + (thigh1 - thigh0) * hip_frac;
+                let knee = knee0 + (knee1 - knee0) * sigma + (bump * knee_scale).to_radians();
+                // Never nearly straight in the air: near full extension the knee angle is
+                // ill-conditioned (1 mm of reach is ~5°) and would snap.
+                let b = a - knee.max(8f64.to_radians());
+                let q = hip
+                    + DVec3::new(
+                        0.0,
+                        -a.cos() * l1 - b.cos() * l2,
+                        a.sin() * l1 + b.sin() * l2,
+                    );
+                DVec3::new(self.foot_x[side.index()], q.y, q.z)
             })
             .collect();
-        // Blend the template's end mismatch in linearly so the path meets toe off and heel
-        // strike exactly.
-        let first = {
-            let pelvis = self.pelvis(t_to);
-            let hip = self.hip(side, &pelvis);
-            let a = (-8.0f64).to_radians();
-            let b = a - (35.0f64).to_radians();
-            hip + DVec3::new(0.0, -a.cos() * l1 - b.cos() * l2, a.sin() * l1 + b.sin() * l2)
-        };
-        let last = {
-            let pelvis = self.pelvis(t_hs1);
-            let hip = self.hip(side, &pelvis);
-            let a = 20.0f64.to_radians();
-            hip + DVec3::new(0.0, -a.cos() * (l1 + l2), a.sin() * (l1 + l2))
-        };
-        for (i, &(sigma, _, _)) in keys.iter().enumerate() {
-            let fix = (a_to - first) * (1.0 - sigma) + (a_hs - last) * sigma;
-            interior[i].y += fix.y;
-            interior[i].z += fix.z;
-            // Never let the template pull the ankle backwards or below its rest height.
-            interior[i].z = interior[i].z.clamp(a_to.z + 0.02 * h, a_hs.z - 0.02 * h);
-        }
-        let mut swing = self.swing_from(side, a_to, &interior, a_hs, t_to, t_hs1)?;
+        // The toe lifts before it travels: a first point just above toe off.
+        interior.insert(0, a_to + DVec3::new(0.0, 0.012, 0.003) * (h / 1.75));
+        let mut sigmas: Vec<f64> = keys.iter().map(|k| k.0).collect();
+        sigmas.insert(0, 0.04);
+        let mut swing = self.swing_from(side, a_to, &interior, &sigmas, a_hs, t_to, t_hs1)?;
         // Clearance: lift the interior control points until the lowest point of the foot
         // stays above the clearance in mid swing.
         for _ in 0..6 {
@@ -489,15 +684,21 @@ impl WalkPlan {
             let mut any = false;
             for n in 1..40 {
                 let sigma = n as f64 / 40.0;
-                if !(0.12..=0.88).contains(&sigma) {
+                if !(0.1..=0.94).contains(&sigma) {
                     continue;
                 }
                 let t = t_to + sigma * p.t_swing;
                 let low = self.lowest_swing_point(side, &swing, t);
-                let deficit = CLEARANCE * h - low;
+                // Full clearance through mid swing, less as the heel comes down to land.
+                // The toe leaves the ground gradually: ramp the requirement in.
+                let wanted = CLEARANCE
+                    * h
+                    * ((sigma - 0.1) / 0.2).clamp(0.0, 1.0)
+                    * (1.0 - 0.75 * ((sigma - 0.65) / 0.29).clamp(0.0, 1.0));
+                let deficit = wanted - low;
                 if deficit > 0.0 {
                     any = true;
-                    for (i, &(ks, _, _)) in keys.iter().enumerate() {
+                    for (i, &ks) in sigmas.iter().enumerate().skip(1) {
                         let wgt = (1.0 - (ks - sigma).abs() / 0.25).max(0.0);
                         lift[i] = lift[i].max(deficit * wgt * 1.2);
                     }
@@ -509,7 +710,7 @@ impl WalkPlan {
             for (pt, dy) in interior.iter_mut().zip(&lift) {
                 pt.y += dy;
             }
-            swing = self.swing_from(side, a_to, &interior, a_hs, t_to, t_hs1)?;
+            swing = self.swing_from(side, a_to, &interior, &sigmas, a_hs, t_to, t_hs1)?;
         }
         Ok(swing)
     }
@@ -519,6 +720,7 @@ impl WalkPlan {
         side: Side,
         a_to: DVec3,
         interior: &[DVec3],
+        sigmas: &[f64],
         a_hs: DVec3,
         t_to: f64,
         t_hs1: f64,
@@ -526,8 +728,9 @@ impl WalkPlan {
         let p = self.params;
         // Phantom end points make the path leave toe off upwards-forwards and arrive at heel
         // strike along the ground, without affecting the points it passes through.
-        let lead = a_to - (interior[0] - a_to).normalize_or(DVec3::Z) * 0.05;
-        let trail = a_hs + DVec3::new(0.0, 0.0, 0.05);
+        // The toe lifts before it travels: the path leaves toe off steeply upwards.
+        let lead = a_to - DVec3::new(0.0, 1.0, 0.0) * 0.05;
+        let trail = a_hs + DVec3::new(0.0, -0.03, 0.05);
         let mut pts = vec![lead, a_to];
         pts.extend_from_slice(interior);
         pts.push(a_hs);
@@ -536,82 +739,171 @@ impl WalkPlan {
         let table = ArcLengthTable::new(spline, 1e-9)?;
         let s0 = table.length_at(1.0);
         let s1 = table.length_at((pts.len() - 2) as f64);
-        let span = TimeSpan::new(0.0, p.t_swing)?;
-        let timing = VelocityCurve::ease_in_out(s1 - s0, span, SWING_EASE * p.t_swing, SWING_EASE * p.t_swing)?;
-        // Ankle angle: from its toe-off value, plantarflexed early in swing, to neutral by
-        // mid swing and to its heel-strike value; measured on the IK solutions at both ends.
-        let angle_at = |t: f64| -> f64 {
+        let timing = fit_velocity(&table, sigmas, p.t_swing)?;
+        debug_assert!((timing.total_distance() - (s1 - s0)).abs() < 1e-9);
+        // Ankle: from its toe-off rotation, plantarflexed early in swing, to neutral by mid
+        // swing and to its heel-strike rotation; both ends measured on the IK solutions so
+        // the foot turns continuously through toe off and heel strike.
+        let euler_at = |t: f64| -> DVec3 {
             let pelvis = self.pelvis(t);
             let foot = self.foot_nominal(side, t);
             let mut sol = LimbSolution::default();
             self.solve_leg(side, &pelvis, &foot, &mut sol);
-            ankle_pitch(&sol)
+            ankle_euler(&sol)
         };
-        let a0 = angle_at(t_to - 1e-9);
-        let a1 = angle_at(t_hs1 + 1e-9);
-        let ankle_angle = TimedCardinal::new(
+        let e0 = euler_at(t_to - 1e-9);
+        let e1 = euler_at(t_hs1 + 1e-9);
+        // Neutral (the rest angle, foot square to the shank) from early swing on, for
+        // clearance, as real ankles do.
+        let ankle_euler = TimedCardinal::new(
             &[
-                (0.0, a0),
-                (0.15 * p.t_swing, a0 + 0.25 * (a1 - a0) - 8f64.to_radians()),
-                (0.5 * p.t_swing, a1 - 2f64.to_radians()),
-                (p.t_swing, a1),
+                // Held keys at both ends: the foot leaves and lands without turning, so
+                // neither the toe at toe off nor the heel at heel strike scuffs.
+                (0.0, e0),
+                (0.05 * p.t_swing, e0),
+                (0.3 * p.t_swing, DVec3::ZERO),
+                (0.6 * p.t_swing, DVec3::new(-10f64.to_radians(), 0.0, 0.0)),
+                (0.95 * p.t_swing, e1),
+                (p.t_swing, e1),
             ],
             0.0,
         )?;
-        let _ = self.legs[side.index()].side;
         Ok(SwingPath {
             table,
             s0,
             timing,
-            ankle_angle,
+            ankle_euler,
+            toe_bend_at_toe_off: self
+                .stance_foot_adjusted(side, 0, p.t_stance - 1e-9, t_to - 1e-9)
+                .toe_bend,
+            foot_at_toe_off: self
+                .stance_foot_adjusted(side, 0, p.t_stance - 1e-9, t_to - 1e-9)
+                .rotation
+                .unwrap_or(DQuat::IDENTITY),
+            foot_at_heel_strike: self
+                .stance_foot(side, 1, 0.0)
+                .rotation
+                .unwrap_or(DQuat::IDENTITY),
         })
     }
 
     /// The stance foot at `t` regardless of phase (for measuring the ends of a swing).
     fn foot_nominal(&self, side: Side, t: f64) -> FootTarget {
         let (k, tau) = self.cycle_of(side, t);
-        if tau < self.params.t_stance {
-            self.stance_foot(side, k, tau)
+        let p = &self.params;
+        if tau < p.t_stance {
+            self.stance_foot_adjusted(side, k, tau, t)
         } else {
-            self.stance_foot(side, k, self.params.t_stance - 1e-9)
+            let t_to = t - tau + p.t_stance - 1e-9;
+            self.stance_foot_adjusted(side, k, p.t_stance - 1e-9, t_to)
         }
     }
 
     fn lowest_swing_point(&self, side: Side, swing: &SwingPath, t: f64) -> f64 {
         let p = &self.params;
         let since = t - self.first_heel_strike(side) - p.t_stance;
-        let s = swing.s0 + swing.timing.distance(since);
-        let ankle = swing.table.spline().eval(swing.table.param_at(s));
-        let pelvis = self.pelvis(t);
-        let foot = FootTarget {
-            ankle,
-            rotation: None,
-            ankle_angle: swing.ankle_angle.eval(since),
-            toe_bend: 0.0,
-            contact: Contact::Swing,
-        };
-        let mut sol = LimbSolution::default();
-        self.solve_leg(side, &pelvis, &foot, &mut sol);
-        let rot = pelvis.rotation() * swing_foot_rotation(&sol, foot.ankle_angle);
+        let foot = self.swing_target(side, swing, since, t, DVec3::ZERO);
+        let rot = foot.rotation.unwrap_or(DQuat::IDENTITY);
         self.foot_points(side)
             .iter()
-            .map(|q| (ankle + rot * *q).y)
+            .map(|q| (foot.ankle + rot * *q).y)
             .fold(f64::INFINITY, f64::min)
     }
 }
 
-/// The foot's rotation (limb frame) in swing: the shank's rotation followed by the ankle
-/// angle about the shank's revolute (left) axis.
-pub fn swing_foot_rotation(sol: &LimbSolution, ankle_angle: f64) -> DQuat {
-    let shank = sol.root_rot * sol.mid_rot;
-    shank * DQuat::from_rotation_x(-ankle_angle)
+/// The foot's rotation (limb frame) in swing: the shank's rotation followed by the ankle's
+/// local rotation (YXZ Euler angles x, y, z).
+pub fn swing_foot_rotation(sol: &LimbSolution, ankle: DVec3) -> DQuat {
+    sol.root_rot * sol.mid_rot * euler_quat(ankle)
 }
 
-/// The ankle angle of a solution: the foot's rotation relative to the shank, as the angle
-/// about the left axis (positive = toes up relative to rest).
-pub fn ankle_pitch(sol: &LimbSolution) -> f64 {
-    let (_, x, _) = sol.end_rot.to_euler(glam::EulerRot::YXZ);
-    -x
+/// The swing's velocity curve (the paper's straight-line pieces): zero at toe off and at
+/// heel strike (ease in, ease out), with a key at each interior control point's time
+/// (evenly spread through the swing) whose speeds are the least-squares fit that makes the
+/// ankle pass each control point when the leg configuration it came from is due. The curve
+/// is then scaled so its distance is exactly the path's length.
+fn fit_velocity(
+    table: &ArcLengthTable<DVec3>,
+    sigmas: &[f64],
+    t_swing: f64,
+) -> Result<VelocityCurve, CurveError> {
+    // Real points sit at spline parameters 1 ..= interior + 2 (0 and the last are phantoms).
+    let n_seg = sigmas.len() + 1;
+    let mut times = vec![0.0];
+    times.extend(sigmas.iter().map(|s| s * t_swing));
+    times.push(t_swing);
+    let seg: Vec<f64> = (0..n_seg)
+        .map(|i| table.length_at((i + 2) as f64) - table.length_at((i + 1) as f64))
+        .collect();
+    // Unknown speeds v_1..v_{n_seg-1} (v_0 = v_n = 0). Segment i covers
+    // (v_i + v_{i+1}) dt / 2 = seg_i. Normal equations of this bidiagonal system, solved by
+    // Gauss elimination on the small dense matrix.
+    let m = n_seg - 1;
+    let mut a = vec![vec![0.0; m]; m];
+    let mut b = vec![0.0; m];
+    for (i, &len) in seg.iter().enumerate() {
+        let dt = times[i + 1] - times[i];
+        // Row of segment i: coefficients on v_i and v_{i+1} (indices shifted by 1).
+        let cols: Vec<usize> = [i.checked_sub(1), (i < m).then_some(i)]
+            .into_iter()
+            .flatten()
+            .collect();
+        for &r in &cols {
+            for &c in &cols {
+                a[r][c] += 0.25 * dt * dt;
+            }
+            b[r] += 0.5 * dt * len;
+        }
+    }
+    for col in 0..m {
+        let pivot = a[col][col];
+        if pivot.abs() < 1e-300 {
+            continue;
+        }
+        for row in col + 1..m {
+            let f = a[row][col] / pivot;
+            for k in col..m {
+                a[row][k] -= f * a[col][k];
+            }
+            b[row] -= f * b[col];
+        }
+    }
+    let mut v = vec![0.0; m];
+    for row in (0..m).rev() {
+        let mut acc = b[row];
+        for k in row + 1..m {
+            acc -= a[row][k] * v[k];
+        }
+        v[row] = if a[row][row].abs() > 1e-300 {
+            acc / a[row][row]
+        } else {
+            0.0
+        };
+    }
+    let mut keys = vec![(0.0, 0.0)];
+    for (i, vi) in v.iter().enumerate() {
+        keys.push((times[i + 1], vi.max(0.0)));
+    }
+    keys.push((t_swing, 0.0));
+    let total: f64 = keys
+        .windows(2)
+        .map(|w| 0.5 * (w[0].1 + w[1].1) * (w[1].0 - w[0].0))
+        .sum();
+    let want: f64 = seg.iter().sum();
+    let k = if total > 0.0 { want / total } else { 1.0 };
+    let keys: Vec<(f64, f64)> = keys.into_iter().map(|(t, v)| (t, v * k)).collect();
+    VelocityCurve::new(&keys)
+}
+
+/// YXZ Euler angles (x, y, z) → rotation, the project's convention.
+pub fn euler_quat(e: DVec3) -> DQuat {
+    DQuat::from_euler(glam::EulerRot::YXZ, e.y, e.x, e.z)
+}
+
+/// The ankle's local rotation of a solution as YXZ Euler angles (x, y, z).
+pub fn ankle_euler(sol: &LimbSolution) -> DVec3 {
+    let (y, x, z) = sol.end_rot.to_euler(glam::EulerRot::YXZ);
+    DVec3::new(x, y, z)
 }
 
 fn placeholder_swing() -> Result<SwingPath, PlanError> {
@@ -621,6 +913,9 @@ fn placeholder_swing() -> Result<SwingPath, PlanError> {
         table,
         s0: 0.0,
         timing: VelocityCurve::new(&[(0.0, 0.0), (1.0, 0.0)])?,
-        ankle_angle: TimedCardinal::new(&[(0.0, 0.0), (1.0, 0.0)], 0.0)?,
+        ankle_euler: TimedCardinal::new(&[(0.0, DVec3::ZERO), (1.0, DVec3::ZERO)], 0.0)?,
+        toe_bend_at_toe_off: 0.0,
+        foot_at_toe_off: DQuat::IDENTITY,
+        foot_at_heel_strike: DQuat::IDENTITY,
     })
 }

@@ -55,7 +55,20 @@ pub struct RawSite {
     pub position: DVec3,
 }
 
-/// A raw figure: a joint tree, sites and an optional declared height.
+/// A rigid triangle mesh carried by one joint's segment (from X3D segment geometry).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawMesh {
+    /// Joint whose segment carries the mesh.
+    pub joint: JointName,
+    /// Vertex rest positions: absolute, humanoid frame, metres (after the X3D humanoid's
+    /// transform), unscaled (multiply by [`RawFigure::scale_for`] like the joint centres).
+    pub vertices: Vec<DVec3>,
+    /// Triangles as indices into `vertices`, in the file's winding order.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// A raw figure: a joint tree, sites, optional segment meshes and an optional declared
+/// height.
 #[derive(Debug, Clone)]
 pub struct RawFigure {
     /// The root joint.
@@ -64,6 +77,8 @@ pub struct RawFigure {
     pub sites: Vec<RawSite>,
     /// Declared body height, metres (top of the head above the ground).
     pub height: Option<f64>,
+    /// Segment geometry per joint (empty for figures without geometry).
+    pub meshes: Vec<RawMesh>,
 }
 
 /// Errors loading a figure.
@@ -86,6 +101,27 @@ pub enum FigureError {
     /// A requested body height is not usable.
     #[error("figure height {0} m is out of range; valid: 0.3 to 3.0 m")]
     Height(f64),
+    /// The figure lacks joints or contact sites the walk needs.
+    #[error("{file}: this figure cannot walk: it lacks {}; a walking figure needs HumanoidRoot, l_hip, l_knee, l_ankle, r_hip, r_knee, r_ankle and heel/toe sites (derived from the ankles when absent)", missing.join(", "))]
+    NotWalkable {
+        /// The figure file.
+        file: String,
+        /// The missing joints (`l_knee`) and sites (`site l_heel`).
+        missing: Vec<String>,
+    },
+}
+
+/// Checks that a skeleton has everything the walk needs, naming what is missing.
+pub fn check_walkable(skeleton: &Skeleton, file: &str) -> Result<(), FigureError> {
+    let missing = skeleton.missing_for_walk();
+    if missing.is_empty() {
+        Ok(())
+    } else {
+        Err(FigureError::NotWalkable {
+            file: file.to_string(),
+            missing,
+        })
+    }
 }
 
 /// Valid body heights, metres.
@@ -113,15 +149,22 @@ impl RawFigure {
         best.unwrap_or(highest * 1.08)
     }
 
-    /// Builds the skeleton, scaled to `height` metres when given. Heel and toe sites the
-    /// figure lacks are derived from its ankles with the H-Anim default foot proportions.
-    pub fn build(&self, height: Option<f64>, file: &str) -> Result<Skeleton, FigureError> {
+    /// The uniform factor [`RawFigure::build`] applies to centres, sites and meshes for
+    /// a requested body height (1 when `height` is `None`).
+    pub fn scale_for(&self, height: Option<f64>) -> Result<f64, FigureError> {
         let natural = self.natural_height();
         let target = height.unwrap_or(natural);
         if !(HEIGHT_RANGE.0..=HEIGHT_RANGE.1).contains(&target) || !target.is_finite() {
             return Err(FigureError::Height(target));
         }
-        let scale = if natural > 0.0 { target / natural } else { 1.0 };
+        Ok(if natural > 0.0 { target / natural } else { 1.0 })
+    }
+
+    /// Builds the skeleton, scaled to `height` metres when given. Heel and toe sites the
+    /// figure lacks are derived from its ankles with the H-Anim default foot proportions.
+    pub fn build(&self, height: Option<f64>, file: &str) -> Result<Skeleton, FigureError> {
+        let target = height.unwrap_or(self.natural_height());
+        let scale = self.scale_for(height)?;
         let mut specs = Vec::new();
         flatten(&self.root, None, scale, &mut specs);
         let mut sites: Vec<(String, JointName, DVec3)> = self
@@ -238,6 +281,7 @@ pub fn builtin_raw() -> RawFigure {
         root: build(JointName::HumanoidRoot),
         sites: Vec::new(),
         height: Some(DEFAULT_HEIGHT),
+        meshes: Vec::new(),
     }
 }
 
@@ -305,6 +349,7 @@ pub fn parse_figure(el: &Element) -> Result<RawFigure, XmlError> {
         root,
         sites,
         height,
+        meshes: Vec::new(),
     })
 }
 

@@ -6,6 +6,7 @@
 //! camera projection ([`camera`]) → raster ([`render`]) → encode ([`encode`]).
 pub mod camera;
 pub mod cli;
+pub mod export;
 pub mod figure;
 pub mod hanim;
 pub mod motion;

@@ -1,0 +1,2 @@
+//! Exporters: motion to interchange formats.
+pub mod bvh;

@@ -1,0 +1,219 @@
+//! BVH export/import: round trip through strider's own reader, and hand-written files.
+
+use std::path::Path;
+
+use glam::{DQuat, DVec3, EulerRot};
+use strider::export::bvh::{read_bvh, write_bvh, write_positions_csv, Channel};
+use strider::figure;
+use strider::skeleton::{Pose, Skeleton, WorldPose};
+
+/// A small deterministic generator (xorshift64*), so the test needs no dependency.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+}
+
+/// Random rotations per joint (up to ±170° about Y, ±80° about X, ±170° about Z) and a
+/// moving, turning root.
+fn random_poses(sk: &Skeleton, frames: usize, seed: u64) -> Vec<Pose> {
+    let mut rng = Rng(seed);
+    (0..frames)
+        .map(|f| {
+            let local = (0..sk.len())
+                .map(|_| {
+                    DQuat::from_euler(
+                        EulerRot::YXZ,
+                        rng.range(-3.0, 3.0),
+                        rng.range(-1.4, 1.4),
+                        rng.range(-3.0, 3.0),
+                    )
+                })
+                .collect();
+            Pose {
+                root_position: sk.rest()[0]
+                    + DVec3::new(rng.range(-0.1, 0.1), rng.range(-0.05, 0.05), 0.05 * f as f64),
+                local,
+            }
+        })
+        .collect()
+}
+
+fn round_trip(sk: &Skeleton, seed: u64) -> f64 {
+    let poses = random_poses(sk, 25, seed);
+    let mut buf = Vec::new();
+    write_bvh(sk, &poses, 30.0, &mut buf).unwrap();
+    let text = String::from_utf8(buf).unwrap();
+    let clip = read_bvh(&text).unwrap();
+    assert_eq!(clip.len(), poses.len());
+    assert!((clip.frame_time - 1.0 / 30.0).abs() < 1e-9);
+    assert_eq!(clip.joints.len(), sk.len());
+    let mut world = WorldPose::default();
+    let mut worst = 0.0f64;
+    for (f, pose) in poses.iter().enumerate() {
+        sk.forward(pose, &mut world);
+        let got = clip.joint_positions(f);
+        for (j, (name, p)) in got.iter().enumerate() {
+            assert_eq!(name, sk.names()[j].as_str());
+            worst = worst.max(p.distance(world.pos[j]));
+        }
+    }
+    worst
+}
+
+#[test]
+fn round_trip_builtin_figure() {
+    let sk = figure::builtin_skeleton(1.75).unwrap();
+    let worst = round_trip(&sk, 0x5eed);
+    eprintln!("worst joint error {worst:e} m");
+    assert!(worst < 1e-6, "worst joint error {worst} m");
+}
+
+#[test]
+fn round_trip_loa3_figure_with_94_joints() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/x3d/HAnim1SpecificationLOA3Invisible.x3d");
+    let sk = figure::load_file(&path).unwrap().build(None, "loa3").unwrap();
+    assert_eq!(sk.len(), 94);
+    let worst = round_trip(&sk, 42);
+    // 94 joints, chains up to 20 deep, random rotations: still well under a micrometre.
+    eprintln!("worst joint error {worst:e} m");
+    assert!(worst < 1e-6, "worst joint error {worst} m");
+}
+
+#[test]
+fn hierarchy_uses_hanim_names_and_end_sites() {
+    let sk = figure::builtin_skeleton(1.75).unwrap();
+    let mut buf = Vec::new();
+    write_bvh(&sk, &[sk.rest_pose()], 24.0, &mut buf).unwrap();
+    let text = String::from_utf8(buf).unwrap();
+    assert!(text.starts_with("HIERARCHY\nROOT HumanoidRoot\n{\n\tOFFSET 0.000000000 0.000000000 0.000000000\n\tCHANNELS 6 Xposition Yposition Zposition Yrotation Xrotation Zrotation\n"), "{text}");
+    assert!(text.contains("JOINT l_knee"));
+    assert!(text.contains("Frame Time: 0.041666667"));
+    let clip = read_bvh(&text).unwrap();
+    // Leaves: two midtarsals, skullbase, two wrists.
+    let leaves: Vec<&str> = clip
+        .joints
+        .iter()
+        .filter(|j| j.end_site.is_some())
+        .map(|j| j.name.as_str())
+        .collect();
+    assert_eq!(leaves, ["l_midtarsal", "r_midtarsal", "skullbase", "l_wrist", "r_wrist"]);
+    let toe_site = clip.joints.iter().find(|j| j.name == "l_midtarsal").unwrap();
+    let tip = toe_site.end_site.unwrap();
+    assert!(tip.z > 0.05, "the foot's end site points forward: {tip}");
+    // Rest frame: every joint at its rest centre.
+    for (j, (_, p)) in clip.joint_positions(0).iter().enumerate() {
+        assert!(p.distance(sk.rest()[j]) < 1e-6);
+    }
+}
+
+#[test]
+fn positions_csv_matches_fk() {
+    let sk = figure::builtin_skeleton(1.75).unwrap();
+    let poses = random_poses(&sk, 3, 7);
+    let mut buf = Vec::new();
+    write_positions_csv(&sk, &poses, 30.0, &mut buf).unwrap();
+    let text = String::from_utf8(buf).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "frame,time,joint,x,y,z");
+    assert_eq!(lines.len(), 1 + 3 * sk.len());
+    assert!(lines[1].starts_with("0,0.000000,HumanoidRoot,"));
+}
+
+/// A hand-written file in the common ZXY order with position channels on the root, a
+/// non-zero root offset (added to the channels) and a joint without channels.
+const HAND: &str = "HIERARCHY
+ROOT Hips
+{
+  OFFSET 0 1 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+  JOINT Spine
+  {
+    OFFSET 0 0.5 0
+    CHANNELS 3 Zrotation Xrotation Yrotation
+    JOINT Head
+    {
+      OFFSET 0 0.5 0
+      CHANNELS 0
+      End Site
+      {
+        OFFSET 0 0.2 0
+      }
+    }
+  }
+}
+MOTION
+Frames: 2
+Frame Time: 0.1
+0 0 0 0 0 0 0 0 0
+1 0 2  90 0 0  0 90 0
+";
+
+#[test]
+fn hand_written_zxy_file() {
+    let clip = read_bvh(HAND).unwrap();
+    assert_eq!(clip.joints.len(), 3);
+    assert_eq!(
+        clip.joints[0].channels,
+        [
+            Channel::Xposition,
+            Channel::Yposition,
+            Channel::Zposition,
+            Channel::Zrotation,
+            Channel::Xrotation,
+            Channel::Yrotation
+        ]
+    );
+    let p0 = clip.joint_positions(0);
+    assert!(p0[2].1.distance(DVec3::new(0.0, 2.0, 0.0)) < 1e-12);
+    // Frame 1: hips at (1, 1, 2) rolled 90° about Z (the spine points along −X); the
+    // spine pitched 90° about its X, so the head points along +Z.
+    let p1 = clip.joint_positions(1);
+    assert!(p1[0].1.distance(DVec3::new(1.0, 1.0, 2.0)) < 1e-12, "{:?}", p1[0]);
+    assert!(p1[1].1.distance(DVec3::new(0.5, 1.0, 2.0)) < 1e-12, "{:?}", p1[1]);
+    assert!(p1[2].1.distance(DVec3::new(0.5, 1.0, 2.5)) < 1e-12, "{:?}", p1[2]);
+}
+
+#[test]
+fn zxy_composition_order() {
+    // Spine: Z then X then Y in file order is Rz·Rx·Ry.
+    let text = HAND.replace("0 0 0  0 90 0", "0 0 0  30 40 50");
+    let clip = read_bvh(&text).unwrap();
+    let q = DQuat::from_rotation_z(30f64.to_radians())
+        * DQuat::from_rotation_x(40f64.to_radians())
+        * DQuat::from_rotation_y(50f64.to_radians());
+    let hips = DQuat::from_rotation_z(90f64.to_radians());
+    let p = clip.joint_positions(1);
+    let expected = DVec3::new(1.0, 1.0, 2.0)
+        + hips * DVec3::new(0.0, 0.5, 0.0)
+        + hips * q * DVec3::new(0.0, 0.5, 0.0);
+    assert!(p[2].1.distance(expected) < 1e-12, "{:?} vs {expected}", p[2]);
+}
+
+#[test]
+fn errors_carry_line_numbers() {
+    let cases = [
+        (HAND.replace("CHANNELS 3 Zrotation", "CHANNELS 3 Wrotation"), 9, "unknown channel"),
+        (HAND.replace("Frames: 2", "Frames: 3"), 25, "ends in frame 2"),
+        (HAND.replace("OFFSET 0 0.5 0\n    CHANNELS 3", "OFFSET 0 x 0\n    CHANNELS 3"), 8, "finite number"),
+        (HAND.replace("Frame Time: 0.1", "Frame Time: -1"), 23, "positive"),
+        (HAND.replace("HIERARCHY", "HIERARCHIE"), 1, "expected `HIERARCHY`"),
+        (HAND.replace("Frames: 2", "Frames: 1"), 25, "does not match"),
+    ];
+    for (text, line, want) in cases {
+        let err = read_bvh(&text).unwrap_err();
+        assert_eq!(err.line, line, "{err}");
+        assert!(err.to_string().contains(want), "{err}");
+        assert!(err.to_string().starts_with(&format!("line {line}: ")), "{err}");
+    }
+}

@@ -46,7 +46,11 @@ fn synthetic(sk: &Skeleton, frames: usize, fps: f64) -> Vec<Pose> {
                 .collect();
             Pose {
                 root_position: sk.rest()[0]
-                    + DVec3::new(0.05 * (TAU * t).sin(), 0.03 * (2.0 * TAU * t).sin(), 1.2 * t),
+                    + DVec3::new(
+                        0.05 * (TAU * t).sin(),
+                        0.03 * (2.0 * TAU * t).sin(),
+                        1.2 * t,
+                    ),
                 local,
             }
         })

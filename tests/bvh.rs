@@ -41,7 +41,11 @@ fn random_poses(sk: &Skeleton, frames: usize, seed: u64) -> Vec<Pose> {
                 .collect();
             Pose {
                 root_position: sk.rest()[0]
-                    + DVec3::new(rng.range(-0.1, 0.1), rng.range(-0.05, 0.05), 0.05 * f as f64),
+                    + DVec3::new(
+                        rng.range(-0.1, 0.1),
+                        rng.range(-0.05, 0.05),
+                        0.05 * f as f64,
+                    ),
                 local,
             }
         })
@@ -82,7 +86,10 @@ fn round_trip_builtin_figure() {
 fn round_trip_loa3_figure_with_94_joints() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/data/x3d/HAnim1SpecificationLOA3Invisible.x3d");
-    let sk = figure::load_file(&path).unwrap().build(None, "loa3").unwrap();
+    let sk = figure::load_file(&path)
+        .unwrap()
+        .build(None, "loa3")
+        .unwrap();
     assert_eq!(sk.len(), 94);
     let worst = round_trip(&sk, 42);
     // 94 joints, chains up to 20 deep, random rotations: still well under a micrometre.
@@ -107,8 +114,21 @@ fn hierarchy_uses_hanim_names_and_end_sites() {
         .filter(|j| j.end_site.is_some())
         .map(|j| j.name.as_str())
         .collect();
-    assert_eq!(leaves, ["l_midtarsal", "r_midtarsal", "skullbase", "l_wrist", "r_wrist"]);
-    let toe_site = clip.joints.iter().find(|j| j.name == "l_midtarsal").unwrap();
+    assert_eq!(
+        leaves,
+        [
+            "l_midtarsal",
+            "r_midtarsal",
+            "skullbase",
+            "l_wrist",
+            "r_wrist"
+        ]
+    );
+    let toe_site = clip
+        .joints
+        .iter()
+        .find(|j| j.name == "l_midtarsal")
+        .unwrap();
     let tip = toe_site.end_site.unwrap();
     assert!(tip.z > 0.05, "the foot's end site points forward: {tip}");
     // Rest frame: every joint at its rest centre.
@@ -179,9 +199,21 @@ fn hand_written_zxy_file() {
     // Frame 1: hips at (1, 1, 2) rolled 90° about Z (the spine points along −X); the
     // spine pitched 90° about its X, so the head points along +Z.
     let p1 = clip.joint_positions(1);
-    assert!(p1[0].1.distance(DVec3::new(1.0, 1.0, 2.0)) < 1e-12, "{:?}", p1[0]);
-    assert!(p1[1].1.distance(DVec3::new(0.5, 1.0, 2.0)) < 1e-12, "{:?}", p1[1]);
-    assert!(p1[2].1.distance(DVec3::new(0.5, 1.0, 2.5)) < 1e-12, "{:?}", p1[2]);
+    assert!(
+        p1[0].1.distance(DVec3::new(1.0, 1.0, 2.0)) < 1e-12,
+        "{:?}",
+        p1[0]
+    );
+    assert!(
+        p1[1].1.distance(DVec3::new(0.5, 1.0, 2.0)) < 1e-12,
+        "{:?}",
+        p1[1]
+    );
+    assert!(
+        p1[2].1.distance(DVec3::new(0.5, 1.0, 2.5)) < 1e-12,
+        "{:?}",
+        p1[2]
+    );
 }
 
 #[test]
@@ -197,23 +229,53 @@ fn zxy_composition_order() {
     let expected = DVec3::new(1.0, 1.0, 2.0)
         + hips * DVec3::new(0.0, 0.5, 0.0)
         + hips * q * DVec3::new(0.0, 0.5, 0.0);
-    assert!(p[2].1.distance(expected) < 1e-12, "{:?} vs {expected}", p[2]);
+    assert!(
+        p[2].1.distance(expected) < 1e-12,
+        "{:?} vs {expected}",
+        p[2]
+    );
 }
 
 #[test]
 fn errors_carry_line_numbers() {
     let cases = [
-        (HAND.replace("CHANNELS 3 Zrotation", "CHANNELS 3 Wrotation"), 9, "unknown channel"),
-        (HAND.replace("Frames: 2", "Frames: 3"), 25, "ends in frame 2"),
-        (HAND.replace("OFFSET 0 0.5 0\n    CHANNELS 3", "OFFSET 0 x 0\n    CHANNELS 3"), 8, "finite number"),
-        (HAND.replace("Frame Time: 0.1", "Frame Time: -1"), 23, "positive"),
-        (HAND.replace("HIERARCHY", "HIERARCHIE"), 1, "expected `HIERARCHY`"),
+        (
+            HAND.replace("CHANNELS 3 Zrotation", "CHANNELS 3 Wrotation"),
+            9,
+            "unknown channel",
+        ),
+        (
+            HAND.replace("Frames: 2", "Frames: 3"),
+            25,
+            "ends in frame 2",
+        ),
+        (
+            HAND.replace(
+                "OFFSET 0 0.5 0\n    CHANNELS 3",
+                "OFFSET 0 x 0\n    CHANNELS 3",
+            ),
+            8,
+            "finite number",
+        ),
+        (
+            HAND.replace("Frame Time: 0.1", "Frame Time: -1"),
+            23,
+            "positive",
+        ),
+        (
+            HAND.replace("HIERARCHY", "HIERARCHIE"),
+            1,
+            "expected `HIERARCHY`",
+        ),
         (HAND.replace("Frames: 2", "Frames: 1"), 25, "does not match"),
     ];
     for (text, line, want) in cases {
         let err = read_bvh(&text).unwrap_err();
         assert_eq!(err.line, line, "{err}");
         assert!(err.to_string().contains(want), "{err}");
-        assert!(err.to_string().starts_with(&format!("line {line}: ")), "{err}");
+        assert!(
+            err.to_string().starts_with(&format!("line {line}: ")),
+            "{err}"
+        );
     }
 }

@@ -77,7 +77,11 @@ fn check_against_file(fig: &RawFigure, path: &Path) {
     for (name, c) in &expected {
         let j = JointName::parse(name).unwrap();
         let found = joint(fig, j);
-        assert!(found.center.distance(*c) < 1e-12, "{name}: {} vs {c}", found.center);
+        assert!(
+            found.center.distance(*c) < 1e-12,
+            "{name}: {} vs {c}",
+            found.center
+        );
     }
 }
 
@@ -158,13 +162,18 @@ fn boxman_loads_with_17_joints_and_skin() {
     assert!(close(site("l_toe").unwrap().position, [0.095, 0.0, 0.1924]));
     assert!(site("l_heel").is_none());
     let sk = fig.build(None, "boxman").unwrap();
-    assert!(sk.missing_for_walk().is_empty(), "{:?}", sk.missing_for_walk());
+    assert!(
+        sk.missing_for_walk().is_empty(),
+        "{:?}",
+        sk.missing_for_walk()
+    );
     assert!(sk.site_index("l_heel").is_some() && sk.site_index("r_toe").is_some());
 
     // The seamless skin, split per joint by the largest weight.
     assert!(!fig.meshes.is_empty());
     let tris: usize = fig.meshes.iter().map(|m| m.triangles.len()).sum();
-    assert!(tris > 100, "{tris} triangles");
+    // All 444 triangles of the four skin face sets, none dropped.
+    assert_eq!(tris, 444);
     for m in &fig.meshes {
         for t in &m.triangles {
             assert!(t.iter().all(|&i| (i as usize) < m.vertices.len()));
@@ -275,8 +284,7 @@ fn humanoid_rotation_applies_to_centres() {
 fn v2_names_defs_and_skipped_levels() {
     // V2 spelling, `hanim_` names, a joint known only by its DEF, an unmodelled V2 joint
     // (merged into its parent) and a knee hanging straight off the root.
-    let src = doc(
-        "<HAnimHumanoid version='2.0'>
+    let src = doc("<HAnimHumanoid version='2.0'>
            <HAnimJoint containerField='skeleton' DEF='hanim_humanoid_root' center='0 0.9 0'>
              <HAnimJoint name='hanim_l_knee' center='0.1 0.5 0'>
                <HAnimJoint name='l_talocrural' center='0.1 0.07 0'>
@@ -286,8 +294,7 @@ fn v2_names_defs_and_skipped_levels() {
                </HAnimJoint>
              </HAnimJoint>
            </HAnimJoint>
-         </HAnimHumanoid>",
-    );
+         </HAnimHumanoid>");
     let fig = parse_str(&src).unwrap();
     let names: Vec<JointName> = joints(&fig).iter().map(|j| j.name).collect();
     assert_eq!(
@@ -307,8 +314,7 @@ fn v2_names_defs_and_skipped_levels() {
 
 #[test]
 fn proto_instance_form() {
-    let src = doc(
-        "<ProtoInstance name='Humanoid' DEF='HUMANOID'>
+    let src = doc("<ProtoInstance name='Humanoid' DEF='HUMANOID'>
            <fieldValue name='name' value='old'/>
            <fieldValue name='version' value='1.1'/>
            <fieldValue name='humanoidBody'>
@@ -340,8 +346,7 @@ fn proto_instance_form() {
              <ProtoInstance USE='hanim_HumanoidRoot'/>
              <ProtoInstance USE='hanim_l_hip'/>
            </fieldValue>
-         </ProtoInstance>",
-    );
+         </ProtoInstance>");
     let fig = parse_str(&src).unwrap();
     assert_eq!(joints(&fig).len(), 2);
     let hip = joint(&fig, JointName::LHip);
@@ -354,8 +359,7 @@ fn proto_instance_form() {
 
 #[test]
 fn segment_face_sets_become_meshes() {
-    let src = doc(
-        "<HAnimHumanoid>
+    let src = doc("<HAnimHumanoid>
            <HAnimJoint containerField='skeleton' name='humanoid_root' center='0 1 0'>
              <HAnimSegment name='sacrum'>
                <Transform translation='0 1 0'>
@@ -365,8 +369,7 @@ fn segment_face_sets_become_meshes() {
                </Transform>
              </HAnimSegment>
            </HAnimJoint>
-         </HAnimHumanoid>",
-    );
+         </HAnimHumanoid>");
     let fig = parse_str(&src).unwrap();
     assert_eq!(fig.meshes.len(), 1);
     let m = &fig.meshes[0];
@@ -385,11 +388,17 @@ fn figure_lacking_legs_is_not_walkable() {
         "<HAnimHumanoid><HAnimJoint containerField='skeleton' name='humanoid_root' center='0 1 0'>
            <HAnimJoint name='l_hip' center='0.1 0.9 0'/></HAnimJoint></HAnimHumanoid>",
     );
-    let sk = parse_str(&src).unwrap().build(Some(1.75), "stub.x3d").unwrap();
+    let sk = parse_str(&src)
+        .unwrap()
+        .build(Some(1.75), "stub.x3d")
+        .unwrap();
     let err = figure::check_walkable(&sk, "stub.x3d")
         .unwrap_err()
         .to_string();
-    assert!(err.starts_with("stub.x3d: this figure cannot walk"), "{err}");
+    assert!(
+        err.starts_with("stub.x3d: this figure cannot walk"),
+        "{err}"
+    );
     assert!(err.contains("l_knee") && err.contains("r_hip"), "{err}");
 }
 

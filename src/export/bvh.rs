@@ -541,7 +541,8 @@ impl BvhClip {
     /// Zrotation` is Ry·Rx·Rz).
     fn local(&self, f: usize, j: usize) -> (DVec3, DQuat) {
         let joint = &self.joints[j];
-        let values = &self.frames[f][joint.first_channel..joint.first_channel + joint.channels.len()];
+        let values =
+            &self.frames[f][joint.first_channel..joint.first_channel + joint.channels.len()];
         let mut tr = joint.offset;
         let mut rot = DQuat::IDENTITY;
         for (c, v) in joint.channels.iter().zip(values) {

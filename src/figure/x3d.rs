@@ -199,7 +199,9 @@ fn kind_of(name: &str) -> Kind {
 fn normalize(el: &Element) -> Result<Node, XmlError> {
     let def = el.attr("DEF").map(|a| a.value.trim().to_string());
     let use_ = el.attr("USE").cloned();
-    let container = el.attr("containerField").map(|a| a.value.trim().to_string());
+    let container = el
+        .attr("containerField")
+        .map(|a| a.value.trim().to_string());
     let mut node = Node {
         kind: Kind::Other,
         type_name: el.name.clone(),
@@ -312,7 +314,10 @@ fn transform_of(n: &Node) -> Result<DAffine3, XmlError> {
     let c = vec3_field(n, "center", DVec3::ZERO)?;
     let s = vec3_field(n, "scale", DVec3::ONE)?;
     if s.abs().min_element() < 1e-12 {
-        let a = n.field("scale").map(|a| a.loc.clone()).unwrap_or(n.loc.clone());
+        let a = n
+            .field("scale")
+            .map(|a| a.loc.clone())
+            .unwrap_or(n.loc.clone());
         return Err(XmlError {
             loc: a,
             message: format!(
@@ -573,8 +578,8 @@ impl<'a> Walker<'a> {
         Ok(())
     }
 
-    /// The points (file coordinates) and triangles of a face set, with the `Coordinate`
-    /// node they come from; `None` when it has no coordinates.
+    /// The points (file coordinates) and triangles of a face set; `None` when it has no
+    /// `Coordinate`.
     #[allow(clippy::type_complexity)]
     fn face_set(&self, g: &'a Node) -> Result<Option<(Vec<DVec3>, Vec<[u32; 3]>)>, XmlError> {
         let Some(coord) = self.coord_of(g)? else {
@@ -768,7 +773,10 @@ pub fn parse_x3d(root: &Element) -> Result<RawFigure, FigureError> {
     // trees declared (not USEd) under `joints`.
     let mut roots: Vec<&Node> = Vec::new();
     for c in &humanoid.children {
-        if matches!(c.container.as_deref(), None | Some("skeleton") | Some("children")) {
+        if matches!(
+            c.container.as_deref(),
+            None | Some("skeleton") | Some("children")
+        ) {
             let r = w.resolve(c)?;
             if r.kind == Kind::Joint {
                 roots.push(c);
@@ -780,13 +788,14 @@ pub fn parse_x3d(root: &Element) -> Result<RawFigure, FigureError> {
             .children
             .iter()
             .filter(|c| {
-                c.container.as_deref() == Some("joints") && c.use_.is_none() && c.kind == Kind::Joint
+                c.container.as_deref() == Some("joints")
+                    && c.use_.is_none()
+                    && c.kind == Kind::Joint
             })
             .collect();
-        if roots.len() > 1 {
-            // Flat lists of DEF'd joints: the tree is the one holding the others.
-            roots.truncate(1);
-        }
+        // Several DEF'd joints listed flat under `joints`: take the first as the root
+        // (files of this kind declare the root first); its subtree is the skeleton.
+        roots.truncate(1);
     }
     let Some(&first) = roots.first() else {
         return Err(humanoid
@@ -927,8 +936,10 @@ fn skin_meshes<'a>(w: &mut Walker<'a>, humanoid: &'a Node, m: DAffine3) -> Resul
             let tris = triangles_of(g, points.len())?;
             let mut per_joint: Vec<(JointName, Vec<[u32; 3]>)> = Vec::new();
             for t in tris {
-                let owners: Vec<JointName> =
-                    t.iter().filter_map(|&i| best[i as usize].map(|b| b.0)).collect();
+                let owners: Vec<JointName> = t
+                    .iter()
+                    .filter_map(|&i| best[i as usize].map(|b| b.0))
+                    .collect();
                 let Some(&j) = owners
                     .iter()
                     .max_by_key(|j| owners.iter().filter(|o| *o == *j).count())

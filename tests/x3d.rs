@@ -413,3 +413,27 @@ fn no_humanoid_and_two_roots_are_errors() {
     let err = parse_str(&two).unwrap_err().to_string();
     assert!(err.contains("second root joint"), "{err}");
 }
+
+#[test]
+fn use_fan_out_and_duplicate_defs_are_refused() {
+    // Each group USEs the previous one twice: 2^40 visits if nothing stopped it.
+    let mut groups = String::from("<Group DEF='g0'/>");
+    for i in 1..=40 {
+        groups.push_str(&format!(
+            "<Group DEF='g{i}'><Group USE='g{}'/><Group USE='g{}'/></Group>",
+            i - 1,
+            i - 1
+        ));
+    }
+    let src = doc(&format!(
+        "<HAnimHumanoid><HAnimJoint containerField='skeleton' name='humanoid_root' center='0 1 0'><HAnimSegment>{groups}</HAnimSegment></HAnimJoint></HAnimHumanoid>"
+    ));
+    let err = parse_str(&src).unwrap_err().to_string();
+    assert!(err.contains("node visits"), "{err}");
+
+    let dup = doc(
+        "<HAnimHumanoid><HAnimJoint DEF='a' containerField='skeleton' name='humanoid_root' center='0 1 0'><HAnimJoint DEF='a' name='l_hip' center='0.1 1 0'/></HAnimJoint></HAnimHumanoid>",
+    );
+    let err = parse_str(&dup).unwrap_err().to_string();
+    assert!(err.contains("DEF `a` is defined twice"), "{err}");
+}

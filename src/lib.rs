@@ -9,6 +9,7 @@ pub mod camera;
 pub mod cli;
 pub mod curves;
 pub mod encode;
+pub mod export;
 pub mod figure;
 pub mod gait;
 pub mod hanim;

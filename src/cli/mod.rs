@@ -31,6 +31,97 @@ pub enum Command {
     Ik(ik::IkArgs),
     /// Measure a scene's walk: timing, foot slide, clearance, pelvis, knee and hip curves.
     Analyze(AnalyzeArgs),
+    /// Export a scene's motion (world joint positions per frame) to a file.
+    Export(ExportArgs),
+}
+
+/// Export formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ExportFormat {
+    /// `frame,time,joint,x,y,z` rows, world metres, 6 decimals.
+    Csv,
+    /// BioVision hierarchy and motion.
+    Bvh,
+}
+
+/// `strider export`.
+#[derive(Debug, clap::Args)]
+pub struct ExportArgs {
+    /// Scene file (XML).
+    pub scene: PathBuf,
+    /// Output format.
+    #[arg(long, value_enum, default_value = "csv")]
+    pub format: ExportFormat,
+    /// Output file; written to a temporary file beside it and renamed, so no partial file
+    /// is ever left.
+    #[arg(short = 'o', long = "output", value_name = "FILE")]
+    pub output: PathBuf,
+    /// Half-open frame range A..B (A included, B excluded), e.g. `0..240`.
+    #[arg(long, value_name = "A..B", allow_hyphen_values = true)]
+    pub frames: Option<String>,
+}
+
+fn export(args: &ExportArgs) -> anyhow::Result<()> {
+    let scene = load_scene(Some(&args.scene))?;
+    let range = match &args.frames {
+        Some(f) => parse_range(f)?,
+        None => 0..scene.frame_count,
+    };
+    pipeline::check_range(&range, scene.frame_count)?;
+    let animator = crate::motion::Animator::new(&scene)?;
+    for w in animator.warnings() {
+        eprintln!("{w}");
+    }
+    match args.format {
+        ExportFormat::Csv => write_file_atomically(&args.output, |out| {
+            crate::export::csv::write_csv_with(&scene, &animator, range.clone(), out)
+                .map_err(anyhow::Error::from)
+        })?,
+        ExportFormat::Bvh => bail!("--format bvh is not yet available; use --format csv"),
+    }
+    eprintln!(
+        "exported {} frames of {} to {}",
+        range.len(),
+        scene.source,
+        args.output.display()
+    );
+    Ok(())
+}
+
+/// Streams `write` into a temporary file in `path`'s directory, then renames it to `path`;
+/// on any error the temporary file is removed and `path` is untouched.
+fn write_file_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
+    let name = path
+        .file_name()
+        .with_context(|| format!("{}: not a file name", path.display()))?
+        .to_string_lossy()
+        .to_string();
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let result = (|| -> anyhow::Result<()> {
+        let file = std::fs::File::create(&tmp)
+            .with_context(|| format!("creating {}", tmp.display()))?;
+        let mut out = std::io::BufWriter::new(file);
+        write(&mut out)?;
+        let file = out
+            .into_inner()
+            .map_err(|e| e.into_error())
+            .with_context(|| format!("writing {}", tmp.display()))?;
+        file.sync_all()
+            .with_context(|| format!("writing {}", tmp.display()))?;
+        std::fs::rename(&tmp, path)
+            .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
 }
 
 /// `strider analyze`.
@@ -207,6 +298,7 @@ pub fn main() -> i32 {
         Command::Render(a) => render(a),
         Command::Ik(a) => ik::run(a, &mut std::io::stdout().lock()),
         Command::Analyze(a) => analyze(a),
+        Command::Export(a) => export(a),
     };
     match result {
         Ok(()) => 0,

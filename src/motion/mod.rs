@@ -4,7 +4,10 @@
 //! gives the pelvis and foot targets, the legs are solved by analytical IK (hip, knee,
 //! ankle), the toes stay flat while the heel rises, the arms swing opposite to the legs
 //! from keyframed angle curves, and the spine and head counter-rotate so the head stays
-//! steady.
+//! steady. A scene's explicit curves (`<path>`, `<keyframes>`, `<goal>`) are applied on
+//! top, see [`script`].
+
+pub mod script;
 
 use glam::{DQuat, DVec3};
 
@@ -37,6 +40,14 @@ pub enum MotionError {
     /// A keyframe curve could not be built.
     #[error("keyframes: {0}")]
     Curve(#[from] CurveError),
+    /// The scene's script cannot be applied to the figure.
+    #[error("{loc}: {message}")]
+    Script {
+        /// `file:line:col` of the element.
+        loc: String,
+        /// What is wrong.
+        message: String,
+    },
 }
 
 /// Arm joints of one side and their swing curves.
@@ -61,13 +72,51 @@ struct Walk {
 #[derive(Debug, Clone)]
 pub struct Animator {
     walk: Option<Walk>,
+    script: Option<script::ScriptMotion>,
+    warnings: Vec<String>,
 }
 
 impl Animator {
-    /// Builds the motion for a scene.
+    /// Builds the motion for a scene: the walk (if any), then the script (if any). Targets
+    /// out of reach are found here by sampling every frame time, see
+    /// [`warnings`](Self::warnings).
     pub fn new(scene: &Scene) -> Result<Animator, MotionError> {
+        let mut a = Animator {
+            walk: Self::build_walk(scene)?,
+            script: None,
+            warnings: Vec::new(),
+        };
+        if !scene.script.is_empty() {
+            let sk = &scene.skeleton;
+            let base = |t: f64, pose: &mut Pose| a.walk_pose_at(sk, t, pose);
+            let s = script::ScriptMotion::new(sk, &scene.script, &base)?;
+            let times = (0..scene.frame_count).map(|i| i as f64 / scene.fps);
+            let warnings = s.reach_warnings(sk, times, &base);
+            a.script = Some(s);
+            a.warnings = warnings;
+        }
+        Ok(a)
+    }
+
+    /// Warnings found while building the motion (one per unreachable `<path>` or `<goal>`,
+    /// `file:line:col: warning: …` with the miss distance in metres); the run goes on.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// The pose at time `t` seconds, written into `pose` (resized as needed): the walk or
+    /// rest pose, then the scene's script.
+    pub fn pose_at(&self, skeleton: &Skeleton, t: f64, pose: &mut Pose) {
+        self.walk_pose_at(skeleton, t, pose);
+        if let Some(s) = &self.script {
+            s.apply(skeleton, t, pose, &mut |_, _, _| {});
+        }
+    }
+
+    /// The walk, if the scene has one.
+    fn build_walk(scene: &Scene) -> Result<Option<Walk>, MotionError> {
         let Some(spec) = &scene.walk else {
-            return Ok(Animator { walk: None });
+            return Ok(None);
         };
         let loc = spec
             .loc
@@ -104,15 +153,13 @@ impl Animator {
                 });
             }
         }
-        Ok(Animator {
-            walk: Some(Walk {
-                plan,
-                arms,
-                legs,
-                spine: sk.index_of(JointName::Vl5),
-                head: sk.index_of(JointName::Skullbase),
-            }),
-        })
+        Ok(Some(Walk {
+            plan,
+            arms,
+            legs,
+            spine: sk.index_of(JointName::Vl5),
+            head: sk.index_of(JointName::Skullbase),
+        }))
     }
 
     /// The walk plan, when the scene walks.
@@ -120,8 +167,8 @@ impl Animator {
         self.walk.as_ref().map(|w| &w.plan)
     }
 
-    /// The pose at time `t` seconds, written into `pose` (resized as needed).
-    pub fn pose_at(&self, skeleton: &Skeleton, t: f64, pose: &mut Pose) {
+    /// The walk (or rest) pose at `t` seconds, without the script.
+    fn walk_pose_at(&self, skeleton: &Skeleton, t: f64, pose: &mut Pose) {
         pose.local.clear();
         pose.local.resize(skeleton.len(), DQuat::IDENTITY);
         pose.root_position = skeleton.rest()[0];
@@ -182,7 +229,11 @@ impl Animator {
     /// cameras (world, m): the camera glides instead of bobbing with each step.
     pub fn smoothed_root(&self, skeleton: &Skeleton, t: f64) -> DVec3 {
         match &self.walk {
-            None => skeleton.rest()[0],
+            None => self
+                .script
+                .as_ref()
+                .and_then(|s| s.root_position(t))
+                .unwrap_or(skeleton.rest()[0]),
             Some(w) => {
                 let tc = w.plan.params().t_cycle;
                 let n = 8;

@@ -10,6 +10,10 @@ use crate::figure::{self, FigureError};
 use crate::skeleton::Skeleton;
 use crate::xml::{self, Element, FileError, Loc, XmlError, XmlLimits};
 
+pub mod script;
+
+pub use script::{Script, ScriptGoal, ScriptKeyframes, ScriptPath};
+
 /// Most frames one scene may have.
 pub const MAX_FRAMES: usize = 1_000_000;
 /// Largest image side, pixels.
@@ -151,6 +155,8 @@ pub struct Scene {
     pub camera: CameraSpec,
     /// Output image.
     pub image: ImageSpec,
+    /// Explicit motion curves: `<path>`, `<keyframes>`, `<goal>` (empty when none).
+    pub script: Script,
 }
 
 /// Errors loading a scene.
@@ -212,7 +218,15 @@ pub fn parse(src: &[u8], file: &Path, base: &Path) -> Result<Scene, SceneError> 
             .into());
     }
     root.check_attrs(&["fps", "duration"])?;
-    root.check_children(&["figure", "walk", "camera", "image"])?;
+    root.check_children(&[
+        "figure",
+        "walk",
+        "camera",
+        "image",
+        "path",
+        "keyframes",
+        "goal",
+    ])?;
     let fps = root
         .f64_in("fps", FPS_RANGE.0, FPS_RANGE.1, "frames/s")?
         .unwrap_or(30.0);
@@ -231,6 +245,7 @@ pub fn parse(src: &[u8], file: &Path, base: &Path) -> Result<Scene, SceneError> 
     let walk = root.single_child("walk")?.map(parse_walk).transpose()?;
     let camera = parse_camera(root.single_child("camera")?)?;
     let image = parse_image(root.single_child("image")?)?;
+    let script = script::parse_script(&root, &skeleton)?;
     Ok(Scene {
         source: file.display().to_string(),
         fps,
@@ -240,6 +255,7 @@ pub fn parse(src: &[u8], file: &Path, base: &Path) -> Result<Scene, SceneError> 
         walk,
         camera,
         image,
+        script,
     })
 }
 

@@ -1,0 +1,3 @@
+//! Motion export: joint trajectories to other tools' formats.
+
+pub mod csv;

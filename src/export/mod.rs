@@ -1,2 +1,3 @@
-//! Exporters: motion to interchange formats.
+//! Motion export: joint positions as CSV and the animation as BVH.
 pub mod bvh;
+pub mod csv;

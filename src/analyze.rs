@@ -201,13 +201,13 @@ pub fn analyze(scene: &Scene, samples_per_frame: usize) -> Result<GaitReport, An
         let t = i as f64 * dt;
         t >= tc && t <= scene.duration - tc
     };
-    for i in 0..n {
+    for (i, (&lo_l, &lo_r)) in low[0].iter().zip(low[1].iter()).enumerate() {
         if !steady(i) {
             continue;
         }
         counted += 1;
-        let l = low[0][i] <= CONTACT_HEIGHT;
-        let r = low[1][i] <= CONTACT_HEIGHT;
+        let l = lo_l <= CONTACT_HEIGHT;
+        let r = lo_r <= CONTACT_HEIGHT;
         contact_frac[0] += f64::from(u8::from(l));
         contact_frac[1] += f64::from(u8::from(r));
         if l && r {
@@ -240,8 +240,7 @@ pub fn analyze(scene: &Scene, samples_per_frame: usize) -> Result<GaitReport, An
                 slide = 0.0;
                 continue;
             }
-            for k in 0..3 {
-                let (p, q) = (points[s][i - 1][k], points[s][i][k]);
+            for (p, q) in points[s][i - 1].iter().zip(points[s][i].iter()) {
                 if p.y <= CONTACT_HEIGHT && q.y <= CONTACT_HEIGHT {
                     slide += ((q.x - p.x).powi(2) + (q.z - p.z).powi(2)).sqrt() / 3.0;
                 }

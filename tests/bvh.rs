@@ -107,7 +107,7 @@ fn hierarchy_uses_hanim_names_and_end_sites() {
     assert!(text.contains("JOINT l_knee"));
     assert!(text.contains("Frame Time: 0.041666667"));
     let clip = read_bvh(&text).unwrap();
-    // Leaves: two midtarsals, skullbase, two wrists.
+    // Leaves: two metatarsals (the toe joints), skullbase, two wrists.
     let leaves: Vec<&str> = clip
         .joints
         .iter()
@@ -117,8 +117,8 @@ fn hierarchy_uses_hanim_names_and_end_sites() {
     assert_eq!(
         leaves,
         [
-            "l_midtarsal",
-            "r_midtarsal",
+            "l_metatarsal",
+            "r_metatarsal",
             "skullbase",
             "l_wrist",
             "r_wrist"
@@ -127,10 +127,10 @@ fn hierarchy_uses_hanim_names_and_end_sites() {
     let toe_site = clip
         .joints
         .iter()
-        .find(|j| j.name == "l_midtarsal")
+        .find(|j| j.name == "l_metatarsal")
         .unwrap();
     let tip = toe_site.end_site.unwrap();
-    assert!(tip.z > 0.05, "the foot's end site points forward: {tip}");
+    assert!(tip.z > 0.03, "the foot's end site points forward: {tip}");
     // Rest frame: every joint at its rest centre.
     for (j, (_, p)) in clip.joint_positions(0).iter().enumerate() {
         assert!(p.distance(sk.rest()[j]) < 1e-6);

@@ -278,10 +278,10 @@ fn a_velocity_curve_of_the_wrong_length_names_both_lengths_at_the_velocity_eleme
 #[test]
 fn keyframes_on_a_joint_the_figure_lacks_name_the_joint_and_line() {
     let e = parse_err(
-        "<scene>\n\n  <keyframes joint=\"l_metatarsal\"><key t=\"0\"/></keyframes>\n</scene>",
+        "<scene>\n\n  <keyframes joint=\"l_thumb1\"><key t=\"0\"/></keyframes>\n</scene>",
     );
     assert!(e.starts_with("t.xml:3:14:"), "{e}");
-    assert!(e.contains("no joint `l_metatarsal`"), "{e}");
+    assert!(e.contains("no joint `l_thumb1`"), "{e}");
 }
 
 #[test]
@@ -334,36 +334,57 @@ fn csv_has_the_header_one_row_per_frame_and_joint_and_six_decimals() {
 }
 
 #[test]
-fn the_export_command_writes_the_file_whole_and_refuses_bvh_for_now() {
+fn the_export_command_writes_csv_and_a_bvh_that_reimports_where_the_csv_says() {
     let dir = std::env::temp_dir().join(format!("strider-export-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
-    let scene_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/goal_foot.xml");
-    let out = dir.join("motion.csv");
-    let run = |format: &str| {
+    let scene_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.xml");
+    let run = |format: &str, out: &Path| {
         std::process::Command::new(env!("CARGO_BIN_EXE_strider"))
             .arg("export")
             .arg(&scene_path)
-            .args(["--format", format, "-o"])
-            .arg(&out)
+            .args(["--format", format, "--frames", "0..45", "-o"])
+            .arg(out)
             .output()
             .expect("run strider")
     };
-    let ok = run("csv");
-    assert!(
-        ok.status.success(),
-        "{}",
-        String::from_utf8_lossy(&ok.stderr)
-    );
-    let text = std::fs::read_to_string(&out).expect("written");
-    assert_eq!(text.lines().count(), 1 + 60 * 22);
-    let bvh = run("bvh");
-    assert!(!bvh.status.success());
-    assert!(String::from_utf8_lossy(&bvh.stderr).contains("not yet available"));
+    let csv_path = dir.join("motion.csv");
+    let bvh_path = dir.join("motion.bvh");
+    for (format, path) in [("csv", &csv_path), ("bvh", &bvh_path)] {
+        let r = run(format, path);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    }
+    let text = std::fs::read_to_string(&csv_path).expect("csv written");
+    // The walking default figure: 20 joints + 4 contact sites per frame.
+    assert_eq!(text.lines().count(), 1 + 45 * 24);
+    let clip = strider::export::bvh::read_bvh(&std::fs::read_to_string(&bvh_path).expect("bvh"))
+        .expect("our BVH reads back");
+    let mut worst = 0.0f64;
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let frame: usize = f[0].parse().expect("frame");
+        let joint = f[2];
+        if joint.ends_with("_heel") || joint.ends_with("_toe") {
+            continue;
+        }
+        let want = glam::DVec3::new(
+            f[3].parse().expect("x"),
+            f[4].parse().expect("y"),
+            f[5].parse().expect("z"),
+        );
+        let got = clip
+            .joint_positions(frame)
+            .into_iter()
+            .find(|(n, _)| n == joint)
+            .map(|(_, p)| p)
+            .expect("joint in the BVH");
+        worst = worst.max(got.distance(want));
+    }
+    assert!(worst < 1e-4, "BVH joints are {worst} m from the CSV");
     let leftovers: Vec<_> = std::fs::read_dir(&dir)
         .expect("dir")
         .filter_map(|e| e.ok())
         .map(|e| e.file_name().to_string_lossy().to_string())
-        .filter(|n| n != "motion.csv")
+        .filter(|n| n != "motion.csv" && n != "motion.bvh")
         .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
     let _ = std::fs::remove_dir_all(&dir);

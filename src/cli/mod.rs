@@ -77,7 +77,18 @@ fn export(args: &ExportArgs) -> anyhow::Result<()> {
             crate::export::csv::write_csv_with(&scene, &animator, range.clone(), out)
                 .map_err(anyhow::Error::from)
         })?,
-        ExportFormat::Bvh => bail!("--format bvh is not yet available; use --format csv"),
+        ExportFormat::Bvh => write_file_atomically(&args.output, |out| {
+            let sk = &scene.skeleton;
+            let poses: Vec<crate::skeleton::Pose> = range
+                .clone()
+                .map(|i| {
+                    let mut pose = sk.rest_pose();
+                    animator.pose_at(sk, i as f64 / scene.fps, &mut pose);
+                    pose
+                })
+                .collect();
+            crate::export::bvh::write_bvh(sk, &poses, scene.fps, out).map_err(anyhow::Error::from)
+        })?,
     }
     eprintln!(
         "exported {} frames of {} to {}",

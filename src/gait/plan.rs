@@ -715,6 +715,7 @@ impl WalkPlan {
         Ok(swing)
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn swing_from(
         &self,
         side: Side,
@@ -862,8 +863,9 @@ fn fit_velocity(
         }
         for row in col + 1..m {
             let f = a[row][col] / pivot;
-            for k in col..m {
-                a[row][k] -= f * a[col][k];
+            let (upper, lower) = a.split_at_mut(row);
+            for (x, y) in lower[0][col..m].iter_mut().zip(&upper[col][col..m]) {
+                *x -= f * y;
             }
             b[row] -= f * b[col];
         }

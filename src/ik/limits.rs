@@ -231,7 +231,7 @@ impl SwivelIntervals {
             let inset = (0.5 * (hi - lo)).min(1e-9);
             for q in [lo + inset, hi - inset] {
                 let dq = circ_dist(p, q);
-                if best.map_or(true, |(bd, _)| dq < bd) {
+                if best.is_none_or(|(bd, _)| dq < bd) {
                     best = Some((dq, q));
                 }
             }

@@ -801,6 +801,6 @@ trait LimitCheck {
 
 impl LimitCheck for Option<JointLimits> {
     fn is_none_or_ok(&self, q: DQuat) -> bool {
-        self.as_ref().map_or(true, |l| l.contains(q))
+        self.as_ref().is_none_or(|l| l.contains(q))
     }
 }

@@ -220,7 +220,7 @@ impl Animator {
                 j = skeleton.parents()[p];
             }
             for &p in chain.iter().rev() {
-                parent_world = parent_world * pose.local[p];
+                parent_world *= pose.local[p];
             }
             pose.local[head] = parent_world.inverse().normalize();
         }

@@ -128,10 +128,6 @@ pub struct WalkSpec {
     pub pelvic_tilt: Option<f64>,
     /// Lateral pelvic displacement amplitude, m.
     pub lateral_displacement: Option<f64>,
-    /// Start from standing and accelerate over the first steps.
-    pub start_from_rest: bool,
-    /// Time to come to a stop, s from the scene start (None: walk to the end).
-    pub stop_at: Option<f64>,
     /// Where the element is, for errors the laws find.
     pub loc: Option<Loc>,
 }
@@ -297,8 +293,6 @@ fn parse_walk(el: &Element) -> Result<WalkSpec, XmlError> {
         "pelvic-rotation",
         "pelvic-tilt",
         "lateral-displacement",
-        "start",
-        "stop-at",
     ])?;
     el.check_children(&[])?;
     Ok(WalkSpec {
@@ -311,11 +305,6 @@ fn parse_walk(el: &Element) -> Result<WalkSpec, XmlError> {
         pelvic_rotation: el.f64_in("pelvic-rotation", 0.0, 30.0, "degrees")?,
         pelvic_tilt: el.f64_in("pelvic-tilt", 0.0, 30.0, "degrees")?,
         lateral_displacement: el.f64_in("lateral-displacement", 0.0, 0.3, "m")?,
-        start_from_rest: matches!(
-            el.choice("start", &["walking", "standing"])?,
-            Some("standing")
-        ),
-        stop_at: el.positive("stop-at", MAX_DURATION, "s")?,
         loc: Some(el.loc.clone()),
     })
 }

@@ -1,0 +1,7 @@
+<!-- A fast walk: velocity 1.8 m/s, figure 1.75 m tall; the rest follows from the timing laws. -->
+<scene fps="30" duration="6">
+  <figure height="1.75"/>
+  <walk velocity="1.8"/>
+  <camera view="side" follow="true"/>
+  <image width="320" height="240" background="#ffffff"/>
+</scene>

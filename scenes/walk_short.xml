@@ -1,0 +1,7 @@
+<!-- A short walk: velocity 1.2 m/s, figure 1.50 m tall; the rest follows from the timing laws. -->
+<scene fps="30" duration="6">
+  <figure height="1.50"/>
+  <walk velocity="1.2"/>
+  <camera view="side" follow="true"/>
+  <image width="320" height="240" background="#ffffff"/>
+</scene>

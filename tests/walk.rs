@@ -91,8 +91,7 @@ fn comfortable_walk_has_human_knee_and_hip_curves() {
         (55.0..=65.0).contains(&peak) && (70.0..=76.0).contains(&at),
         "swing knee {peak}° at {at} %"
     );
-    // Regression guard: the issue asks for < 8° (currently ~8.5°, see the closing notes).
-    assert!(r.knee_rms.0 < 9.0, "knee RMS {}", r.knee_rms.0);
+    assert!(r.knee_rms.0 < 8.0, "knee RMS {}", r.knee_rms.0);
     assert!(r.hip_rms.0 < 6.0, "hip RMS {}", r.hip_rms.0);
     assert!(
         (3.5..=5.0).contains(&r.pelvis_vertical_cm),

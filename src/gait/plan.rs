@@ -419,7 +419,7 @@ impl WalkPlan {
                 // its landing point with the knee bent and the pelvis settles into double
                 // support instead of dropping at heel strike.
                 let remaining = p.t_cycle - tau;
-                let lead = 0.5 * p.t_swing;
+                let lead = 0.4 * p.t_swing;
                 if remaining < lead {
                     let landing = self.stance_foot(side, k + 1, 0.0);
                     if let Some(y) = self.height_for(side, &pelvis, landing.ankle, l) {
@@ -731,7 +731,12 @@ impl WalkPlan {
         // strike along the ground, without affecting the points it passes through.
         // The toe lifts before it travels: the path leaves toe off steeply upwards.
         let lead = a_to - DVec3::new(0.0, 1.0, 0.0) * 0.05;
-        let trail = a_hs + DVec3::new(0.0, -0.03, 0.05);
+        // The tangent at heel strike is parallel to `trail − last interior point`: place the
+        // phantom so the ankle comes down onto the heel nearly vertically and the heel does
+        // not graze the ground before it strikes.
+        let before = interior.last().copied().unwrap_or(a_to);
+        let trail =
+            before + DVec3::new(0.0, -1.0, 0.25).normalize() * (2.0 * a_hs.distance(before));
         let mut pts = vec![lead, a_to];
         pts.extend_from_slice(interior);
         pts.push(a_hs);

@@ -619,6 +619,13 @@ impl WalkPlan {
         let foot_to = self.stance_foot_adjusted(side, 0, p.t_stance - 1e-9, t_to - 1e-9);
         let a_to = foot_to.ankle;
         let a_hs = self.stance_foot(side, 1, 0.0).ankle;
+        // The ankle's velocity at the end of stance (the pre-swing roll may still be moving).
+        let dt_v = 1e-5;
+        let v_to = (a_to
+            - self
+                .stance_foot_adjusted(side, 0, p.t_stance - dt_v, t_to - dt_v)
+                .ankle)
+            / dt_v;
         // Leg configurations through the swing, in the sagittal plane: the thigh's angle
         // from the vertical moves from its toe-off value to its heel-strike value by the
         // fractions `hip`, and the knee flexes by `bump` (degrees, scaled with speed) on top
@@ -673,10 +680,16 @@ impl WalkPlan {
             })
             .collect();
         // The toe lifts before it travels: a first point just above toe off.
-        interior.insert(0, a_to + DVec3::new(0.0, 0.012, 0.003) * (h / 1.75));
+        interior.insert(0, a_to + DVec3::new(0.0, 0.03, 0.008) * (h / 1.75));
+        // The foot only ever moves forward in the air: a path that doubled back would turn
+        // the ankle's velocity round in an instant.
+        for i in 1..interior.len() {
+            let floor = interior[i - 1].z + 0.02 * h / 1.75;
+            interior[i].z = interior[i].z.max(floor).min(a_hs.z - 0.01 * h / 1.75);
+        }
         let mut sigmas: Vec<f64> = keys.iter().map(|k| k.0).collect();
-        sigmas.insert(0, 0.04);
-        let mut swing = self.swing_from(side, a_to, &interior, &sigmas, a_hs, t_to, t_hs1)?;
+        sigmas.insert(0, 0.07);
+        let mut swing = self.swing_from(side, a_to, &interior, &sigmas, a_hs, v_to, t_to, t_hs1)?;
         // Clearance: lift the interior control points until the lowest point of the foot
         // stays above the clearance in mid swing.
         for _ in 0..6 {
@@ -710,7 +723,7 @@ impl WalkPlan {
             for (pt, dy) in interior.iter_mut().zip(&lift) {
                 pt.y += dy;
             }
-            swing = self.swing_from(side, a_to, &interior, &sigmas, a_hs, t_to, t_hs1)?;
+            swing = self.swing_from(side, a_to, &interior, &sigmas, a_hs, v_to, t_to, t_hs1)?;
         }
         Ok(swing)
     }
@@ -723,6 +736,7 @@ impl WalkPlan {
         interior: &[DVec3],
         sigmas: &[f64],
         a_hs: DVec3,
+        v_to: DVec3,
         t_to: f64,
         t_hs1: f64,
     ) -> Result<SwingPath, PlanError> {
@@ -730,7 +744,10 @@ impl WalkPlan {
         // Phantom end points make the path leave toe off upwards-forwards and arrive at heel
         // strike along the ground, without affecting the points it passes through.
         // The toe lifts before it travels: the path leaves toe off steeply upwards.
-        let lead = a_to - DVec3::new(0.0, 1.0, 0.0) * 0.05;
+        // Leave toe off along the ankle's own velocity at the end of stance (upwards when
+        // the foot stops there), so position and velocity are continuous.
+        let leave = (v_to.normalize_or(DVec3::Y) + DVec3::Y).normalize();
+        let lead = interior[0] - leave * (2.0 * interior[0].distance(a_to));
         // The tangent at heel strike is parallel to `trail − last interior point`: place the
         // phantom so the ankle comes down onto the heel nearly vertically and the heel does
         // not graze the ground before it strikes.
@@ -745,8 +762,15 @@ impl WalkPlan {
         let table = ArcLengthTable::new(spline, 1e-9)?;
         let s0 = table.length_at(1.0);
         let s1 = table.length_at((pts.len() - 2) as f64);
-        let timing = fit_velocity(&table, sigmas, p.t_swing)?;
-        debug_assert!((timing.total_distance() - (s1 - s0)).abs() < 1e-9);
+        let timing = fit_velocity(&table, sigmas, p.t_swing, v_to.length())?;
+        // The timing must cover the path exactly, or the foot would jump at heel strike.
+        if (timing.total_distance() - (s1 - s0)).abs() > 1e-9 {
+            return Err(PlanError::Curve(CurveError::LengthMismatch {
+                path_length: s1 - s0,
+                curve_distance: timing.total_distance(),
+                tolerance: 1e-9,
+            }));
+        }
         // Ankle: from its toe-off rotation, plantarflexed early in swing, to neutral by mid
         // swing and to its heel-strike rotation; both ends measured on the IK solutions so
         // the foot turns continuously through toe off and heel strike.
@@ -832,6 +856,7 @@ fn fit_velocity(
     table: &ArcLengthTable<DVec3>,
     sigmas: &[f64],
     t_swing: f64,
+    v_start: f64,
 ) -> Result<VelocityCurve, CurveError> {
     // Real points sit at spline parameters 1 ..= interior + 2 (0 and the last are phantoms).
     let n_seg = sigmas.len() + 1;
@@ -849,6 +874,12 @@ fn fit_velocity(
     let mut b = vec![0.0; m];
     for (i, &len) in seg.iter().enumerate() {
         let dt = times[i + 1] - times[i];
+        // The known start speed covers part of the first segment.
+        let len = if i == 0 {
+            len - 0.5 * dt * v_start
+        } else {
+            len
+        };
         // Row of segment i: coefficients on v_i and v_{i+1} (indices shifted by 1).
         let cols: Vec<usize> = [i.checked_sub(1), (i < m).then_some(i)]
             .into_iter()
@@ -887,18 +918,29 @@ fn fit_velocity(
             0.0
         };
     }
-    let mut keys = vec![(0.0, 0.0)];
+    let mut keys = vec![(0.0, v_start)];
     for (i, vi) in v.iter().enumerate() {
         keys.push((times[i + 1], vi.max(0.0)));
     }
     keys.push((t_swing, 0.0));
+    // Make the distance exactly the path's length: spread the remainder over the interior
+    // speeds (each covers half of its two neighbouring intervals).
     let total: f64 = keys
         .windows(2)
         .map(|w| 0.5 * (w[0].1 + w[1].1) * (w[1].0 - w[0].0))
         .sum();
     let want: f64 = seg.iter().sum();
-    let k = if total > 0.0 { want / total } else { 1.0 };
-    let keys: Vec<(f64, f64)> = keys.into_iter().map(|(t, v)| (t, v * k)).collect();
+    let n = times.len();
+    let weight = 0.5 * (times[n - 1] + times[n - 2] - times[1] - times[0]);
+    let delta = if weight > 0.0 {
+        (want - total) / weight
+    } else {
+        0.0
+    };
+    let last = keys.len() - 1;
+    for key in keys.iter_mut().take(last).skip(1) {
+        key.1 += delta;
+    }
     VelocityCurve::new(&keys)
 }
 

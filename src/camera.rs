@@ -52,30 +52,33 @@ impl Camera {
             target.x += p.x;
             target.z += p.z;
         }
+        // The default three-quarter eye: front-right of the figure and a little above,
+        // scaled with its height.
+        let default_offset = DVec3::new(-2.6, 0.9, 3.2) * figure_height / 1.75;
+        let perspective = spec.view == View::ThreeQuarter;
+        let eye = match (spec.position, follow) {
+            // A followed eye moves with the pelvis, like the target, so the view angle stays.
+            (Some(p), Some(f)) if spec.follow => p + DVec3::new(f.x, 0.0, f.z),
+            (Some(p), _) => p,
+            (None, _) => target + default_offset,
+        };
         let (forward, up) = match spec.view {
             View::Side => (DVec3::X, DVec3::Y),
             View::Front => (DVec3::NEG_Z, DVec3::Y),
             View::Top => (DVec3::NEG_Y, DVec3::Z),
-            View::ThreeQuarter => {
-                let offset = spec
-                    .position
-                    .map(|p| p - spec.target.unwrap_or(p - DVec3::new(-2.6, 0.9, 3.2)))
-                    .unwrap_or(DVec3::new(-2.6, 0.9, 3.2) * figure_height / 1.75);
-                ((-offset).normalize_or(DVec3::NEG_Z), DVec3::Y)
-            }
+            View::ThreeQuarter => ((target - eye).normalize_or(DVec3::NEG_Z), DVec3::Y),
+        };
+        // Looking straight down in perspective has no "up": use +Z then.
+        let up = if forward.cross(up).length_squared() < 1e-12 {
+            DVec3::Z
+        } else {
+            up
         };
         let right = forward.cross(up).normalize_or(DVec3::X);
         let true_up = right.cross(forward);
         let basis = DMat3::from_cols(right, true_up, forward).transpose();
-        let perspective = spec.view == View::ThreeQuarter;
         let eye = if perspective {
-            match (spec.position, spec.follow, follow) {
-                (Some(p), true, Some(f)) => p + DVec3::new(f.x, 0.0, f.z),
-                (Some(p), _, _) => p,
-                _ => {
-                    target - forward * (DVec3::new(-2.6, 0.9, 3.2) * figure_height / 1.75).length()
-                }
-            }
+            eye
         } else {
             target - forward * 10.0
         };
@@ -105,6 +108,63 @@ impl Camera {
     /// The point the camera looks at, world, m.
     pub fn target(&self) -> DVec3 {
         self.target
+    }
+
+    /// True for the perspective (three-quarter) camera.
+    pub fn is_perspective(&self) -> bool {
+        self.perspective
+    }
+
+    /// Nearest depth drawn by the perspective camera, m; geometry in front of it is clipped.
+    pub const NEAR: f64 = 0.05;
+
+    /// World → camera space: x right, y up, z along the view direction (depth), metres,
+    /// from the eye (perspective) or the target (orthographic).
+    pub fn to_camera(&self, p: DVec3) -> DVec3 {
+        if self.perspective {
+            self.basis * (p - self.eye)
+        } else {
+            self.basis * (p - self.target)
+        }
+    }
+
+    /// Projects a camera-space point (see [`to_camera`](Self::to_camera)).
+    pub fn project_camera(&self, c: DVec3) -> Projected {
+        if self.perspective {
+            let z = c.z.max(1e-3);
+            let f = self.scale / z;
+            Projected {
+                x: (self.centre.0 + c.x * f) as f32,
+                y: (self.centre.1 - c.y * f) as f32,
+                depth: c.z,
+                px_per_m: f as f32,
+            }
+        } else {
+            Projected {
+                x: (self.centre.0 + c.x * self.scale) as f32,
+                y: (self.centre.1 - c.y * self.scale) as f32,
+                depth: c.z,
+                px_per_m: self.scale as f32,
+            }
+        }
+    }
+
+    /// Projects the world segment a–b, clipped to the perspective camera's near plane;
+    /// `None` when it lies wholly behind it.
+    pub fn project_segment(&self, a: DVec3, b: DVec3) -> Option<(Projected, Projected)> {
+        let (mut ca, mut cb) = (self.to_camera(a), self.to_camera(b));
+        if self.perspective {
+            let n = Self::NEAR;
+            if ca.z < n && cb.z < n {
+                return None;
+            }
+            if ca.z < n {
+                ca = cb + (ca - cb) * ((cb.z - n) / (cb.z - ca.z));
+            } else if cb.z < n {
+                cb = ca + (cb - ca) * ((ca.z - n) / (ca.z - cb.z));
+            }
+        }
+        Some((self.project_camera(ca), self.project_camera(cb)))
     }
 
     /// Projects a world point into the image.
@@ -176,6 +236,65 @@ mod tests {
     fn front_view_shows_the_figures_left_on_the_right() {
         let cam = Camera::new(&spec(View::Front), &image(), 1.75, None);
         assert!(cam.project(DVec3::X).x > cam.project(DVec3::ZERO).x);
+    }
+
+    #[test]
+    fn top_view_walks_up_the_image_with_the_figures_left_on_the_left() {
+        let cam = Camera::new(&spec(View::Top), &image(), 1.75, None);
+        let o = cam.project(DVec3::ZERO);
+        assert!(cam.project(DVec3::Z).y < o.y);
+        assert!(cam.project(DVec3::X).x < o.x);
+        // Higher points are nearer a camera looking down.
+        assert!(cam.project(DVec3::Y).depth < o.depth);
+    }
+
+    #[test]
+    fn target_and_scale_are_honoured() {
+        let mut s = spec(View::Side);
+        s.target = Some(DVec3::new(0.0, 1.0, 2.0));
+        s.scale = Some(100.0);
+        let cam = Camera::new(&s, &image(), 1.75, None);
+        let c = cam.project(DVec3::new(0.0, 1.0, 2.0));
+        assert_eq!((c.x, c.y), (320.0, 240.0));
+        let d = cam.project(DVec3::new(0.0, 1.0, 3.0));
+        assert!((d.x - 420.0).abs() < 1e-4, "{}", d.x);
+    }
+
+    #[test]
+    fn following_moves_the_target_horizontally_only() {
+        let mut s = spec(View::Side);
+        s.follow = true;
+        let cam = Camera::new(&s, &image(), 1.75, Some(DVec3::new(0.0, 0.9, 5.0)));
+        let p = cam.project(DVec3::new(0.0, 0.48 * 1.75, 5.0));
+        assert!((p.x - 320.0).abs() < 1e-3 && (p.y - 240.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn three_quarter_looks_from_position_at_target() {
+        let mut s = spec(View::ThreeQuarter);
+        s.position = Some(DVec3::new(-3.0, 1.5, 3.0));
+        s.target = Some(DVec3::new(0.0, 1.0, 0.0));
+        let cam = Camera::new(&s, &image(), 1.75, None);
+        let t = cam.project(DVec3::new(0.0, 1.0, 0.0));
+        assert!((t.x - 320.0).abs() < 1e-3 && (t.y - 240.0).abs() < 1e-3);
+        let expect = (DVec3::new(-3.0, 1.5, 3.0) - DVec3::new(0.0, 1.0, 0.0)).length();
+        assert!((t.depth - expect).abs() < 1e-9);
+        // A narrower field of view magnifies.
+        let wide = cam.project(DVec3::new(0.0, 2.0, 0.0));
+        s.fov = 20.0;
+        let narrow = Camera::new(&s, &image(), 1.75, None).project(DVec3::new(0.0, 2.0, 0.0));
+        assert!((narrow.y - 240.0).abs() > (wide.y - 240.0).abs());
+    }
+
+    #[test]
+    fn segments_behind_the_eye_are_clipped() {
+        let cam = Camera::new(&spec(View::ThreeQuarter), &image(), 1.75, None);
+        let eye_side = DVec3::new(-20.0, 0.0, 20.0);
+        assert!(cam.project_segment(eye_side, eye_side * 1.1).is_none());
+        let (a, _) = cam
+            .project_segment(eye_side, DVec3::ZERO)
+            .expect("crosses the near plane");
+        assert!((a.depth - Camera::NEAR).abs() < 1e-9);
     }
 
     #[test]

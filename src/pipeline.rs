@@ -1,23 +1,37 @@
 //! The headless pipeline: for each frame index, pose → camera → raster → encode → write.
 //!
 //! Each frame is a pure function of (scene, index): time is `index / fps`, never an
-//! accumulated step. Frames render in parallel with rayon, one pixmap and one encode
-//! buffer per worker; output is independent of the thread count.
+//! accumulated step. Output goes through an [`encode`](crate::encode) sink:
+//!
+//! * sinks that take frames in any order (PNG sequence, contact sheet) get them straight
+//!   from the rayon workers, one pixmap per worker;
+//! * in-order sinks (APNG, GIF, MP4) get them chunk by chunk: a chunk of frames renders in
+//!   parallel into a fixed set of pixmaps while the previous chunk is written in index
+//!   order, so memory stays flat however long the clip;
+//! * the GIF palette is built from a handful of frames spread over the range, rendered
+//!   first.
+//!
+//! The output bytes are independent of the thread count. On an error or an interrupt
+//! ([`INTERRUPTED`], set by the command line's SIGINT/SIGTERM handler) the sink is aborted:
+//! no temporary or partial file is left.
 
 use std::ops::Range;
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::Mutex;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
+use glam::DVec3;
 use rayon::prelude::*;
 use tiny_skia::Pixmap;
 
 use crate::camera::Camera;
+use crate::encode::{self, EncodeError, Frame, FrameOrder, FrameSink, OutputFormat, SinkOptions};
+use crate::gait::plan::Contact;
 use crate::motion::{Animator, MotionError};
-use crate::render::Renderer;
-use crate::scene::Scene;
-use crate::skeleton::{Pose, WorldPose};
+use crate::render::{legs_of, ClipData, Footprint, FrameInput, Renderer, Samples};
+use crate::scene::{Scene, Trail};
+use crate::skeleton::{Pose, Side, WorldPose};
 
 /// Errors of a render run.
 #[derive(Debug, thiserror::Error)]
@@ -37,22 +51,14 @@ pub enum PipelineError {
         /// What is wrong.
         why: &'static str,
     },
-    /// Writing output failed.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file or directory.
-        path: String,
-        /// The reason.
-        source: std::io::Error,
-    },
-    /// The output path exists and is not a directory.
-    #[error("{0}: exists and is not a directory; give a directory for a PNG sequence")]
-    NotADirectory(String),
+    /// The output could not be opened, encoded or written.
+    #[error(transparent)]
+    Encode(#[from] EncodeError),
     /// A pixmap of the requested size could not be made.
     #[error("cannot allocate a {0}×{1} frame")]
     Alloc(u32, u32),
-    /// The run was interrupted (SIGINT/SIGTERM); frames finished before it are complete.
-    #[error("interrupted; no partial files were left")]
+    /// The run was interrupted (SIGINT/SIGTERM); the partial output was removed.
+    #[error("interrupted; the partial output was removed")]
     Interrupted,
 }
 
@@ -61,6 +67,12 @@ pub enum PipelineError {
 pub struct Stats {
     /// Frames written.
     pub frames: usize,
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+    /// Output format (`png`, `apng`, `gif`, `mp4`, `sheet`).
+    pub format: &'static str,
     /// Wall-clock time, seconds.
     pub wall: f64,
     /// CPU time spent posing (summed over workers), seconds.
@@ -69,8 +81,53 @@ pub struct Stats {
     pub raster: f64,
     /// CPU time spent encoding, seconds.
     pub encode: f64,
-    /// CPU time spent writing files, seconds.
+    /// Time spent writing files (or piping to ffmpeg), seconds.
     pub write: f64,
+    /// Bytes of output written.
+    pub bytes: u64,
+    /// Peak resident memory of the process (`VmHWM`), bytes; 0 where unknown.
+    pub peak_memory: u64,
+}
+
+impl Stats {
+    /// Frames per second, end to end.
+    pub fn fps(&self) -> f64 {
+        self.frames as f64 / self.wall.max(1e-9)
+    }
+
+    /// One line of JSON.
+    pub fn to_json(&self) -> String {
+        format!(
+            "{{\"frames\":{},\"width\":{},\"height\":{},\"format\":\"{}\",\"wall_s\":{:.6},\
+             \"frames_per_s\":{:.1},\"pose_s\":{:.6},\"raster_s\":{:.6},\"encode_s\":{:.6},\
+             \"write_s\":{:.6},\"bytes\":{},\"peak_memory_bytes\":{},\"threads\":{}}}",
+            self.frames,
+            self.width,
+            self.height,
+            self.format,
+            self.wall,
+            self.fps(),
+            self.pose,
+            self.raster,
+            self.encode,
+            self.write,
+            self.bytes,
+            self.peak_memory,
+            rayon::current_num_threads()
+        )
+    }
+}
+
+/// Peak resident set size of this process (`VmHWM` in `/proc/self/status`), bytes.
+pub fn peak_memory() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("VmHWM:"))
+                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+        })
+        .map_or(0, |kb| kb * 1024)
 }
 
 /// Set by the signal handler; checked before each frame.
@@ -80,22 +137,135 @@ pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 pub struct FrameSource<'a> {
     scene: &'a Scene,
     animator: Animator,
+    clip: ClipData,
 }
 
 /// Per-worker scratch: reused across frames so a frame allocates nothing new.
 pub struct Scratch {
-    pixmap: Pixmap,
+    pixmap: Option<Pixmap>,
     pose: Pose,
     world: WorldPose,
     renderer: Renderer,
 }
 
+/// Step of the trajectory and contact samples, s (a 60 Hz grid, finer for faster clips).
+fn sample_step(fps: f64) -> f64 {
+    (1.0 / fps).min(1.0 / 60.0)
+}
+
+/// Builds the per-clip render data for frames `range` of `scene`.
+fn clip_data(scene: &Scene, animator: &Animator, range: &Range<usize>) -> ClipData {
+    let sk = &scene.skeleton;
+    let legs = legs_of(sk);
+    let hip_width = match legs {
+        [Some(l), Some(r)] => (sk.rest()[l.hip] - sk.rest()[r.hip]).length(),
+        _ => 0.0,
+    }
+    .max(0.05 * sk.height());
+    let mut clip = ClipData {
+        legs,
+        hip_width,
+        ..ClipData::default()
+    };
+    let Some(plan) = animator.plan() else {
+        return clip;
+    };
+    let fps = scene.fps;
+    let t_a = range.start as f64 / fps;
+    let t_b = range.end.saturating_sub(1) as f64 / fps;
+    let o = &scene.overlay;
+    let mut back: f64 = 0.0;
+    let mut fwd: f64 = 0.0;
+    let mut want = false;
+    match o.trail {
+        Trail::None => {}
+        Trail::Seconds(s) => {
+            back = back.max(s);
+            want = true;
+        }
+        Trail::All => {
+            back = back.max(t_a);
+            want = true;
+        }
+    }
+    if o.phase_strip {
+        back = back.max(0.5 * o.phase_window);
+        fwd = fwd.max(0.5 * o.phase_window);
+        want = true;
+    }
+    if want {
+        let dt = sample_step(fps);
+        let k0 = ((t_a - back) / dt).floor() as i64;
+        let k1 = ((t_b + fwd) / dt).ceil() as i64;
+        let n = (k1 - k0 + 1).max(0) as usize;
+        let mut s = Samples {
+            t0: k0 as f64 * dt,
+            dt,
+            left: Vec::with_capacity(n),
+            right: Vec::with_capacity(n),
+            pelvis: Vec::with_capacity(n),
+            stance: Vec::with_capacity(n),
+        };
+        for k in k0..=k1 {
+            let t = k as f64 * dt;
+            let l = plan.foot(Side::Left, t);
+            let r = plan.foot(Side::Right, t);
+            s.left.push(l.ankle);
+            s.right.push(r.ankle);
+            s.pelvis.push(plan.pelvis(t).position);
+            s.stance
+                .push([l.contact != Contact::Swing, r.contact != Contact::Swing]);
+        }
+        clip.samples = s;
+    }
+    if scene.look.footprints {
+        let p = plan.params();
+        for side in Side::BOTH {
+            let [heel, _, toe] = plan.foot_points(side);
+            let first = plan.first_heel_strike(side);
+            // From the step whose stance covers t = 0 to the last one that has begun.
+            let k0 = ((-p.t_stance - first) / p.t_cycle).floor() as i64;
+            let k1 = ((t_b - first) / p.t_cycle).floor() as i64;
+            for k in k0..=k1 {
+                let t_hs = first + k as f64 * p.t_cycle;
+                if t_hs + p.t_stance < 0.0 || t_hs > t_b {
+                    continue;
+                }
+                let foot = plan.foot(side, t_hs + 0.4 * p.t_stance);
+                let (Contact::Flat, Some(q)) = (foot.contact, foot.rotation) else {
+                    continue;
+                };
+                let flat = |v: DVec3| DVec3::new(v.x, 0.0, v.z);
+                clip.footprints.push(Footprint {
+                    t: t_hs,
+                    side,
+                    heel: flat(foot.ankle + q * heel),
+                    toe: flat(foot.ankle + q * toe),
+                });
+            }
+        }
+        clip.footprints.sort_by(|a, b| a.t.total_cmp(&b.t));
+    }
+    clip
+}
+
 impl<'a> FrameSource<'a> {
-    /// Builds the motion for `scene`.
+    /// Builds the motion for `scene`, with overlay data for all its frames.
     pub fn new(scene: &'a Scene) -> Result<FrameSource<'a>, PipelineError> {
+        FrameSource::for_range(scene, 0..scene.frame_count)
+    }
+
+    /// Builds the motion for `scene`, with overlay data for frames `range` only.
+    pub fn for_range(
+        scene: &'a Scene,
+        range: Range<usize>,
+    ) -> Result<FrameSource<'a>, PipelineError> {
+        let animator = Animator::new(scene)?;
+        let clip = clip_data(scene, &animator, &range);
         Ok(FrameSource {
             scene,
-            animator: Animator::new(scene)?,
+            animator,
+            clip,
         })
     }
 
@@ -109,16 +279,29 @@ impl<'a> FrameSource<'a> {
         &self.animator
     }
 
-    /// Fresh scratch buffers for one worker.
+    /// The per-clip render data.
+    pub fn clip(&self) -> &ClipData {
+        &self.clip
+    }
+
+    /// Fresh scratch buffers for one worker (the pixmap is made on first use).
     pub fn scratch(&self) -> Result<Scratch, PipelineError> {
-        let img = &self.scene.image;
-        Ok(Scratch {
-            pixmap: Pixmap::new(img.width, img.height)
-                .ok_or(PipelineError::Alloc(img.width, img.height))?,
+        Ok(self.fresh_scratch())
+    }
+
+    fn fresh_scratch(&self) -> Scratch {
+        Scratch {
+            pixmap: None,
             pose: self.scene.skeleton.rest_pose(),
             world: WorldPose::default(),
             renderer: Renderer::new(),
-        })
+        }
+    }
+
+    /// A pixmap of the scene's image size.
+    pub fn new_pixmap(&self) -> Result<Pixmap, PipelineError> {
+        let img = &self.scene.image;
+        Pixmap::new(img.width, img.height).ok_or(PipelineError::Alloc(img.width, img.height))
     }
 
     /// Poses the figure for frame `index` (time `index / fps`), into `scratch`.
@@ -129,8 +312,8 @@ impl<'a> FrameSource<'a> {
         sk.forward(&scratch.pose, &mut scratch.world);
     }
 
-    /// Rasterises the posed frame in `scratch` into its pixmap.
-    pub fn raster(&self, index: usize, scratch: &mut Scratch) {
+    /// Rasterises the frame posed in `scratch` into `pixmap` (of the image's size).
+    pub fn raster_into(&self, index: usize, scratch: &mut Scratch, pixmap: &mut Pixmap) {
         let t = index as f64 / self.scene.fps;
         let sk = &self.scene.skeleton;
         let follow = self.animator.smoothed_root(sk, t);
@@ -140,20 +323,33 @@ impl<'a> FrameSource<'a> {
             sk.height(),
             Some(follow),
         );
-        scratch.renderer.draw(
-            &mut scratch.pixmap,
-            &self.scene.image,
-            &camera,
-            sk,
-            &scratch.world,
-        );
+        let input = FrameInput {
+            index,
+            t,
+            image: &self.scene.image,
+            look: &self.scene.look,
+            overlay: &self.scene.overlay,
+            camera: &camera,
+            skeleton: sk,
+            world: &scratch.world,
+            clip: &self.clip,
+        };
+        scratch.renderer.draw(pixmap, &input);
     }
 
     /// Renders frame `index` completely; the pixels are in the returned pixmap.
+    ///
+    /// # Panics
+    /// If a pixmap of the image's size cannot be allocated (the scene limits make this an
+    /// out-of-memory condition).
     pub fn render<'s>(&self, index: usize, scratch: &'s mut Scratch) -> &'s Pixmap {
+        let mut pixmap = match scratch.pixmap.take() {
+            Some(p) => p,
+            None => self.new_pixmap().expect("a frame-sized pixmap"),
+        };
         self.pose(index, scratch);
-        self.raster(index, scratch);
-        &scratch.pixmap
+        self.raster_into(index, scratch, &mut pixmap);
+        scratch.pixmap.insert(pixmap)
     }
 }
 
@@ -174,21 +370,9 @@ pub fn check_range(range: &Range<usize>, count: usize) -> Result<(), PipelineErr
     Ok(())
 }
 
-/// File name of frame `index` in a PNG sequence: `frame_0000.png` (wider when needed).
-pub fn frame_file_name(index: usize) -> String {
-    format!("frame_{index:04}.png")
-}
-
-/// Encodes an opaque RGBA pixmap as PNG with fast compression, straight from its bytes.
-pub fn encode_png(pixmap: &Pixmap, out: &mut Vec<u8>) -> Result<(), png::EncodingError> {
-    out.clear();
-    let mut enc = png::Encoder::new(&mut *out, pixmap.width(), pixmap.height());
-    enc.set_color(png::ColorType::Rgba);
-    enc.set_depth(png::BitDepth::Eight);
-    enc.set_compression(png::Compression::Fast);
-    let mut w = enc.write_header()?;
-    w.write_image_data(pixmap.data())?;
-    w.finish()
+/// Encodes an opaque RGBA pixmap as PNG (fast compression, Up filter), from its bytes.
+pub fn encode_png(pixmap: &Pixmap, out: &mut Vec<u8>) -> Result<(), EncodeError> {
+    encode::encode_png(&Frame::from_pixmap(pixmap), out)
 }
 
 /// Reports progress: a bar on a terminal, plain lines otherwise.
@@ -204,118 +388,284 @@ impl Progress for Silent {
     fn tick(&self, _done: usize, _total: usize) {}
 }
 
-/// Renders `range` of the scene into `dir` as a PNG sequence.
-///
-/// Every file is written under a temporary name in the same directory and renamed, so an
-/// interrupted run never leaves a truncated PNG.
-pub fn render_png_sequence(
-    scene: &Scene,
-    range: Range<usize>,
-    dir: &Path,
-    progress: &dyn Progress,
-) -> Result<Stats, PipelineError> {
-    check_range(&range, scene.frame_count)?;
-    let source = FrameSource::new(scene)?;
-    prepare_dir(dir)?;
-    let started = Instant::now();
-    let done = AtomicUsize::new(0);
-    let total = range.len();
-    let times = Mutex::new(Stats::default());
-    let first_error: Mutex<Option<PipelineError>> = Mutex::new(None);
-    range
-        .clone()
-        .into_par_iter()
-        .try_for_each_init(
-            || (source.scratch(), Vec::new(), [Duration::ZERO; 4]),
-            |(scratch, buf, acc), index| -> Result<(), ()> {
-                let fail = |e: PipelineError| {
-                    if let Ok(mut slot) = first_error.lock() {
-                        slot.get_or_insert(e);
-                    }
-                };
-                if INTERRUPTED.load(Ordering::Relaxed) {
-                    fail(PipelineError::Interrupted);
-                    return Err(());
-                }
-                let scratch = match scratch {
-                    Ok(s) => s,
-                    Err(_) => {
-                        fail(PipelineError::Alloc(scene.image.width, scene.image.height));
-                        return Err(());
-                    }
-                };
-                let t0 = Instant::now();
-                source.pose(index, scratch);
-                let t1 = Instant::now();
-                source.raster(index, scratch);
-                let t2 = Instant::now();
-                if let Err(e) = encode_png(&scratch.pixmap, buf) {
-                    fail(PipelineError::Io {
-                        path: dir.display().to_string(),
-                        source: std::io::Error::other(e),
-                    });
-                    return Err(());
-                }
-                let t3 = Instant::now();
-                if let Err(e) = write_atomically(dir, &frame_file_name(index), buf) {
-                    fail(e);
-                    return Err(());
-                }
-                let t4 = Instant::now();
-                acc[0] += t1 - t0;
-                acc[1] += t2 - t1;
-                acc[2] += t3 - t2;
-                acc[3] += t4 - t3;
-                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-                progress.tick(n, total);
-                if n == total || n % 64 == 0 {
-                    if let Ok(mut s) = times.lock() {
-                        s.pose += acc[0].as_secs_f64();
-                        s.raster += acc[1].as_secs_f64();
-                        s.encode += acc[2].as_secs_f64();
-                        s.write += acc[3].as_secs_f64();
-                    }
-                    *acc = [Duration::ZERO; 4];
-                }
-                Ok(())
-            },
-        )
-        .ok();
-    if let Ok(mut slot) = first_error.lock() {
-        if let Some(e) = slot.take() {
-            return Err(e);
+/// What to render and where.
+#[derive(Debug, Clone)]
+pub struct Job<'a> {
+    /// The scene.
+    pub scene: &'a Scene,
+    /// Frames to render (half-open).
+    pub range: Range<usize>,
+    /// Output file or directory.
+    pub output: &'a Path,
+    /// Output format.
+    pub format: OutputFormat,
+    /// Frames on a contact sheet, spread evenly over the range (including both ends).
+    pub sheet_frames: usize,
+}
+
+/// The frame indices a job renders: the whole range, or for a contact sheet
+/// `sheet_frames` indices spread evenly over it.
+pub fn job_indices(job: &Job<'_>) -> Vec<usize> {
+    let r = &job.range;
+    if job.format != OutputFormat::Sheet || job.sheet_frames >= r.len() {
+        return r.clone().collect();
+    }
+    let n = job.sheet_frames.max(1);
+    if n == 1 {
+        return vec![r.start];
+    }
+    let span = (r.len() - 1) as f64;
+    let mut v: Vec<usize> = (0..n)
+        .map(|i| r.start + (span * i as f64 / (n - 1) as f64).round() as usize)
+        .collect();
+    v.dedup();
+    v
+}
+
+fn format_name(f: OutputFormat) -> &'static str {
+    match f {
+        OutputFormat::PngSequence => "png",
+        OutputFormat::Apng => "apng",
+        OutputFormat::Gif => "gif",
+        OutputFormat::Mp4 => "mp4",
+        OutputFormat::Sheet => "sheet",
+    }
+}
+
+/// Nanosecond counters shared by the workers.
+#[derive(Default)]
+struct Timers {
+    pose: AtomicU64,
+    raster: AtomicU64,
+}
+
+fn add(c: &AtomicU64, since: Instant) -> Instant {
+    let now = Instant::now();
+    let n = u64::try_from((now - since).as_nanos()).unwrap_or(u64::MAX);
+    c.fetch_add(n, Ordering::Relaxed);
+    now
+}
+
+/// A pool of worker scratch, so rayon's per-split initialisation reuses buffers (and
+/// glyph caches) instead of making new ones.
+struct Pool<'s, 'a> {
+    source: &'s FrameSource<'a>,
+    free: Mutex<Vec<(Scratch, Option<Pixmap>)>>,
+}
+
+impl Pool<'_, '_> {
+    fn take(&self) -> (Scratch, Option<Pixmap>) {
+        let popped = self.free.lock().ok().and_then(|mut v| v.pop());
+        match popped {
+            Some(s) => s,
+            // `scratch` cannot fail; the pixmap is made (and its failure reported) on use.
+            None => (self.source.fresh_scratch(), None),
         }
     }
-    let mut stats = times.into_inner().unwrap_or_default();
-    stats.frames = done.into_inner();
-    stats.wall = started.elapsed().as_secs_f64();
-    Ok(stats)
-}
 
-fn prepare_dir(dir: &Path) -> Result<(), PipelineError> {
-    if dir.exists() && !dir.is_dir() {
-        return Err(PipelineError::NotADirectory(dir.display().to_string()));
+    fn give(&self, s: (Scratch, Option<Pixmap>)) {
+        if let Ok(mut v) = self.free.lock() {
+            v.push(s);
+        }
     }
-    std::fs::create_dir_all(dir).map_err(|source| PipelineError::Io {
-        path: dir.display().to_string(),
-        source,
-    })
 }
 
-/// Writes `bytes` to `dir/name` through a temporary file and a rename.
-pub fn write_atomically(dir: &Path, name: &str, bytes: &[u8]) -> Result<(), PipelineError> {
-    let tmp: PathBuf = dir.join(format!(".{name}.tmp"));
-    let dst = dir.join(name);
-    let io = |path: &Path, source| PipelineError::Io {
-        path: path.display().to_string(),
-        source,
+struct Lease<'p, 's, 'a> {
+    pool: &'p Pool<'s, 'a>,
+    item: Option<(Scratch, Option<Pixmap>)>,
+}
+
+impl Drop for Lease<'_, '_, '_> {
+    fn drop(&mut self) {
+        if let Some(i) = self.item.take() {
+            self.pool.give(i);
+        }
+    }
+}
+
+fn check_interrupt() -> Result<(), PipelineError> {
+    if INTERRUPTED.load(Ordering::Relaxed) {
+        Err(PipelineError::Interrupted)
+    } else {
+        Ok(())
+    }
+}
+
+/// Renders a job through its encode sink. On any error or interrupt the sink is aborted
+/// (nothing partial is left) and the error returned.
+pub fn run(job: &Job<'_>, progress: &dyn Progress) -> Result<Stats, PipelineError> {
+    let scene = job.scene;
+    check_range(&job.range, scene.frame_count)?;
+    check_interrupt()?;
+    let started = Instant::now();
+    let source = FrameSource::for_range(scene, job.range.clone())?;
+    let indices = job_indices(job);
+    let timers = Timers::default();
+    let pool = Pool {
+        source: &source,
+        free: Mutex::new(Vec::new()),
     };
-    if let Err(e) = std::fs::write(&tmp, bytes) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io(&tmp, e));
-    }
-    std::fs::rename(&tmp, &dst).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io(&dst, e)
+    // GIF: the palette comes from a few frames spread over the clip.
+    let samples: Vec<Pixmap> = if job.format.needs_sample_frames() {
+        let n = indices.len().min(5);
+        let picks: Vec<usize> = (0..n)
+            .map(|i| indices[(i * (indices.len() - 1)) / (n - 1).max(1)])
+            .collect();
+        picks
+            .par_iter()
+            .map(|&i| {
+                let mut pix = source.new_pixmap()?;
+                render_one(&pool, &timers, i, &mut pix)?;
+                Ok::<_, PipelineError>(pix)
+            })
+            .collect::<Result<_, _>>()?
+    } else {
+        Vec::new()
+    };
+    let frames: Vec<Frame<'_>> = samples.iter().map(Frame::from_pixmap).collect();
+    let options = SinkOptions {
+        fps: scene.fps,
+        frame_count: u32::try_from(indices.len()).unwrap_or(u32::MAX),
+        first_index: u32::try_from(indices[0]).unwrap_or(u32::MAX),
+        ..SinkOptions::default()
+    };
+    let sink = encode::open_sink(job.format, job.output, &options, &frames)?;
+    drop(frames);
+    drop(samples);
+    let done = AtomicUsize::new(0);
+    let total = indices.len();
+    let tick = || {
+        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+        progress.tick(n, total);
+    };
+    let result = match sink.order() {
+        FrameOrder::Any => indices.par_iter().try_for_each_init(
+            || Lease {
+                pool: &pool,
+                item: Some(pool.take()),
+            },
+            |lease, &i| -> Result<(), PipelineError> {
+                check_interrupt()?;
+                let Some((scratch, pixmap)) = lease.item.as_mut() else {
+                    return Ok(());
+                };
+                let mut pix = match pixmap.take() {
+                    Some(p) => p,
+                    None => source.new_pixmap()?,
+                };
+                let t = Instant::now();
+                source.pose(i, scratch);
+                let t = add(&timers.pose, t);
+                source.raster_into(i, scratch, &mut pix);
+                add(&timers.raster, t);
+                let written = sink.write(frame_index(i), &Frame::from_pixmap(&pix));
+                *pixmap = Some(pix);
+                written?;
+                tick();
+                Ok(())
+            },
+        ),
+        FrameOrder::InOrder => in_order(&source, &pool, &timers, &indices, sink.as_ref(), &tick),
+    };
+    let result = result.and_then(|()| {
+        check_interrupt()?;
+        Ok(sink.finish()?)
+    });
+    let sink_stats = match result {
+        Ok(s) => s,
+        Err(e) => {
+            sink.abort();
+            return Err(e);
+        }
+    };
+    Ok(Stats {
+        frames: done.into_inner(),
+        width: scene.image.width,
+        height: scene.image.height,
+        format: format_name(job.format),
+        wall: started.elapsed().as_secs_f64(),
+        pose: timers.pose.load(Ordering::Relaxed) as f64 * 1e-9,
+        raster: timers.raster.load(Ordering::Relaxed) as f64 * 1e-9,
+        encode: sink_stats.encode_seconds,
+        write: sink_stats.write_seconds,
+        bytes: sink_stats.bytes_written,
+        peak_memory: peak_memory(),
     })
+}
+
+fn frame_index(i: usize) -> u32 {
+    u32::try_from(i).unwrap_or(u32::MAX)
+}
+
+/// Renders one frame into `pix`.
+fn render_one(
+    pool: &Pool<'_, '_>,
+    timers: &Timers,
+    index: usize,
+    pix: &mut Pixmap,
+) -> Result<(), PipelineError> {
+    check_interrupt()?;
+    let mut lease = Lease {
+        pool,
+        item: Some(pool.take()),
+    };
+    if let Some((scratch, _)) = lease.item.as_mut() {
+        let t = Instant::now();
+        pool.source.pose(index, scratch);
+        let t = add(&timers.pose, t);
+        pool.source.raster_into(index, scratch, pix);
+        add(&timers.raster, t);
+    }
+    Ok(())
+}
+
+/// In-order sinks: chunks render in parallel into one set of pixmaps while the previous
+/// chunk is written, in order, from the other set.
+fn in_order(
+    source: &FrameSource<'_>,
+    pool: &Pool<'_, '_>,
+    timers: &Timers,
+    indices: &[usize],
+    sink: &dyn FrameSink,
+    tick: &(dyn Fn() + Sync),
+) -> Result<(), PipelineError> {
+    let chunk = (2 * rayon::current_num_threads()).clamp(2, 32);
+    let alloc = |n: usize| -> Result<Vec<Pixmap>, PipelineError> {
+        (0..n).map(|_| source.new_pixmap()).collect()
+    };
+    let n0 = chunk.min(indices.len());
+    let mut front = alloc(n0)?;
+    let mut back = alloc(chunk.min(indices.len().saturating_sub(n0)))?;
+    let render_chunk = |slots: &mut [Pixmap], idx: &[usize]| -> Result<(), PipelineError> {
+        slots
+            .par_iter_mut()
+            .zip(idx.par_iter())
+            .try_for_each(|(slot, &i)| render_one(pool, timers, i, slot))
+    };
+    let write_chunk = |slots: &[Pixmap], idx: &[usize]| -> Result<(), PipelineError> {
+        for (pix, &i) in slots.iter().zip(idx) {
+            check_interrupt()?;
+            sink.write(frame_index(i), &Frame::from_pixmap(pix))?;
+            tick();
+        }
+        Ok(())
+    };
+    let chunks: Vec<&[usize]> = indices.chunks(chunk).collect();
+    render_chunk(&mut front[..chunks[0].len()], chunks[0])?;
+    for k in 0..chunks.len() {
+        let cur = chunks[k];
+        match chunks.get(k + 1) {
+            Some(next) => {
+                let (w, r) = rayon::join(
+                    || write_chunk(&front[..cur.len()], cur),
+                    || render_chunk(&mut back[..next.len()], next),
+                );
+                w?;
+                r?;
+                std::mem::swap(&mut front, &mut back);
+            }
+            None => write_chunk(&front[..cur.len()], cur)?,
+        }
+    }
+    Ok(())
 }

@@ -10,6 +10,7 @@ use std::sync::atomic::Ordering;
 use anyhow::{bail, Context};
 use clap::{Parser, Subcommand};
 
+use crate::encode::OutputFormat;
 use crate::pipeline::{self, Progress};
 use crate::scene::{self, Scene};
 
@@ -61,9 +62,19 @@ fn analyze(args: &AnalyzeArgs) -> anyhow::Result<()> {
 pub struct RenderArgs {
     /// Scene file (XML). Without it, the built-in default scene is rendered.
     pub scene: Option<PathBuf>,
-    /// Output: a directory for a PNG sequence (`OUT/frame_0000.png`, …).
+    /// Output: a directory for a PNG sequence (`OUT/frame_0000.png`, …), or a `.apng`,
+    /// `.gif` or `.mp4` file, or (with `--format sheet`) a `.png` contact sheet.
     #[arg(short = 'o', long = "output", value_name = "OUT")]
     pub output: PathBuf,
+    /// Output format; without it, chosen from OUT (directory → png, .apng, .gif, .mp4).
+    #[arg(long, value_name = "png|apng|gif|mp4|sheet")]
+    pub format: Option<String>,
+    /// Frames on a contact sheet, spread evenly over the range.
+    #[arg(long, value_name = "N", default_value_t = 12)]
+    pub sheet_frames: usize,
+    /// Print timings and peak memory as one line of JSON on stderr, or write it to FILE.
+    #[arg(long, value_name = "FILE", num_args = 0..=1, default_missing_value = "-")]
+    pub stats: Option<PathBuf>,
     /// Half-open frame range A..B (A included, B excluded), e.g. `0..240`.
     #[arg(long, value_name = "A..B", allow_hyphen_values = true)]
     pub frames: Option<String>,
@@ -177,17 +188,34 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         None => 0..scene.frame_count,
     };
     pipeline::check_range(&range, scene.frame_count)?;
-    let progress = TermProgress::new(range.len());
-    let stats = pipeline::render_png_sequence(&scene, range, &args.output, &progress)
+    if args.sheet_frames == 0 {
+        bail!("--sheet-frames 0: a contact sheet needs at least one frame");
+    }
+    let format = OutputFormat::from_path_and_flag(&args.output, args.format.as_deref())?;
+    let job = pipeline::Job {
+        scene: &scene,
+        range: range.clone(),
+        output: &args.output,
+        format,
+        sheet_frames: args.sheet_frames,
+    };
+    let progress = TermProgress::new(pipeline::job_indices(&job).len());
+    let stats = pipeline::run(&job, &progress)
         .with_context(|| format!("rendering {}", scene.source))?;
     drop(progress);
     eprintln!(
         "rendered {} frames in {:.3} s ({:.0} frames/s) to {}",
         stats.frames,
         stats.wall,
-        stats.frames as f64 / stats.wall.max(1e-9),
+        stats.fps(),
         args.output.display()
     );
+    match args.stats.as_deref() {
+        None => {}
+        Some(p) if p == Path::new("-") => eprintln!("{}", stats.to_json()),
+        Some(p) => std::fs::write(p, format!("{}\n", stats.to_json()))
+            .with_context(|| format!("writing --stats {}", p.display()))?,
+    }
     Ok(())
 }
 

@@ -1,20 +1,36 @@
 //! Rasterisation with tiny-skia: a posed figure seen through a camera → pixels.
 //!
-//! Only this module sees tiny-skia. Everything is drawn back to front (painter's
-//! algorithm on each primitive's mean depth) over an opaque background, so a frame's
-//! bytes are plain RGBA.
+//! Only this module sees tiny-skia. A frame is painted in layers over an opaque
+//! background, so its bytes are plain RGBA:
+//!
+//! 1. the ground (plane, grid or checker lines anchored in the world) — [`ground`];
+//! 2. footprints and soft contact shadows, lying in the ground plane;
+//! 3. the figure: shaded capsules sorted back to front by depth (painter's algorithm),
+//!    far-side limbs darker, optional joint markers;
+//! 4. overlays: ankle and pelvis trajectories, the frame/time label and the gait-phase
+//!    strip — [`overlay`].
+//!
+//! Everything per clip (trajectory samples, footprints, leg indices) is computed once in a
+//! [`ClipData`]; a frame only reads it, so rendering stays a pure function of the frame.
 
+pub mod ground;
+pub mod overlay;
 pub mod text;
 
 use glam::DVec3;
-use tiny_skia::{Color, FillRule, LineCap, Paint, PathBuilder, Pixmap, Stroke, Transform};
+use tiny_skia::{
+    Color, FillRule, GradientStop, LinearGradient, Paint, Path, PathBuilder, Pixmap, Point,
+    RadialGradient, SpreadMode, Stroke, Transform,
+};
 
 use crate::camera::{Camera, Projected};
 use crate::hanim::JointName;
-use crate::scene::{ImageSpec, Rgba, View};
-use crate::skeleton::{Skeleton, WorldPose};
+use crate::scene::{ImageSpec, LookSpec, OverlaySpec, Rgba};
+use crate::skeleton::{Leg, Side, Skeleton, WorldPose};
 
-/// What a bone is, for its thickness and colour.
+pub use self::overlay::{ClipData, Footprint, Samples};
+
+/// What a bone is, for its thickness.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Part {
     Torso,
@@ -85,151 +101,147 @@ fn classify(child: JointName) -> (Part, Tone) {
     (part, tone)
 }
 
-/// Colours of the figure.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Palette {
-    /// The body.
-    pub body: Rgba,
-    /// Ground line and marks.
-    pub ground: Rgba,
+/// Everything one frame is drawn from. All borrowed; the renderer keeps no per-clip state.
+#[derive(Clone, Copy)]
+pub struct FrameInput<'a> {
+    /// Frame index (for the label).
+    pub index: usize,
+    /// Time, s (`index / fps`).
+    pub t: f64,
+    /// Image settings.
+    pub image: &'a ImageSpec,
+    /// Figure and ground look.
+    pub look: &'a LookSpec,
+    /// Overlays.
+    pub overlay: &'a OverlaySpec,
+    /// The camera for this frame.
+    pub camera: &'a Camera,
+    /// The figure.
+    pub skeleton: &'a Skeleton,
+    /// The posed figure, world space.
+    pub world: &'a WorldPose,
+    /// Per-clip data (trajectories, footprints).
+    pub clip: &'a ClipData,
 }
 
-impl Default for Palette {
-    fn default() -> Self {
-        Palette {
-            body: Rgba::rgb(0x3b, 0x6e, 0xa8),
-            ground: Rgba::rgb(0x8a, 0x84, 0x78),
-        }
-    }
-}
-
+#[derive(Debug, Clone, Copy)]
 enum Prim {
+    /// A limb from `a` to `b`; `marker` is the joint at `b`, drawn right after it.
     Capsule {
         a: Projected,
         b: Projected,
         radius_m: f64,
         tone: Tone,
+        marker: bool,
     },
-    Disc {
-        c: Projected,
-        radius_m: f64,
-        tone: Tone,
-    },
+    /// The head.
+    Head { c: Projected, radius_m: f64 },
 }
 
 impl Prim {
     fn depth(&self) -> f64 {
         match self {
             Prim::Capsule { a, b, .. } => 0.5 * (a.depth + b.depth),
-            Prim::Disc { c, .. } => c.depth,
+            Prim::Head { c, .. } => c.depth,
         }
     }
 }
 
-/// Draws frames; owns reusable scratch buffers so a frame allocates nothing new.
+/// Draws frames; owns reusable scratch buffers so a frame allocates almost nothing.
 #[derive(Default)]
 pub struct Renderer {
     prims: Vec<Prim>,
     order: Vec<usize>,
-    /// Colours.
-    pub palette: Palette,
+    /// Scratch for overlay polylines (projected points).
+    pub(crate) points: Vec<(f32, f32)>,
+    /// Scratch for the label text.
+    pub(crate) label: String,
+    /// Text with the bundled font; its glyph cache lives as long as the renderer.
+    pub(crate) text: text::TextRenderer,
+    /// A unit circle, for shadows, footprints, discs and markers.
+    unit_circle: Option<Path>,
+    /// A recycled path builder (keeps its allocation between paths).
+    builder: Option<PathBuilder>,
 }
 
-fn color(c: Rgba, shade: f32) -> Color {
+/// An opaque or translucent tiny-skia colour from an sRGB colour scaled by `shade`.
+pub(crate) fn color(c: Rgba, shade: f32) -> Color {
     let s = |v: u8| (f32::from(v) / 255.0 * shade).clamp(0.0, 1.0);
     Color::from_rgba(s(c.r), s(c.g), s(c.b), f32::from(c.a) / 255.0).unwrap_or(Color::BLACK)
 }
 
+/// `c` moved towards white by `k` (0–1), alpha `alpha`.
+pub(crate) fn tint(c: Rgba, k: f32, alpha: f32) -> Color {
+    let s = |v: u8| {
+        let v = f32::from(v) / 255.0;
+        (v + (1.0 - v) * k).clamp(0.0, 1.0)
+    };
+    Color::from_rgba(s(c.r), s(c.g), s(c.b), alpha.clamp(0.0, 1.0)).unwrap_or(Color::BLACK)
+}
+
+/// `c` scaled by `shade` with alpha `alpha`.
+pub(crate) fn shaded(c: Rgba, shade: f32, alpha: f32) -> Color {
+    let s = |v: u8| (f32::from(v) / 255.0 * shade).clamp(0.0, 1.0);
+    Color::from_rgba(s(c.r), s(c.g), s(c.b), alpha.clamp(0.0, 1.0)).unwrap_or(Color::BLACK)
+}
+
+fn smoothstep(x: f64) -> f64 {
+    let x = x.clamp(0.0, 1.0);
+    x * x * (3.0 - 2.0 * x)
+}
+
+/// Light comes from the upper left of the image (unit vector towards the light, pixels,
+/// +y down).
+const LIGHT: (f32, f32) = (-0.6, -0.8);
+
+/// Cubic Bézier handle length for a quarter circle of radius 1.
+const KAPPA: f32 = 0.552_284_8;
+
 impl Renderer {
-    /// A renderer with the default palette.
+    /// A renderer with empty scratch buffers.
     pub fn new() -> Renderer {
         Renderer::default()
     }
 
-    /// Draws one frame into `pixmap` (which must have the image's size).
-    pub fn draw(
-        &mut self,
-        pixmap: &mut Pixmap,
-        image: &ImageSpec,
-        camera: &Camera,
-        skeleton: &Skeleton,
-        world: &WorldPose,
-    ) {
-        pixmap.fill(color(image.background, 1.0));
-        self.draw_ground(pixmap, camera, skeleton.height());
-        self.collect(camera, skeleton, world);
-        self.paint(pixmap, camera);
+    /// A path builder that reuses the previous path's allocation.
+    pub(crate) fn builder(&mut self) -> PathBuilder {
+        self.builder.take().unwrap_or_default()
     }
 
-    fn draw_ground(&self, pixmap: &mut Pixmap, camera: &Camera, height: f64) {
-        let mut paint = Paint {
-            anti_alias: true,
-            ..Paint::default()
-        };
-        paint.set_color(color(self.palette.ground, 1.0));
-        let target = camera.target();
-        match camera.view() {
-            View::Side | View::Front | View::ThreeQuarter => {
-                // A ground line, with tick marks every 0.5 m so motion along the ground
-                // reads even under a following camera.
-                let span = 6.0 * height;
-                let axis = if camera.view() == View::Front {
-                    DVec3::X
-                } else {
-                    DVec3::Z
-                };
-                let start = target - axis * span;
-                let end = target + axis * span;
-                let a = camera.project(DVec3::new(start.x, 0.0, start.z));
-                let b = camera.project(DVec3::new(end.x, 0.0, end.z));
-                let mut pb = PathBuilder::new();
-                pb.move_to(a.x, a.y);
-                pb.line_to(b.x, b.y);
-                let stroke = Stroke {
-                    width: 1.5,
-                    ..Stroke::default()
-                };
-                if let Some(path) = pb.finish() {
-                    pixmap.stroke_path(&path, &paint, &stroke, Transform::identity(), None);
-                }
-                let along = target.dot(axis);
-                let first = ((along - span) / 0.5).ceil() as i64;
-                let last = ((along + span) / 0.5).floor() as i64;
-                let mut pb = PathBuilder::new();
-                for k in first..=last {
-                    let s = k as f64 * 0.5;
-                    let p = axis * s + DVec3::new(0.0, 0.0, 0.0);
-                    let base = DVec3::new(
-                        if axis == DVec3::X { p.x } else { target.x },
-                        0.0,
-                        if axis == DVec3::Z { p.z } else { target.z },
-                    );
-                    let a = camera.project(base);
-                    let len = if k % 2 == 0 { 8.0 } else { 4.0 };
-                    pb.move_to(a.x, a.y);
-                    pb.line_to(a.x, a.y + len);
-                }
-                if let Some(path) = pb.finish() {
-                    pixmap.stroke_path(
-                        &path,
-                        &paint,
-                        &Stroke {
-                            width: 1.0,
-                            ..Stroke::default()
-                        },
-                        Transform::identity(),
-                        None,
-                    );
-                }
-            }
-            View::Top => {}
+    /// Gives a finished path's allocation back for the next [`builder`](Self::builder).
+    pub(crate) fn recycle(&mut self, path: Path) {
+        self.builder = Some(path.clear());
+    }
+
+    /// The cached unit circle.
+    pub(crate) fn unit_circle(&mut self) -> Option<&Path> {
+        if self.unit_circle.is_none() {
+            self.unit_circle = PathBuilder::from_circle(0.0, 0.0, 1.0);
         }
+        self.unit_circle.as_ref()
     }
 
-    fn collect(&mut self, camera: &Camera, skeleton: &Skeleton, world: &WorldPose) {
+    /// Draws one frame into `pixmap` (which must have the image's size).
+    pub fn draw(&mut self, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
+        pixmap.fill(color(f.image.background, 1.0));
+        ground::draw_ground(self, pixmap, f);
+        if f.look.footprints {
+            ground::draw_footprints(self, pixmap, f);
+        }
+        if f.look.shadow {
+            ground::draw_shadows(self, pixmap, f);
+        }
+        self.collect(f);
+        self.paint(pixmap, f);
+        overlay::draw_overlays(self, pixmap, f);
+    }
+
+    fn collect(&mut self, f: &FrameInput<'_>) {
+        let (camera, skeleton, world) = (f.camera, f.skeleton, f.world);
         self.prims.clear();
         let h = skeleton.height();
         let names = skeleton.names();
+        let markers = f.look.joints;
         // The chest: between the shoulders. Bones that end at a shoulder or the skull base
         // start there, and the torso runs up to it, so a low-articulation spine (LOA1 hangs
         // the shoulders straight off vl5) still draws as a body rather than a fan of bars.
@@ -246,6 +258,7 @@ impl Renderer {
                 b: camera.project(c),
                 radius_m: Part::Torso.radius() * h,
                 tone: Tone::Centre,
+                marker: false,
             });
         }
         for (i, parent) in skeleton.parents().iter().enumerate() {
@@ -263,16 +276,20 @@ impl Renderer {
                 Some((c, _)) if from_chest => c,
                 _ => world.pos[p],
             };
+            // Markers on the joints that read in a walk: hips, knees, ankles, shoulders,
+            // elbows, wrists.
+            let marker = markers && tone != Tone::Centre && part != Part::Small;
             self.prims.push(Prim::Capsule {
                 a: camera.project(start),
                 b: camera.project(world.pos[i]),
                 radius_m: part.radius() * h,
                 tone,
+                marker,
             });
         }
-        for side in crate::skeleton::Side::BOTH {
-            if let Some(leg) = skeleton.leg(side) {
-                let tone = if side == crate::skeleton::Side::Left {
+        for side in Side::BOTH {
+            if let Some(leg) = f.clip.legs[side.index()] {
+                let tone = if side == Side::Left {
                     Tone::Left
                 } else {
                     Tone::Right
@@ -291,6 +308,7 @@ impl Renderer {
                         b: camera.project(b),
                         radius_m: r,
                         tone,
+                        marker: false,
                     });
                 }
             }
@@ -298,10 +316,9 @@ impl Renderer {
         if let Some(sb) = skeleton.index_of(JointName::Skullbase) {
             let c =
                 world.pos[sb] + world.rot[sb] * DVec3::new(0.0, 0.075 * h / 1.75, 0.015 * h / 1.75);
-            self.prims.push(Prim::Disc {
+            self.prims.push(Prim::Head {
                 c: camera.project(c),
                 radius_m: 0.062 * h,
-                tone: Tone::Centre,
             });
         }
         for (side, wrist) in [
@@ -315,12 +332,32 @@ impl Renderer {
                     b: camera.project(c),
                     radius_m: Part::Hand.radius() * h,
                     tone: side,
+                    marker: false,
                 });
             }
         }
     }
 
-    fn paint(&mut self, pixmap: &mut Pixmap, camera: &Camera) {
+    /// Brightness of each side: the side farther from the camera is darker, blending
+    /// smoothly with how far apart the hips are in depth (a front view shades neither side,
+    /// so a turning pelvis never flips colours between frames).
+    fn side_shades(&self, f: &FrameInput<'_>) -> [f32; 2] {
+        let legs = &f.clip.legs;
+        let (Some(l), Some(r)) = (legs[0], legs[1]) else {
+            return [1.0, 1.0];
+        };
+        let dl = f.camera.to_camera(f.world.pos[l.hip]).z;
+        let dr = f.camera.to_camera(f.world.pos[r.hip]).z;
+        let far = 1.0 - (1.0 - f.look.far_shade) * smoothstep((dl - dr).abs() / f.clip.hip_width);
+        let far = far as f32;
+        if dl > dr {
+            [far, 1.0]
+        } else {
+            [1.0, far]
+        }
+    }
+
+    fn paint(&mut self, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
         self.order.clear();
         self.order.extend(0..self.prims.len());
         let prims = &self.prims;
@@ -331,55 +368,199 @@ impl Renderer {
                 .total_cmp(&prims[a].depth())
                 .then(a.cmp(&b))
         });
-        let near_side = match camera.view() {
-            View::Side | View::ThreeQuarter => Tone::Right,
-            View::Front | View::Top => Tone::Centre,
-        };
-        let mut paint = Paint {
-            anti_alias: true,
-            ..Paint::default()
-        };
-        for &k in &self.order {
-            let shade = |tone: Tone| match tone {
-                Tone::Centre => 1.0,
-                t if t == near_side || near_side == Tone::Centre => 1.0,
-                _ => 0.72,
-            };
-            match &self.prims[k] {
+        let shades = self.side_shades(f);
+        let look = f.look;
+        let ui = f.image.height as f32 / 480.0;
+        for k in 0..self.order.len() {
+            let prim = self.prims[self.order[k]];
+            match prim {
                 Prim::Capsule {
                     a,
                     b,
                     radius_m,
                     tone,
+                    marker,
                 } => {
-                    paint.set_color(color(self.palette.body, shade(*tone)));
-                    let width = 2.0 * (*radius_m as f32) * 0.5 * (a.px_per_m + b.px_per_m);
-                    let mut pb = PathBuilder::new();
-                    pb.move_to(a.x, a.y);
-                    pb.line_to(b.x + 1e-3, b.y);
-                    if let Some(path) = pb.finish() {
-                        let stroke = Stroke {
-                            width: width.max(1.0),
-                            line_cap: LineCap::Round,
-                            ..Stroke::default()
-                        };
-                        pixmap.stroke_path(&path, &paint, &stroke, Transform::identity(), None);
+                    let shade = match tone {
+                        Tone::Centre => 1.0,
+                        Tone::Left => shades[0],
+                        Tone::Right => shades[1],
+                    };
+                    let ra = (radius_m as f32 * a.px_per_m).max(0.5);
+                    let rb = (radius_m as f32 * b.px_per_m).max(0.5);
+                    self.capsule(pixmap, look, (a.x, a.y, ra), (b.x, b.y, rb), shade);
+                    if marker {
+                        let r = (0.35 * rb).clamp(1.5 * ui, 6.0 * ui);
+                        self.marker(pixmap, look, b.x, b.y, r, shade);
                     }
                 }
-                Prim::Disc { c, radius_m, tone } => {
-                    paint.set_color(color(self.palette.body, shade(*tone)));
-                    let r = (*radius_m as f32) * c.px_per_m;
-                    if let Some(path) = PathBuilder::from_circle(c.x, c.y, r.max(0.5)) {
-                        pixmap.fill_path(
-                            &path,
-                            &paint,
-                            FillRule::Winding,
-                            Transform::identity(),
-                            None,
-                        );
-                    }
+                Prim::Head { c, radius_m } => {
+                    let r = (radius_m as f32 * c.px_per_m).max(0.5);
+                    self.head(pixmap, look, c.x, c.y, r);
                 }
             }
         }
     }
+
+    /// A limb: a capsule from `a` to `b` (x, y, radius in pixels; the radii differ under
+    /// perspective), filled with a gradient across the limb, light from the upper left.
+    fn capsule(
+        &mut self,
+        pixmap: &mut Pixmap,
+        look: &LookSpec,
+        a: (f32, f32, f32),
+        b: (f32, f32, f32),
+        shade: f32,
+    ) {
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let len = (dx * dx + dy * dy).sqrt();
+        let (ux, uy) = if len > 1e-3 {
+            (dx / len, dy / len)
+        } else {
+            (1.0, 0.0)
+        };
+        // Normal (perpendicular) to the bone.
+        let (nx, ny) = (-uy, ux);
+        let mut pb = self.builder();
+        let k = KAPPA;
+        // Side +n from a to b, round cap around b, side −n back, round cap around a.
+        pb.move_to(a.0 + nx * a.2, a.1 + ny * a.2);
+        pb.line_to(b.0 + nx * b.2, b.1 + ny * b.2);
+        let r = b.2;
+        pb.cubic_to(
+            b.0 + nx * r + ux * r * k,
+            b.1 + ny * r + uy * r * k,
+            b.0 + ux * r + nx * r * k,
+            b.1 + uy * r + ny * r * k,
+            b.0 + ux * r,
+            b.1 + uy * r,
+        );
+        pb.cubic_to(
+            b.0 + ux * r - nx * r * k,
+            b.1 + uy * r - ny * r * k,
+            b.0 - nx * r + ux * r * k,
+            b.1 - ny * r + uy * r * k,
+            b.0 - nx * r,
+            b.1 - ny * r,
+        );
+        pb.line_to(a.0 - nx * a.2, a.1 - ny * a.2);
+        let r = a.2;
+        pb.cubic_to(
+            a.0 - nx * r - ux * r * k,
+            a.1 - ny * r - uy * r * k,
+            a.0 - ux * r - nx * r * k,
+            a.1 - uy * r - ny * r * k,
+            a.0 - ux * r,
+            a.1 - uy * r,
+        );
+        pb.cubic_to(
+            a.0 - ux * r + nx * r * k,
+            a.1 - uy * r + ny * r * k,
+            a.0 + nx * r - ux * r * k,
+            a.1 + ny * r - uy * r * k,
+            a.0 + nx * r,
+            a.1 + ny * r,
+        );
+        pb.close();
+        let Some(path) = pb.finish() else { return };
+        let base = color(look.body, shade);
+        let mut paint = Paint {
+            anti_alias: true,
+            ..Paint::default()
+        };
+        paint.set_color(base);
+        if look.shading {
+            // The light's component across the bone: a limb pointing at the light is lit
+            // evenly, so the contrast fades with it instead of flipping sides.
+            let along = LIGHT.0 * ux + LIGHT.1 * uy;
+            let (px, py) = (LIGHT.0 - along * ux, LIGHT.1 - along * uy);
+            let plen = (px * px + py * py).sqrt();
+            if plen > 1e-3 {
+                let (lx, ly) = (px / plen, py / plen);
+                let r = 0.5 * (a.2 + b.2);
+                let (cx, cy) = (0.5 * (a.0 + b.0), 0.5 * (a.1 + b.1));
+                let contrast = plen;
+                // Two stops: tiny-skia has a fast path for evenly spaced pairs (a third stop
+                // made the gradient the most expensive stage of the frame).
+                let stops = vec![
+                    GradientStop::new(0.0, tint_shaded(look.body, shade, 0.3 * contrast)),
+                    GradientStop::new(1.0, color(look.body, shade * (1.0 - 0.4 * contrast))),
+                ];
+                if let Some(sh) = LinearGradient::new(
+                    Point::from_xy(cx + lx * r, cy + ly * r),
+                    Point::from_xy(cx - lx * r, cy - ly * r),
+                    stops,
+                    SpreadMode::Pad,
+                    Transform::identity(),
+                ) {
+                    paint.shader = sh;
+                }
+            }
+        }
+        pixmap.fill_path(&path, &paint, FillRule::Winding, Transform::identity(), None);
+        self.recycle(path);
+    }
+
+    /// The head: a disc with a soft highlight towards the light.
+    fn head(&mut self, pixmap: &mut Pixmap, look: &LookSpec, x: f32, y: f32, r: f32) {
+        let mut paint = Paint {
+            anti_alias: true,
+            ..Paint::default()
+        };
+        paint.set_color(color(look.body, 1.0));
+        if look.shading {
+            let stops = vec![
+                GradientStop::new(0.0, tint_shaded(look.body, 1.0, 0.3)),
+                GradientStop::new(1.0, color(look.body, 0.7)),
+            ];
+            if let Some(sh) = RadialGradient::new(
+                Point::from_xy(0.45 * LIGHT.0, 0.45 * LIGHT.1),
+                Point::from_xy(0.0, 0.0),
+                1.0,
+                stops,
+                SpreadMode::Pad,
+                Transform::identity(),
+            ) {
+                paint.shader = sh;
+            }
+        }
+        let ts = Transform::from_row(r, 0.0, 0.0, r, x, y);
+        if let Some(circle) = self.unit_circle() {
+            pixmap.fill_path(circle, &paint, FillRule::Winding, ts, None);
+        }
+    }
+
+    /// A joint marker: a light dot with a dark rim.
+    fn marker(&mut self, pixmap: &mut Pixmap, look: &LookSpec, x: f32, y: f32, r: f32, shade: f32) {
+        let mut paint = Paint {
+            anti_alias: true,
+            ..Paint::default()
+        };
+        let ts = Transform::from_row(r, 0.0, 0.0, r, x, y);
+        let Some(circle) = self.unit_circle().cloned() else {
+            return;
+        };
+        paint.set_color(color(look.joint_color, 1.0));
+        pixmap.fill_path(&circle, &paint, FillRule::Winding, ts, None);
+        paint.set_color(color(look.body, 0.55 * shade));
+        let stroke = Stroke {
+            width: 1.2 / r,
+            ..Stroke::default()
+        };
+        pixmap.stroke_path(&circle, &paint, &stroke, ts, None);
+    }
+}
+
+/// `c` scaled by `shade` then moved towards white by `k`.
+fn tint_shaded(c: Rgba, shade: f32, k: f32) -> Color {
+    let s = |v: u8| {
+        let v = (f32::from(v) / 255.0 * shade).clamp(0.0, 1.0);
+        (v + (1.0 - v) * k).clamp(0.0, 1.0)
+    };
+    Color::from_rgba(s(c.r), s(c.g), s(c.b), 1.0).unwrap_or(Color::BLACK)
+}
+
+/// Leg indices of both sides (computing them looks up site names, so once per clip).
+pub fn legs_of(skeleton: &Skeleton) -> [Option<Leg>; 2] {
+    [skeleton.leg(Side::Left), skeleton.leg(Side::Right)]
 }

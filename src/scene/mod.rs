@@ -6,6 +6,9 @@ use std::sync::Arc;
 
 use glam::DVec3;
 
+pub mod look;
+pub use look::{GroundStyle, LookSpec, OverlaySpec, Trail};
+
 use crate::figure::{self, FigureError};
 use crate::skeleton::Skeleton;
 use crate::xml::{self, Element, FileError, Loc, XmlError, XmlLimits};
@@ -151,6 +154,10 @@ pub struct Scene {
     pub camera: CameraSpec,
     /// Output image.
     pub image: ImageSpec,
+    /// How the figure and ground look (`<look>`).
+    pub look: LookSpec,
+    /// Overlays (`<overlay>`); none without the element.
+    pub overlay: OverlaySpec,
 }
 
 /// Errors loading a scene.
@@ -179,6 +186,8 @@ pub const DEFAULT_SCENE: &str = r##"<scene fps="30" duration="10">
   <walk velocity="1.3"/>
   <camera view="side" follow="true"/>
   <image width="640" height="480" background="#f4f1ea"/>
+  <look shading="gradient" ground="grid" shadow="true" footprints="true"/>
+  <overlay trail="1.5" label="true" phase-strip="true"/>
 </scene>
 "##;
 
@@ -212,7 +221,7 @@ pub fn parse(src: &[u8], file: &Path, base: &Path) -> Result<Scene, SceneError> 
             .into());
     }
     root.check_attrs(&["fps", "duration"])?;
-    root.check_children(&["figure", "walk", "camera", "image"])?;
+    root.check_children(&["figure", "walk", "camera", "image", "look", "overlay"])?;
     let fps = root
         .f64_in("fps", FPS_RANGE.0, FPS_RANGE.1, "frames/s")?
         .unwrap_or(30.0);
@@ -231,6 +240,8 @@ pub fn parse(src: &[u8], file: &Path, base: &Path) -> Result<Scene, SceneError> 
     let walk = root.single_child("walk")?.map(parse_walk).transpose()?;
     let camera = parse_camera(root.single_child("camera")?)?;
     let image = parse_image(root.single_child("image")?)?;
+    let look = look::parse_look(root.single_child("look")?)?;
+    let overlay = look::parse_overlay(root.single_child("overlay")?)?;
     Ok(Scene {
         source: file.display().to_string(),
         fps,
@@ -240,6 +251,8 @@ pub fn parse(src: &[u8], file: &Path, base: &Path) -> Result<Scene, SceneError> 
         walk,
         camera,
         image,
+        look,
+        overlay,
     })
 }
 

@@ -1,0 +1,372 @@
+//! The ground plane (y = 0): its fill, grid or checker lines anchored in the world and
+//! projected through the camera (so they scroll exactly with a following camera, in every
+//! view), footprints and soft contact shadows.
+//!
+//! An orthographic side or front camera sees the plane edge-on: the ground is then a band
+//! below the horizon line with a "ruler" of the grid cells along it, and shadows and prints
+//! keep a small height so they still read.
+
+use glam::DVec3;
+use tiny_skia::{
+    Color, FillRule, GradientStop, Paint, Pixmap, Point, RadialGradient, Rect, SpreadMode, Stroke,
+    Transform,
+};
+
+use super::{color, shaded, smoothstep, FrameInput, Renderer};
+use crate::camera::Camera;
+use crate::scene::GroundStyle;
+
+/// True when the camera looks along the ground (orthographic side and front views).
+fn edge_on(camera: &Camera) -> bool {
+    !camera.is_perspective() && camera.forward().y.abs() < 1e-6
+}
+
+fn paint_of(c: Color) -> Paint<'static> {
+    let mut p = Paint {
+        anti_alias: true,
+        ..Paint::default()
+    };
+    p.set_color(c);
+    p
+}
+
+/// Draws the ground plane and its lines.
+pub(crate) fn draw_ground(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
+    let look = f.look;
+    if look.ground == GroundStyle::None {
+        return;
+    }
+    let cam = f.camera;
+    let (w, h) = (f.image.width as f32, f.image.height as f32);
+    let ui = h / 480.0;
+    let g = look.grid;
+    let target = cam.target();
+    if edge_on(cam) {
+        let horizon = cam.project(DVec3::new(target.x, 0.0, target.z)).y;
+        if horizon >= h {
+            return;
+        }
+        let top = horizon.max(0.0);
+        if let Some(rect) = Rect::from_xywh(0.0, top, w, h - top) {
+            pixmap.fill_rect(rect, &paint_of(color(look.ground_color, 1.0)), Transform::identity(), None);
+        }
+        // The ground axis that runs across the image, and the visible span along it.
+        let across = cam.project(target + DVec3::Z).x - cam.project(target).x;
+        let axis = if across.abs() > 1e-3 { DVec3::Z } else { DVec3::X };
+        let px_per_m = cam.project(target).px_per_m as f64;
+        let half_span = f64::from(w) / px_per_m / 2.0 + g;
+        let along = target.dot(axis);
+        let first = ((along - half_span) / g).floor() as i64;
+        let last = ((along + half_span) / g).ceil() as i64;
+        let band = (9.0 * ui).round().max(2.0);
+        let point = |s: f64| {
+            let p = if axis == DVec3::Z {
+                DVec3::new(target.x, 0.0, s)
+            } else {
+                DVec3::new(s, 0.0, target.z)
+            };
+            cam.project(p).x
+        };
+        let mut pb = r.builder();
+        match look.ground {
+            GroundStyle::Checker => {
+                for k in first..=last {
+                    if k.rem_euclid(2) == 0 {
+                        let (xa, xb) = (point(k as f64 * g), point((k + 1) as f64 * g));
+                        if let Some(rect) = Rect::from_ltrb(xa.min(xb), horizon, xa.max(xb), horizon + band) {
+                            pb.push_rect(rect);
+                        }
+                    }
+                }
+            }
+            _ => {
+                // Ticks at every grid line, twice as long at whole metres.
+                for k in first..=last {
+                    let s = k as f64 * g;
+                    let x = point(s);
+                    let whole = (s - s.round()).abs() < 1e-9;
+                    let len = if whole { 2.0 * band } else { band };
+                    if let Some(rect) = Rect::from_xywh(x - 0.5 * ui, horizon, ui, len) {
+                        pb.push_rect(rect);
+                    }
+                }
+            }
+        }
+        if let Some(rect) = Rect::from_xywh(0.0, horizon - 0.5 * ui, w, 1.5 * ui) {
+            pb.push_rect(rect);
+        }
+        if let Some(path) = pb.finish() {
+            pixmap.fill_path(
+                &path,
+                &paint_of(color(look.grid_color, 1.0)),
+                FillRule::Winding,
+                Transform::identity(),
+                None,
+            );
+            r.recycle(path);
+        }
+        return;
+    }
+    // A real plane: the top view sees ground everywhere; the perspective view a disc of
+    // ground around the target whose lines fade towards its rim.
+    let radius = if cam.is_perspective() {
+        (12.0 * g).clamp(4.0, 40.0).max(f64::from(cam.target().y) * 8.0)
+    } else {
+        let px = cam.project(target).px_per_m as f64;
+        f64::from(w).hypot(f64::from(h)) / px / 2.0 + 2.0 * g
+    };
+    let centre = DVec3::new(target.x, 0.0, target.z);
+    if cam.is_perspective() {
+        let mut pb = r.builder();
+        let n = 64;
+        let mut started = false;
+        for i in 0..=n {
+            let a = i as f64 / n as f64 * std::f64::consts::TAU;
+            let p = centre + DVec3::new(a.cos(), 0.0, a.sin()) * radius;
+            let c = cam.to_camera(p);
+            if c.z < Camera::NEAR {
+                continue;
+            }
+            let q = cam.project_camera(c);
+            if started {
+                pb.line_to(q.x, q.y);
+            } else {
+                pb.move_to(q.x, q.y);
+                started = true;
+            }
+        }
+        pb.close();
+        if let Some(path) = pb.finish() {
+            pixmap.fill_path(
+                &path,
+                &paint_of(color(look.ground_color, 1.0)),
+                FillRule::Winding,
+                Transform::identity(),
+                None,
+            );
+            r.recycle(path);
+        }
+    } else {
+        pixmap.fill(color(look.ground_color, 1.0));
+    }
+    let first = |c: f64| ((c - radius) / g).ceil() as i64;
+    let last = |c: f64| ((c + radius) / g).floor() as i64;
+    match look.ground {
+        GroundStyle::Checker => {
+            let mut pb = r.builder();
+            for i in first(centre.x) - 1..=last(centre.x) {
+                for j in first(centre.z) - 1..=last(centre.z) {
+                    if (i + j).rem_euclid(2) != 0 {
+                        continue;
+                    }
+                    let (x, z) = (i as f64 * g, j as f64 * g);
+                    let mid = DVec3::new(x + 0.5 * g, 0.0, z + 0.5 * g);
+                    if (mid - centre).length() > radius {
+                        continue;
+                    }
+                    let corners = [
+                        DVec3::new(x, 0.0, z),
+                        DVec3::new(x + g, 0.0, z),
+                        DVec3::new(x + g, 0.0, z + g),
+                        DVec3::new(x, 0.0, z + g),
+                    ];
+                    let cs = corners.map(|p| cam.to_camera(p));
+                    if cs.iter().any(|c| c.z < Camera::NEAR) && cam.is_perspective() {
+                        continue;
+                    }
+                    let q = cs.map(|c| cam.project_camera(c));
+                    pb.move_to(q[0].x, q[0].y);
+                    for p in &q[1..] {
+                        pb.line_to(p.x, p.y);
+                    }
+                    pb.close();
+                }
+            }
+            if let Some(path) = pb.finish() {
+                pixmap.fill_path(
+                    &path,
+                    &paint_of(shaded(look.grid_color, 1.0, 0.45)),
+                    FillRule::Winding,
+                    Transform::identity(),
+                    None,
+                );
+                r.recycle(path);
+            }
+        }
+        _ => {
+            let stroke = Stroke {
+                width: ui,
+                ..Stroke::default()
+            };
+            // Lines of constant x, then of constant z; each spans the disc (or image) and
+            // fades with its distance from the centre.
+            for dir in [0, 1] {
+                let c0 = if dir == 0 { centre.x } else { centre.z };
+                for k in first(c0)..=last(c0) {
+                    let s = k as f64 * g;
+                    let d = s - c0;
+                    let half = (radius * radius - d * d).max(0.0).sqrt();
+                    if half <= 0.0 {
+                        continue;
+                    }
+                    let (a, b) = if dir == 0 {
+                        (
+                            DVec3::new(s, 0.0, centre.z - half),
+                            DVec3::new(s, 0.0, centre.z + half),
+                        )
+                    } else {
+                        (
+                            DVec3::new(centre.x - half, 0.0, s),
+                            DVec3::new(centre.x + half, 0.0, s),
+                        )
+                    };
+                    let Some((pa, pb_)) = cam.project_segment(a, b) else {
+                        continue;
+                    };
+                    let alpha = if cam.is_perspective() {
+                        1.0 - 0.85 * smoothstep(d.abs() / radius)
+                    } else {
+                        1.0
+                    };
+                    let mut pb = r.builder();
+                    pb.move_to(pa.x, pa.y);
+                    pb.line_to(pb_.x, pb_.y);
+                    if let Some(path) = pb.finish() {
+                        pixmap.stroke_path(
+                            &path,
+                            &paint_of(shaded(look.grid_color, 1.0, alpha as f32)),
+                            &stroke,
+                            Transform::identity(),
+                            None,
+                        );
+                        r.recycle(path);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The affine map taking the unit circle to the image of the ground ellipse centred at
+/// `c` (y = 0) with semi-axes `ru` along the unit ground vector `u` and `rv` across it.
+/// Under perspective it is the ellipse's tangent-plane approximation at its centre, which
+/// is exact to well under a pixel at the sizes of shadows and prints. Edge-on, the ellipse
+/// keeps `min_h` pixels of height.
+fn ground_ellipse(cam: &Camera, c: DVec3, u: DVec3, ru: f64, rv: f64, min_h: f32) -> Transform {
+    let v = DVec3::new(-u.z, 0.0, u.x);
+    let pc = cam.project(c);
+    let pu = cam.project(c + u * ru);
+    let pv = cam.project(c + v * rv);
+    let (ux, uy) = (pu.x - pc.x, pu.y - pc.y);
+    let (vx, vy) = (pv.x - pc.x, pv.y - pc.y);
+    if edge_on(cam) {
+        let half_w = ux.hypot(vx);
+        return Transform::from_row(half_w, 0.0, 0.0, min_h, pc.x, pc.y);
+    }
+    Transform::from_row(ux, uy, vx, vy, pc.x, pc.y)
+}
+
+/// A soft ellipse: `alpha` at its centre, fading to nothing at its rim.
+fn soft_ellipse(r: &mut Renderer, pixmap: &mut Pixmap, ts: Transform, col: crate::scene::Rgba, alpha: f32) {
+    if alpha <= 0.004 {
+        return;
+    }
+    let Some(circle) = r.unit_circle().cloned() else {
+        return;
+    };
+    let mut paint = paint_of(shaded(col, 1.0, alpha));
+    if let Some(sh) = RadialGradient::new(
+        Point::from_xy(0.0, 0.0),
+        Point::from_xy(0.0, 0.0),
+        1.0,
+        vec![
+            GradientStop::new(0.0, shaded(col, 1.0, alpha)),
+            GradientStop::new(1.0, shaded(col, 1.0, 0.0)),
+        ],
+        SpreadMode::Pad,
+        Transform::identity(),
+    ) {
+        paint.shader = sh;
+    }
+    pixmap.fill_path(&circle, &paint, FillRule::Winding, ts, None);
+}
+
+/// Contact shadows: a broad one under the body and one under each foot whose opacity
+/// falls as the foot lifts (gone by a quarter of the figure's leg length).
+pub(crate) fn draw_shadows(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
+    let cam = f.camera;
+    let h = f.skeleton.height();
+    let ui = f.image.height as f32 / 480.0;
+    let shadow = crate::scene::Rgba::rgb(0x2a, 0x26, 0x22);
+    let a0 = f.look.shadow_opacity as f32;
+    let root = f.world.pos[0];
+    let ts = ground_ellipse(
+        cam,
+        DVec3::new(root.x, 0.0, root.z),
+        DVec3::Z,
+        0.2 * h,
+        0.13 * h,
+        4.0 * ui,
+    );
+    soft_ellipse(r, pixmap, ts, shadow, 0.6 * a0);
+    for leg in f.clip.legs.iter().flatten() {
+        let heel = f.skeleton.site_world(leg.heel, f.world);
+        let toe = f.skeleton.site_world(leg.toe, f.world);
+        let lift = heel.y.min(toe.y).max(0.0);
+        let fade = 1.0 - smoothstep(lift / (0.14 * h));
+        let mid = 0.5 * (heel + toe);
+        let dir = DVec3::new(toe.x - heel.x, 0.0, toe.z - heel.z);
+        let len = dir.length();
+        let u = if len > 1e-6 { dir / len } else { DVec3::Z };
+        // A lifted foot's shadow spreads a little as it fades.
+        let spread = 1.0 + 0.5 * (1.0 - fade);
+        let ts = ground_ellipse(
+            cam,
+            DVec3::new(mid.x, 0.0, mid.z),
+            u,
+            (0.5 * len + 0.02 * h) * spread,
+            0.035 * h * spread,
+            3.0 * ui,
+        );
+        soft_ellipse(r, pixmap, ts, shadow, a0 * fade as f32);
+    }
+}
+
+/// Prints of the planted feet up to now: a forefoot and a heel pad per step.
+pub(crate) fn draw_footprints(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
+    let cam = f.camera;
+    let ui = f.image.height as f32 / 480.0;
+    let h = f.skeleton.height();
+    let Some(circle) = r.unit_circle().cloned() else {
+        return;
+    };
+    let paint = paint_of(color(f.look.footprint_color, 1.0));
+    let (w, ih) = (f.image.width as f32, f.image.height as f32);
+    let n = f.clip.footprints.partition_point(|p| p.t <= f.t);
+    for p in &f.clip.footprints[..n] {
+        // Cull prints off screen: every one filled costs a path fill.
+        let c = cam.to_camera(p.heel);
+        if cam.is_perspective() && c.z < Camera::NEAR {
+            continue;
+        }
+        let q = cam.project_camera(c);
+        let m = 0.3 * h as f32 * q.px_per_m;
+        if q.x < -m || q.x > w + m || q.y < -m || q.y > ih + m {
+            continue;
+        }
+        let dir = p.toe - p.heel;
+        let len = dir.length();
+        if len < 1e-6 {
+            continue;
+        }
+        let u = dir / len;
+        for (at, ru, rv) in [(0.68, 0.3 * len, 0.024 * h), (0.16, 0.15 * len, 0.019 * h)] {
+            let c = p.heel + dir * at;
+            if cam.is_perspective() && cam.to_camera(c).z < Camera::NEAR {
+                continue;
+            }
+            let ts = ground_ellipse(cam, c, u, ru, rv, 1.5 * ui);
+            pixmap.fill_path(&circle, &paint, FillRule::Winding, ts, None);
+        }
+    }
+}

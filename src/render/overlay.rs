@@ -1,0 +1,321 @@
+//! Overlays: ankle and pelvis trajectories, the frame/time label and the gait-phase strip.
+//!
+//! Trajectories are sampled once per clip on a fixed time grid (`k · dt`, the same for
+//! every frame, so a trail never shimmers as frames advance) and drawn in world space
+//! through the camera: they stay where the feet went while a following camera glides.
+
+use std::fmt::Write as _;
+
+use glam::DVec3;
+use tiny_skia::{
+    FillRule, GradientStop, LinearGradient, Paint, Pixmap, Point, Rect, SpreadMode, Stroke,
+    Transform,
+};
+
+use super::text::Anchor;
+use super::{color, shaded, tint, FrameInput, Renderer};
+use crate::scene::Trail;
+use crate::skeleton::{Leg, Side};
+
+/// Trajectory and contact samples at times `t0 + k · dt`.
+#[derive(Debug, Clone, Default)]
+pub struct Samples {
+    /// Time of sample 0, s (a multiple of `dt`).
+    pub t0: f64,
+    /// Sample spacing, s.
+    pub dt: f64,
+    /// Left ankle centre, world, m.
+    pub left: Vec<DVec3>,
+    /// Right ankle centre, world, m.
+    pub right: Vec<DVec3>,
+    /// Pelvis (HumanoidRoot) centre, world, m.
+    pub pelvis: Vec<DVec3>,
+    /// Whether each foot (left, right) is on the ground.
+    pub stance: Vec<[bool; 2]>,
+}
+
+impl Samples {
+    /// Index range of the samples with times in `[a, b]`, clamped to what exists.
+    pub fn range(&self, a: f64, b: f64) -> std::ops::Range<usize> {
+        let n = self.pelvis.len();
+        if n == 0 || self.dt <= 0.0 {
+            return 0..0;
+        }
+        let i = ((a - self.t0) / self.dt).ceil().clamp(0.0, n as f64) as usize;
+        let j = (((b - self.t0) / self.dt).floor() + 1.0).clamp(0.0, n as f64) as usize;
+        i..j.max(i)
+    }
+
+    /// Time of sample `k`, s.
+    pub fn time(&self, k: usize) -> f64 {
+        self.t0 + k as f64 * self.dt
+    }
+}
+
+/// One planted foot, on the ground plane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Footprint {
+    /// Heel strike, s: the print appears then.
+    pub t: f64,
+    /// Which foot.
+    pub side: Side,
+    /// Heel contact point, world, m (y = 0).
+    pub heel: DVec3,
+    /// Toe tip, world, m (y = 0).
+    pub toe: DVec3,
+}
+
+/// What the renderer needs about a whole clip, computed once before its frames.
+#[derive(Debug, Clone, Default)]
+pub struct ClipData {
+    /// Leg indices of each side (left, right), when the figure has legs.
+    pub legs: [Option<Leg>; 2],
+    /// Distance between the hip centres at rest, m (for far-side shading).
+    pub hip_width: f64,
+    /// Trajectory and contact samples; empty when the figure does not walk.
+    pub samples: Samples,
+    /// Footprints in heel-strike order.
+    pub footprints: Vec<Footprint>,
+}
+
+/// Draws all overlays the scene asks for.
+pub(crate) fn draw_overlays(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
+    let o = f.overlay;
+    if o.trail != Trail::None && !f.clip.samples.pelvis.is_empty() {
+        let s = &f.clip.samples;
+        let ui = f.image.height as f32 / 480.0;
+        let (from, fade) = match o.trail {
+            Trail::Seconds(len) => (f.t - len, true),
+            _ => (f64::NEG_INFINITY, false),
+        };
+        let now = |which: usize| -> DVec3 {
+            match which {
+                0 => f.clip.legs[0].map(|l| f.world.pos[l.ankle]),
+                1 => f.clip.legs[1].map(|l| f.world.pos[l.ankle]),
+                _ => None,
+            }
+            .unwrap_or(f.world.pos[0])
+        };
+        let curves = [
+            (o.ankles && f.clip.legs[0].is_some(), &s.left, o.left_color, 0),
+            (o.ankles && f.clip.legs[1].is_some(), &s.right, o.right_color, 1),
+            (o.pelvis, &s.pelvis, o.pelvis_color, 2),
+        ];
+        for (on, pts, col, which) in curves {
+            if !on {
+                continue;
+            }
+            let range = s.range(from, f.t);
+            r.points.clear();
+            for p in &pts[range] {
+                let q = f.camera.project(*p);
+                r.points.push((q.x, q.y));
+            }
+            let cur = f.camera.project(now(which));
+            r.points.push((cur.x, cur.y));
+            trail(r, pixmap, col, fade, 2.0 * ui);
+            dot(r, pixmap, cur.x, cur.y, 3.2 * ui, col);
+        }
+    }
+    if o.phase_strip && !f.clip.samples.stance.is_empty() {
+        phase_strip(r, pixmap, f);
+    }
+    if o.label {
+        label(r, pixmap, f);
+    }
+}
+
+/// Strokes the polyline in `r.points`, fading in from its oldest point when `fade`.
+fn trail(r: &mut Renderer, pixmap: &mut Pixmap, col: crate::scene::Rgba, fade: bool, width: f32) {
+    if r.points.len() < 2 {
+        return;
+    }
+    let mut pb = r.builder();
+    let (x0, y0) = r.points[0];
+    pb.move_to(x0, y0);
+    let mut last = (x0, y0);
+    for &(x, y) in &r.points[1..] {
+        // Skip sub-pixel steps: they cost stroking time and add nothing.
+        if (x - last.0).abs() + (y - last.1).abs() < 0.75 {
+            continue;
+        }
+        pb.line_to(x, y);
+        last = (x, y);
+    }
+    let end = *r.points.last().unwrap_or(&last);
+    if last != end {
+        pb.line_to(end.0, end.1);
+    }
+    let Some(path) = pb.finish() else { return };
+    let mut paint = Paint {
+        anti_alias: true,
+        ..Paint::default()
+    };
+    paint.set_color(shaded(col, 1.0, 0.85));
+    if fade {
+        let dist = (end.0 - x0).hypot(end.1 - y0);
+        if dist > 2.0 {
+            if let Some(sh) = LinearGradient::new(
+                Point::from_xy(x0, y0),
+                Point::from_xy(end.0, end.1),
+                vec![
+                    GradientStop::new(0.0, shaded(col, 1.0, 0.0)),
+                    GradientStop::new(1.0, shaded(col, 1.0, 0.9)),
+                ],
+                SpreadMode::Pad,
+                Transform::identity(),
+            ) {
+                paint.shader = sh;
+            }
+        }
+    }
+    let stroke = Stroke {
+        width,
+        line_join: tiny_skia::LineJoin::Round,
+        line_cap: tiny_skia::LineCap::Round,
+        ..Stroke::default()
+    };
+    pixmap.stroke_path(&path, &paint, &stroke, Transform::identity(), None);
+    r.recycle(path);
+}
+
+/// A filled dot with a light rim, marking where a trajectory is now.
+fn dot(r: &mut Renderer, pixmap: &mut Pixmap, x: f32, y: f32, rad: f32, col: crate::scene::Rgba) {
+    let Some(circle) = r.unit_circle().cloned() else {
+        return;
+    };
+    let mut paint = Paint {
+        anti_alias: true,
+        ..Paint::default()
+    };
+    let ts = Transform::from_row(rad, 0.0, 0.0, rad, x, y);
+    paint.set_color(color(col, 1.0));
+    pixmap.fill_path(&circle, &paint, FillRule::Winding, ts, None);
+    paint.set_color(tint(col, 0.85, 1.0));
+    let stroke = Stroke {
+        width: 1.2 / rad,
+        ..Stroke::default()
+    };
+    pixmap.stroke_path(&circle, &paint, &stroke, ts, None);
+}
+
+fn fill_rect(pixmap: &mut Pixmap, x: f32, y: f32, w: f32, h: f32, c: tiny_skia::Color) {
+    if let Some(rect) = Rect::from_xywh(x, y, w, h) {
+        let mut paint = Paint {
+            anti_alias: true,
+            ..Paint::default()
+        };
+        paint.set_color(c);
+        pixmap.fill_rect(rect, &paint, Transform::identity(), None);
+    }
+}
+
+/// The gait-phase strip along the bottom: one row per foot, solid where it is on the
+/// ground (stance), light where it swings, over a window centred on now (the marker).
+fn phase_strip(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
+    let o = f.overlay;
+    let s = &f.clip.samples;
+    let (w, h) = (f.image.width as f32, f.image.height as f32);
+    let ui = h / 480.0;
+    // Small frames keep legible minimums.
+    let font = (11.0 * ui).round().max(9.0);
+    let margin = (10.0 * ui).round().max(5.0);
+    let row_h = (7.0 * ui).round().max(5.0);
+    let gap = (4.0 * ui).round().max(2.0);
+    let label_w = r.text.measure("right", font).0 as f32 + 2.0 * gap;
+    let x0 = margin + label_w;
+    let x1 = w - margin;
+    if x1 - x0 < 20.0 {
+        return;
+    }
+    let y_bottom = h - margin;
+    let y_rows = [y_bottom - 2.0 * row_h - gap, y_bottom - row_h];
+    let half = 0.5 * o.phase_window;
+    let (ta, tb) = (f.t - half, f.t + half);
+    let to_x = |t: f64| x0 + ((t - ta) / (tb - ta)) as f32 * (x1 - x0);
+    // A translucent card behind the strip keeps it legible over the ground.
+    fill_rect(
+        pixmap,
+        margin - gap,
+        y_rows[0] - gap,
+        x1 - margin + 2.0 * gap,
+        y_bottom - y_rows[0] + 2.0 * gap,
+        tint(f.image.background, 0.5, 0.8),
+    );
+    let cols = [o.left_color, o.right_color];
+    let range = s.range(ta, tb);
+    for side in 0..2 {
+        let y = y_rows[side];
+        fill_rect(pixmap, x0, y, x1 - x0, row_h, tint(cols[side], 0.78, 1.0));
+        // Runs of stance samples, each a bar from its first to its last sample time.
+        let mut run: Option<f64> = None;
+        let mut prev_t = ta;
+        for k in range.clone() {
+            let tk = s.time(k);
+            let on = s.stance[k][side];
+            match (on, run) {
+                (true, None) => run = Some(tk),
+                (false, Some(t_start)) => {
+                    let xa = to_x(t_start.max(ta));
+                    let xb = to_x(prev_t.min(tb));
+                    fill_rect(pixmap, xa, y, (xb - xa).max(1.0), row_h, color(cols[side], 1.0));
+                    run = None;
+                }
+                _ => {}
+            }
+            prev_t = tk;
+        }
+        if let Some(t_start) = run {
+            let xa = to_x(t_start.max(ta));
+            let xb = to_x(prev_t.min(tb));
+            fill_rect(pixmap, xa, y, (xb - xa).max(1.0), row_h, color(cols[side], 1.0));
+        }
+        let name = if side == 0 { "left" } else { "right" };
+        r.text.draw(
+            pixmap,
+            name,
+            x0 - gap,
+            y + 0.5 * row_h,
+            font,
+            rgba_u8(o.text_color),
+            Anchor {
+                h: super::text::HAlign::Right,
+                v: super::text::VAlign::Middle,
+            },
+        );
+    }
+    // Now.
+    let xn = to_x(f.t);
+    fill_rect(
+        pixmap,
+        xn - 0.75 * ui,
+        y_rows[0] - gap,
+        1.5 * ui,
+        y_bottom - y_rows[0] + 2.0 * gap,
+        color(o.text_color, 1.0),
+    );
+}
+
+fn rgba_u8(c: crate::scene::Rgba) -> tiny_skia::ColorU8 {
+    tiny_skia::ColorU8::from_rgba(c.r, c.g, c.b, c.a)
+}
+
+/// `frame 0123   4.10 s` in the top-left corner.
+fn label(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
+    let ui = f.image.height as f32 / 480.0;
+    let font = (13.0 * ui).round().max(10.0);
+    let margin = (10.0 * ui).round().max(5.0);
+    r.label.clear();
+    let _ = write!(r.label, "frame {:04}   t = {:.2} s", f.index, f.t);
+    let text = std::mem::take(&mut r.label);
+    r.text.draw(
+        pixmap,
+        &text,
+        margin,
+        margin,
+        font,
+        rgba_u8(f.overlay.text_color),
+        Anchor::TOP_LEFT,
+    );
+    r.label = text;
+}

@@ -121,7 +121,9 @@ pub enum AnalyzeError {
     #[error("the scene has no <walk>: nothing to analyse")]
     NoWalk,
     /// Too short to measure a cycle.
-    #[error("the scene is too short to measure: it needs at least two full gait cycles ({0:.2} s)")]
+    #[error(
+        "the scene is too short to measure: it needs at least two full gait cycles ({0:.2} s)"
+    )]
     TooShort(f64),
 }
 
@@ -176,7 +178,11 @@ pub fn analyze(scene: &Scene, samples_per_frame: usize) -> Result<GaitReport, An
             points[side.index()].push(pts);
         }
         root.push(world.pos[0]);
-        let (h, k, a) = (world.pos[lleg.hip], world.pos[lleg.knee], world.pos[lleg.ankle]);
+        let (h, k, a) = (
+            world.pos[lleg.hip],
+            world.pos[lleg.knee],
+            world.pos[lleg.ankle],
+        );
         knee.push(flexion(h, k, a));
         // Hip flexion: the thigh in the pelvis's sagittal plane, positive forward.
         let thigh = world.rot[0].inverse() * (k - h);
@@ -352,11 +358,14 @@ pub fn analyze(scene: &Scene, samples_per_frame: usize) -> Result<GaitReport, An
             .iter()
             .enumerate()
             .skip(25)
-            .fold((0, f64::NEG_INFINITY), |acc, (j, &v)| if v > acc.1 { (j, v) } else { acc });
+            .fold(
+                (0, f64::NEG_INFINITY),
+                |acc, (j, &v)| if v > acc.1 { (j, v) } else { acc },
+            );
         rep.knee_swing_peak = (v, 2.0 * j as f64);
-        let (lo, hi) = hc
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, &v| (a.0.min(v), a.1.max(v)));
+        let (lo, hi) = hc.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, &v| {
+            (a.0.min(v), a.1.max(v))
+        });
         rep.hip_range = hi - lo;
     }
     rep.knee_curve = kc;
@@ -435,7 +444,11 @@ impl GaitReport {
         let _ = writeln!(s, "step length        {:8.4} m", self.step_length);
         let _ = writeln!(s, "speed              {:8.4} m/s", self.speed);
         let _ = writeln!(s, "stance             {:8.2} % of cycle", self.stance_pct);
-        let _ = writeln!(s, "double support     {:8.2} % of cycle ({:.4} s per period)", self.double_support_pct, self.double_support_s);
+        let _ = writeln!(
+            s,
+            "double support     {:8.2} % of cycle ({:.4} s per period)",
+            self.double_support_pct, self.double_support_s
+        );
         for (name, f) in [("left ", &self.feet[0]), ("right", &self.feet[1])] {
             let _ = writeln!(
                 s,
@@ -446,11 +459,27 @@ impl GaitReport {
             );
         }
         let _ = writeln!(s, "lowest foot point  {:8.3} mm", self.lowest_foot_mm);
-        let _ = writeln!(s, "pelvis excursion   {:8.2} cm vertical, {:.2} cm lateral", self.pelvis_vertical_cm, self.pelvis_lateral_cm);
-        let _ = writeln!(s, "knee flexion       {:8.1}° early-stance peak, {:.1}° swing peak at {:.0} %", self.knee_stance_peak, self.knee_swing_peak.0, self.knee_swing_peak.1);
+        let _ = writeln!(
+            s,
+            "pelvis excursion   {:8.2} cm vertical, {:.2} cm lateral",
+            self.pelvis_vertical_cm, self.pelvis_lateral_cm
+        );
+        let _ = writeln!(
+            s,
+            "knee flexion       {:8.1}° early-stance peak, {:.1}° swing peak at {:.0} %",
+            self.knee_stance_peak, self.knee_swing_peak.0, self.knee_swing_peak.1
+        );
         let _ = writeln!(s, "hip flexion range  {:8.1}°", self.hip_range);
-        let _ = writeln!(s, "vs normative       knee {:.1}° RMS (offset {:+.1}°), hip {:.1}° RMS (offset {:+.1}°)", self.knee_rms.0, self.knee_rms.1, self.hip_rms.0, self.hip_rms.1);
-        let _ = writeln!(s, "max velocity jump  {:8.4} m/s ({}), median {:.4} m/s", self.max_velocity_jump.0, self.max_velocity_jump.1, self.typical_velocity_jump);
+        let _ = writeln!(
+            s,
+            "vs normative       knee {:.1}° RMS (offset {:+.1}°), hip {:.1}° RMS (offset {:+.1}°)",
+            self.knee_rms.0, self.knee_rms.1, self.hip_rms.0, self.hip_rms.1
+        );
+        let _ = writeln!(
+            s,
+            "max velocity jump  {:8.4} m/s ({}), median {:.4} m/s",
+            self.max_velocity_jump.0, self.max_velocity_jump.1, self.typical_velocity_jump
+        );
         s
     }
 }

@@ -304,3 +304,50 @@ fn the_comparison_catches_a_one_pixel_change() {
     b.put_pixel(2, 2, image::Rgba([10, 12, 10, 255]));
     assert_eq!(diff_count(&a, &b), 1);
 }
+
+/// The contact sheet: six frames of `scenes/overlays.xml` spread over the clip, through the
+/// same pipeline and sink as `strider render --format sheet`, compared with
+/// `golden/overlays_sheet.png`.
+#[test]
+fn the_contact_sheet_matches_its_golden() {
+    use strider::encode::OutputFormat;
+    use strider::pipeline::{self, Job, Silent};
+    let sc = scene::load(&root().join("scenes/overlays.xml")).expect("overlays scene");
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("golden-sheet");
+    std::fs::create_dir_all(&dir).expect("tmp dir");
+    let out = dir.join("sheet.png");
+    let job = Job {
+        scene: &sc,
+        range: 0..sc.frame_count,
+        output: &out,
+        format: OutputFormat::Sheet,
+        sheet_frames: 6,
+    };
+    pipeline::run(&job, &Silent).expect("sheet renders");
+    let actual_png = std::fs::read(&out).expect("sheet written");
+    let actual = decode(&actual_png);
+    let gname = "overlays_sheet.png";
+    let gpath = root().join("golden").join(gname);
+    let expected = std::fs::read(&gpath).ok().map(|b| decode(&b));
+    let n = expected.as_ref().map(|e| diff_count(e, &actual));
+    if n != Some(0) {
+        if update_mode() {
+            std::fs::write(&gpath, &actual_png).expect("write golden");
+            panic!(
+                "GOLDEN=update wrote {}; look at it, then rerun",
+                gpath.display()
+            );
+        }
+        match expected {
+            Some(e) => {
+                let d = write_diff(gname, &e, &actual);
+                panic!(
+                    "{gname}: {} pixels differ; see {}",
+                    n.unwrap_or(0),
+                    d.display()
+                );
+            }
+            None => panic!("{gname}: missing; run `GOLDEN=update cargo test --test golden`"),
+        }
+    }
+}

@@ -200,8 +200,8 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         sheet_frames: args.sheet_frames,
     };
     let progress = TermProgress::new(pipeline::job_indices(&job).len());
-    let stats = pipeline::run(&job, &progress)
-        .with_context(|| format!("rendering {}", scene.source))?;
+    let stats =
+        pipeline::run(&job, &progress).with_context(|| format!("rendering {}", scene.source))?;
     drop(progress);
     eprintln!(
         "rendered {} frames in {:.3} s ({:.0} frames/s) to {}",

@@ -136,8 +136,16 @@ impl RawFigure {
         // The toe site rides on the toe joint (metatarsal, else midtarsal) when the figure
         // has one, so it stays on the ground while the heel rises.
         let sides = [
-            ("l", JointName::LAnkle, [JointName::LMetatarsal, JointName::LMidtarsal]),
-            ("r", JointName::RAnkle, [JointName::RMetatarsal, JointName::RMidtarsal]),
+            (
+                "l",
+                JointName::LAnkle,
+                [JointName::LMetatarsal, JointName::LMidtarsal],
+            ),
+            (
+                "r",
+                JointName::RAnkle,
+                [JointName::RMetatarsal, JointName::RMidtarsal],
+            ),
         ];
         for (prefix, ankle, toes) in sides {
             let Some(a) = specs.iter().find(|s| s.name == ankle).map(|s| s.center) else {

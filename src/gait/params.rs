@@ -212,7 +212,11 @@ mod tests {
             1.75,
         )
         .unwrap();
-        assert!((p.step_frequency - 105.6).abs() < 0.05, "{}", p.step_frequency);
+        assert!(
+            (p.step_frequency - 105.6).abs() < 0.05,
+            "{}",
+            p.step_frequency
+        );
         assert!((p.step_length - 0.739).abs() < 0.0005);
         assert!((p.t_cycle - 1.136).abs() < 0.001);
         assert!((p.t_ds - 0.138).abs() < 0.001);
@@ -224,12 +228,33 @@ mod tests {
 
     #[test]
     fn any_consistent_subset_resolves_to_the_same_walk() {
-        let base = GaitParams::resolve(&WalkSpec { velocity: Some(1.3), ..spec() }, 1.75).unwrap();
+        let base = GaitParams::resolve(
+            &WalkSpec {
+                velocity: Some(1.3),
+                ..spec()
+            },
+            1.75,
+        )
+        .unwrap();
         let variants = [
-            WalkSpec { step_length: Some(base.step_length), ..spec() },
-            WalkSpec { step_frequency: Some(base.step_frequency), ..spec() },
-            WalkSpec { velocity: Some(1.3), step_length: Some(base.step_length), ..spec() },
-            WalkSpec { velocity: Some(1.3), step_frequency: Some(base.step_frequency), ..spec() },
+            WalkSpec {
+                step_length: Some(base.step_length),
+                ..spec()
+            },
+            WalkSpec {
+                step_frequency: Some(base.step_frequency),
+                ..spec()
+            },
+            WalkSpec {
+                velocity: Some(1.3),
+                step_length: Some(base.step_length),
+                ..spec()
+            },
+            WalkSpec {
+                velocity: Some(1.3),
+                step_frequency: Some(base.step_frequency),
+                ..spec()
+            },
             WalkSpec {
                 velocity: Some(1.3),
                 step_length: Some(base.step_length),
@@ -257,14 +282,29 @@ mod tests {
         )
         .unwrap_err()
         .0;
-        assert!(e.contains("velocity") && e.contains("step-length") && e.contains("step-frequency"), "{e}");
-        let e = GaitParams::resolve(&WalkSpec { step_frequency: Some(190.0), ..spec() }, 1.75)
-            .unwrap_err()
-            .0;
+        assert!(
+            e.contains("velocity") && e.contains("step-length") && e.contains("step-frequency"),
+            "{e}"
+        );
+        let e = GaitParams::resolve(
+            &WalkSpec {
+                step_frequency: Some(190.0),
+                ..spec()
+            },
+            1.75,
+        )
+        .unwrap_err()
+        .0;
         assert!(e.contains("182"), "{e}");
-        let e = GaitParams::resolve(&WalkSpec { velocity: Some(4.5), ..spec() }, 1.75)
-            .unwrap_err()
-            .0;
+        let e = GaitParams::resolve(
+            &WalkSpec {
+                velocity: Some(4.5),
+                ..spec()
+            },
+            1.75,
+        )
+        .unwrap_err()
+        .0;
         assert!(e.contains("182"), "{e}");
         let e = GaitParams::resolve(
             &WalkSpec {

@@ -23,7 +23,9 @@
 use glam::{DQuat, DVec3};
 
 use super::params::GaitParams;
-use crate::curves::{ArcLengthTable, CardinalSpline, CurveError, TimeSpan, TimedCardinal, VelocityCurve};
+use crate::curves::{
+    ArcLengthTable, CardinalSpline, CurveError, TimeSpan, TimedCardinal, VelocityCurve,
+};
 use crate::ik::{EndOrientation, LimbGoal, LimbRig, LimbSolution, Swivel, Target};
 use crate::skeleton::{Side, Skeleton};
 
@@ -306,7 +308,11 @@ impl WalkPlan {
     /// horizontally.
     fn height_for(&self, side: Side, pelvis: &PelvisTarget, ankle: DVec3, d: f64) -> Option<f64> {
         let hip_off = pelvis.rotation() * self.legs[side.index()].hip_from_root;
-        let hip_xz = DVec3::new(pelvis.position.x + hip_off.x, 0.0, pelvis.position.z + hip_off.z);
+        let hip_xz = DVec3::new(
+            pelvis.position.x + hip_off.x,
+            0.0,
+            pelvis.position.z + hip_off.z,
+        );
         let dx = hip_xz.x - ankle.x;
         let dz = hip_xz.z - ankle.z;
         let rem = d * d - dx * dx - dz * dz;
@@ -356,7 +362,11 @@ impl WalkPlan {
                 ceiling = ceiling.min(y);
             }
         }
-        let mut y = if weight > 0.0 { weighted / weight } else { self.root_rest.y };
+        let mut y = if weight > 0.0 {
+            weighted / weight
+        } else {
+            self.root_rest.y
+        };
         if ceiling.is_finite() {
             // A smooth minimum (within 3 mm of the hard one), so the pelvis never kinks.
             let k = 0.003;
@@ -407,7 +417,13 @@ impl WalkPlan {
 
     /// Solves the leg of `side` for an ankle target with the knee forward (ψ = 0 about +Z).
     /// Positions world; returns the solution in the pelvis (limb) frame.
-    pub fn solve_leg(&self, side: Side, pelvis: &PelvisTarget, foot: &FootTarget, out: &mut LimbSolution) {
+    pub fn solve_leg(
+        &self,
+        side: Side,
+        pelvis: &PelvisTarget,
+        foot: &FootTarget,
+        out: &mut LimbSolution,
+    ) {
         let prot = pelvis.rotation();
         let hip = self.hip(side, pelvis);
         let inv = prot.inverse();
@@ -455,7 +471,12 @@ impl WalkPlan {
                 let hip = self.hip(side, &pelvis);
                 let a = thigh.to_radians();
                 let b = a - (knee * knee_scale).to_radians();
-                let template = hip + DVec3::new(0.0, -a.cos() * l1 - b.cos() * l2, a.sin() * l1 + b.sin() * l2);
+                let template = hip
+                    + DVec3::new(
+                        0.0,
+                        -a.cos() * l1 - b.cos() * l2,
+                        a.sin() * l1 + b.sin() * l2,
+                    );
                 DVec3::new(self.foot_x[side.index()], template.y, template.z)
             })
             .collect();
@@ -466,7 +487,11 @@ impl WalkPlan {
             let hip = self.hip(side, &pelvis);
             let a = (-8.0f64).to_radians();
             let b = a - (35.0f64).to_radians();
-            hip + DVec3::new(0.0, -a.cos() * l1 - b.cos() * l2, a.sin() * l1 + b.sin() * l2)
+            hip + DVec3::new(
+                0.0,
+                -a.cos() * l1 - b.cos() * l2,
+                a.sin() * l1 + b.sin() * l2,
+            )
         };
         let last = {
             let pelvis = self.pelvis(t_hs1);
@@ -537,7 +562,12 @@ impl WalkPlan {
         let s0 = table.length_at(1.0);
         let s1 = table.length_at((pts.len() - 2) as f64);
         let span = TimeSpan::new(0.0, p.t_swing)?;
-        let timing = VelocityCurve::ease_in_out(s1 - s0, span, SWING_EASE * p.t_swing, SWING_EASE * p.t_swing)?;
+        let timing = VelocityCurve::ease_in_out(
+            s1 - s0,
+            span,
+            SWING_EASE * p.t_swing,
+            SWING_EASE * p.t_swing,
+        )?;
         // Ankle angle: from its toe-off value, plantarflexed early in swing, to neutral by
         // mid swing and to its heel-strike value; measured on the IK solutions at both ends.
         let angle_at = |t: f64| -> f64 {

@@ -75,10 +75,11 @@ impl Animator {
             .map(|l| format!("{l}: "))
             .unwrap_or_default();
         let sk = &scene.skeleton;
-        let params = GaitParams::resolve(spec, sk.height()).map_err(|source| MotionError::Walk {
-            loc: loc.clone(),
-            source,
-        })?;
+        let params =
+            GaitParams::resolve(spec, sk.height()).map_err(|source| MotionError::Walk {
+                loc: loc.clone(),
+                source,
+            })?;
         let plan = WalkPlan::new(sk, params).map_err(|source| MotionError::Plan {
             loc: loc.clone(),
             source,
@@ -206,7 +207,11 @@ impl Animator {
 /// Keyframed arm swing for one side: shoulder flexion opposite to the same-side leg, the
 /// elbow bending more as the arm comes forward. Amplitude grows with speed. Keys every
 /// eighth of a cycle over the whole scene, interpolated by Catmull–Rom splines.
-fn arm_tracks(p: &GaitParams, side: Side, duration: f64) -> Result<(KeyframeTrack, KeyframeTrack), MotionError> {
+fn arm_tracks(
+    p: &GaitParams,
+    side: Side,
+    duration: f64,
+) -> Result<(KeyframeTrack, KeyframeTrack), MotionError> {
     let speed = (p.velocity / 1.3).clamp(0.3, 2.0);
     let swing = (16.0 * speed).clamp(4.0, 30.0).to_radians();
     let elbow_mean = (16.0 + 6.0 * speed).to_radians();

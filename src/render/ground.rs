@@ -48,11 +48,20 @@ pub(crate) fn draw_ground(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<
         }
         let top = horizon.max(0.0);
         if let Some(rect) = Rect::from_xywh(0.0, top, w, h - top) {
-            pixmap.fill_rect(rect, &paint_of(color(look.ground_color, 1.0)), Transform::identity(), None);
+            pixmap.fill_rect(
+                rect,
+                &paint_of(color(look.ground_color, 1.0)),
+                Transform::identity(),
+                None,
+            );
         }
         // The ground axis that runs across the image, and the visible span along it.
         let across = cam.project(target + DVec3::Z).x - cam.project(target).x;
-        let axis = if across.abs() > 1e-3 { DVec3::Z } else { DVec3::X };
+        let axis = if across.abs() > 1e-3 {
+            DVec3::Z
+        } else {
+            DVec3::X
+        };
         let px_per_m = cam.project(target).px_per_m as f64;
         let half_span = f64::from(w) / px_per_m / 2.0 + g;
         let along = target.dot(axis);
@@ -73,7 +82,9 @@ pub(crate) fn draw_ground(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<
                 for k in first..=last {
                     if k.rem_euclid(2) == 0 {
                         let (xa, xb) = (point(k as f64 * g), point((k + 1) as f64 * g));
-                        if let Some(rect) = Rect::from_ltrb(xa.min(xb), horizon, xa.max(xb), horizon + band) {
+                        if let Some(rect) =
+                            Rect::from_ltrb(xa.min(xb), horizon, xa.max(xb), horizon + band)
+                        {
                             pb.push_rect(rect);
                         }
                     }
@@ -110,7 +121,9 @@ pub(crate) fn draw_ground(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<
     // A real plane: the top view sees ground everywhere; the perspective view a disc of
     // ground around the target whose lines fade towards its rim.
     let radius = if cam.is_perspective() {
-        (12.0 * g).clamp(4.0, 40.0).max(f64::from(cam.target().y) * 8.0)
+        (12.0 * g)
+            .clamp(4.0, 40.0)
+            .max(f64::from(cam.target().y) * 8.0)
     } else {
         let px = cam.project(target).px_per_m as f64;
         f64::from(w).hypot(f64::from(h)) / px / 2.0 + 2.0 * g
@@ -260,14 +273,23 @@ fn ground_ellipse(cam: &Camera, c: DVec3, u: DVec3, ru: f64, rv: f64, min_h: f32
     let (ux, uy) = (pu.x - pc.x, pu.y - pc.y);
     let (vx, vy) = (pv.x - pc.x, pv.y - pc.y);
     if edge_on(cam) {
+        // Seen edge-on the ellipse has no height; give it some (as if seen from slightly
+        // above) so shadows and prints read, centred a little below the ground line.
         let half_w = ux.hypot(vx);
-        return Transform::from_row(half_w, 0.0, 0.0, min_h, pc.x, pc.y);
+        let half_h = min_h.max(0.1 * half_w);
+        return Transform::from_row(half_w, 0.0, 0.0, half_h, pc.x, pc.y + 0.35 * half_h);
     }
     Transform::from_row(ux, uy, vx, vy, pc.x, pc.y)
 }
 
 /// A soft ellipse: `alpha` at its centre, fading to nothing at its rim.
-fn soft_ellipse(r: &mut Renderer, pixmap: &mut Pixmap, ts: Transform, col: crate::scene::Rgba, alpha: f32) {
+fn soft_ellipse(
+    r: &mut Renderer,
+    pixmap: &mut Pixmap,
+    ts: Transform,
+    col: crate::scene::Rgba,
+    alpha: f32,
+) {
     if alpha <= 0.004 {
         return;
     }
@@ -332,19 +354,37 @@ pub(crate) fn draw_shadows(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput
     }
 }
 
-/// Prints of the planted feet up to now: a forefoot and a heel pad per step.
+/// Appends the ellipse that `ts` makes of the unit circle to `pb` (four cubics).
+fn push_ellipse(pb: &mut tiny_skia::PathBuilder, ts: Transform) {
+    let k = super::KAPPA;
+    let p = |x: f32, y: f32| (ts.sx * x + ts.kx * y + ts.tx, ts.ky * x + ts.sy * y + ts.ty);
+    let (x0, y0) = p(1.0, 0.0);
+    pb.move_to(x0, y0);
+    for (c1, c2, e) in [
+        ((1.0, k), (k, 1.0), (0.0, 1.0)),
+        ((-k, 1.0), (-1.0, k), (-1.0, 0.0)),
+        ((-1.0, -k), (-k, -1.0), (0.0, -1.0)),
+        ((k, -1.0), (1.0, -k), (1.0, 0.0)),
+    ] {
+        let (a, b) = (p(c1.0, c1.1), p(c2.0, c2.1));
+        let c = p(e.0, e.1);
+        pb.cubic_to(a.0, a.1, b.0, b.1, c.0, c.1);
+    }
+    pb.close();
+}
+
+/// Prints of the planted feet up to now: a forefoot and a heel pad per step, all in one
+/// path (one fill however many prints are in view).
 pub(crate) fn draw_footprints(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
     let cam = f.camera;
     let ui = f.image.height as f32 / 480.0;
     let h = f.skeleton.height();
-    let Some(circle) = r.unit_circle().cloned() else {
-        return;
-    };
     let paint = paint_of(color(f.look.footprint_color, 1.0));
     let (w, ih) = (f.image.width as f32, f.image.height as f32);
     let n = f.clip.footprints.partition_point(|p| p.t <= f.t);
+    let mut pb = r.builder();
     for p in &f.clip.footprints[..n] {
-        // Cull prints off screen: every one filled costs a path fill.
+        // Cull prints off screen.
         let c = cam.to_camera(p.heel);
         if cam.is_perspective() && c.z < Camera::NEAR {
             continue;
@@ -365,8 +405,17 @@ pub(crate) fn draw_footprints(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameIn
             if cam.is_perspective() && cam.to_camera(c).z < Camera::NEAR {
                 continue;
             }
-            let ts = ground_ellipse(cam, c, u, ru, rv, 1.5 * ui);
-            pixmap.fill_path(&circle, &paint, FillRule::Winding, ts, None);
+            push_ellipse(&mut pb, ground_ellipse(cam, c, u, ru, rv, 1.5 * ui));
         }
+    }
+    if let Some(path) = pb.finish() {
+        pixmap.fill_path(
+            &path,
+            &paint,
+            FillRule::Winding,
+            Transform::identity(),
+            None,
+        );
+        r.recycle(path);
     }
 }

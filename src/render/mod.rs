@@ -369,6 +369,12 @@ impl Renderer {
                 .then(a.cmp(&b))
         });
         let shades = self.side_shades(f);
+        // Parts nearer the camera than the pelvis are a little brighter, farther ones a
+        // little darker: an arm in front of the torso separates from it.
+        let root_depth = f.camera.to_camera(f.world.pos[0]).z;
+        let reach = 0.5 * f.clip.hip_width.max(1e-3);
+        let depth_shade =
+            |d: f64| (1.0 + 0.12 * ((root_depth - d) / reach).clamp(-1.0, 1.0)) as f32;
         let look = f.look;
         let ui = f.image.height as f32 / 480.0;
         for k in 0..self.order.len() {
@@ -385,7 +391,7 @@ impl Renderer {
                         Tone::Centre => 1.0,
                         Tone::Left => shades[0],
                         Tone::Right => shades[1],
-                    };
+                    } * depth_shade(prim.depth());
                     let ra = (radius_m as f32 * a.px_per_m).max(0.5);
                     let rb = (radius_m as f32 * b.px_per_m).max(0.5);
                     self.capsule(pixmap, look, (a.x, a.y, ra), (b.x, b.y, rb), shade);
@@ -497,7 +503,13 @@ impl Renderer {
                 }
             }
         }
-        pixmap.fill_path(&path, &paint, FillRule::Winding, Transform::identity(), None);
+        pixmap.fill_path(
+            &path,
+            &paint,
+            FillRule::Winding,
+            Transform::identity(),
+            None,
+        );
         self.recycle(path);
     }
 
@@ -563,4 +575,96 @@ fn tint_shaded(c: Rgba, shade: f32, k: f32) -> Color {
 /// Leg indices of both sides (computing them looks up site names, so once per clip).
 pub fn legs_of(skeleton: &Skeleton) -> [Option<Leg>; 2] {
     [skeleton.leg(Side::Left), skeleton.leg(Side::Right)]
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::pipeline::FrameSource;
+    use crate::scene::{self, Trail, View};
+
+    fn small(mut s: scene::Scene) -> scene::Scene {
+        s.image.width = 160;
+        s.image.height = 120;
+        s
+    }
+
+    /// Pixels that differ between two frames.
+    fn differing(a: &[u8], b: &[u8]) -> usize {
+        a.chunks(4).zip(b.chunks(4)).filter(|(p, q)| p != q).count()
+    }
+
+    #[test]
+    fn every_view_draws_the_figure_and_the_ground() {
+        for view in [View::Side, View::Front, View::Top, View::ThreeQuarter] {
+            let mut s = small(scene::builtin());
+            s.camera.view = view;
+            let src = FrameSource::new(&s).expect("scene");
+            let mut scratch = src.scratch().expect("scratch");
+            let px = src.render(45, &mut scratch).data().to_vec();
+            let bg = [0xf4u8, 0xf1, 0xea, 0xff];
+            let body = px
+                .chunks(4)
+                .filter(|p| u16::from(p[2]) > u16::from(p[0]) + 40) // the blue body
+                .count();
+            let other = px.chunks(4).filter(|p| *p != bg).count();
+            assert!(body > 100, "{view:?}: the figure is drawn ({body} px)");
+            assert!(other > body + 500, "{view:?}: ground drawn too");
+        }
+    }
+
+    #[test]
+    fn overlays_and_look_options_change_pixels() {
+        let base = small(scene::builtin());
+        let render = |s: &scene::Scene| {
+            let src = FrameSource::new(s).expect("scene");
+            let mut scratch = src.scratch().expect("scratch");
+            src.render(100, &mut scratch).data().to_vec()
+        };
+        let reference = render(&base);
+        let mut variants = Vec::new();
+        let mut s = base.clone();
+        s.overlay.trail = Trail::None;
+        variants.push(("no trail", s));
+        let mut s = base.clone();
+        s.overlay.label = false;
+        variants.push(("no label", s));
+        let mut s = base.clone();
+        s.overlay.phase_strip = false;
+        variants.push(("no strip", s));
+        let mut s = base.clone();
+        s.look.shadow = false;
+        variants.push(("no shadow", s));
+        let mut s = base.clone();
+        s.look.shading = false;
+        variants.push(("flat", s));
+        let mut s = base.clone();
+        s.look.joints = true;
+        variants.push(("joints", s));
+        for (name, v) in &variants {
+            let px = render(v);
+            assert!(differing(&reference, &px) > 10, "{name} changes nothing");
+        }
+    }
+
+    #[test]
+    fn a_following_camera_scrolls_the_ground_grid() {
+        // Same pose phase one gait cycle apart: the figure looks alike, the ground ticks
+        // have moved by the distance walked (not a whole number of grid cells).
+        let s = small(scene::builtin());
+        let src = FrameSource::new(&s).expect("scene");
+        let mut scratch = src.scratch().expect("scratch");
+        let row = |px: &[u8]| {
+            // A row inside the ground band, just under the horizon.
+            let y = (0..120usize)
+                .find(|&y| px[(y * 160) * 4..(y * 160 + 1) * 4] != [0xf4, 0xf1, 0xea, 0xff])
+                .unwrap_or(100);
+            px[((y + 3) * 160) * 4..((y + 4) * 160) * 4].to_vec()
+        };
+        let a = row(src.render(30, &mut scratch).data());
+        let b = row(src.render(31, &mut scratch).data());
+        assert_ne!(
+            a, b,
+            "the ticks move with the world under a following camera"
+        );
+    }
 }

@@ -86,7 +86,8 @@ pub(crate) fn draw_overlays(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInpu
         let ui = f.image.height as f32 / 480.0;
         let (from, fade) = match o.trail {
             Trail::Seconds(len) => (f.t - len, true),
-            _ => (f64::NEG_INFINITY, false),
+            // The whole path starts at time 0, even if samples reach back further.
+            _ => (0.0, false),
         };
         let now = |which: usize| -> DVec3 {
             match which {
@@ -97,8 +98,18 @@ pub(crate) fn draw_overlays(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInpu
             .unwrap_or(f.world.pos[0])
         };
         let curves = [
-            (o.ankles && f.clip.legs[0].is_some(), &s.left, o.left_color, 0),
-            (o.ankles && f.clip.legs[1].is_some(), &s.right, o.right_color, 1),
+            (
+                o.ankles && f.clip.legs[0].is_some(),
+                &s.left,
+                o.left_color,
+                0,
+            ),
+            (
+                o.ankles && f.clip.legs[1].is_some(),
+                &s.right,
+                o.right_color,
+                1,
+            ),
             (o.pelvis, &s.pelvis, o.pelvis_color, 2),
         ];
         for (on, pts, col, which) in curves {
@@ -125,27 +136,60 @@ pub(crate) fn draw_overlays(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInpu
     }
 }
 
-/// Strokes the polyline in `r.points`, fading in from its oldest point when `fade`.
+/// Draws the polyline in `r.points` as a ribbon `width` pixels wide, fading in from its
+/// oldest point when `fade`.
+///
+/// The ribbon is one filled polygon (the polyline offset to either side by half the width
+/// along each vertex's mean normal) rather than a tiny-skia stroke: the polyline is dense,
+/// so joins need no extra geometry, and this is several times cheaper than the stroker.
 fn trail(r: &mut Renderer, pixmap: &mut Pixmap, col: crate::scene::Rgba, fade: bool, width: f32) {
-    if r.points.len() < 2 {
+    // Drop steps under ~2 px: they cost edges and add nothing visible.
+    let mut n = 0;
+    for i in 0..r.points.len() {
+        let p = r.points[i];
+        let keep = n == 0 || i + 1 == r.points.len() || {
+            let q = r.points[n - 1];
+            (p.0 - q.0).abs() + (p.1 - q.1).abs() >= 2.0
+        };
+        if keep {
+            r.points[n] = p;
+            n += 1;
+        }
+    }
+    r.points.truncate(n);
+    if n < 2 {
         return;
     }
     let mut pb = r.builder();
-    let (x0, y0) = r.points[0];
-    pb.move_to(x0, y0);
-    let mut last = (x0, y0);
-    for &(x, y) in &r.points[1..] {
-        // Skip sub-pixel steps: they cost stroking time and add nothing.
-        if (x - last.0).abs() + (y - last.1).abs() < 0.75 {
-            continue;
+    let pts = &r.points;
+    let half = 0.5 * width;
+    let normal = |i: usize| -> (f32, f32) {
+        let a = pts[i.saturating_sub(1)];
+        let b = pts[(i + 1).min(n - 1)];
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let l = dx.hypot(dy);
+        if l < 1e-6 {
+            (0.0, 0.0)
+        } else {
+            (-dy / l * half, dx / l * half)
         }
-        pb.line_to(x, y);
-        last = (x, y);
+    };
+    for i in 0..n {
+        let (nx, ny) = normal(i);
+        let (x, y) = (pts[i].0 + nx, pts[i].1 + ny);
+        if i == 0 {
+            pb.move_to(x, y);
+        } else {
+            pb.line_to(x, y);
+        }
     }
-    let end = *r.points.last().unwrap_or(&last);
-    if last != end {
-        pb.line_to(end.0, end.1);
+    for i in (0..n).rev() {
+        let (nx, ny) = normal(i);
+        pb.line_to(pts[i].0 - nx, pts[i].1 - ny);
     }
+    pb.close();
+    let (x0, y0) = pts[0];
+    let end = pts[n - 1];
     let Some(path) = pb.finish() else { return };
     let mut paint = Paint {
         anti_alias: true,
@@ -169,13 +213,13 @@ fn trail(r: &mut Renderer, pixmap: &mut Pixmap, col: crate::scene::Rgba, fade: b
             }
         }
     }
-    let stroke = Stroke {
-        width,
-        line_join: tiny_skia::LineJoin::Round,
-        line_cap: tiny_skia::LineCap::Round,
-        ..Stroke::default()
-    };
-    pixmap.stroke_path(&path, &paint, &stroke, Transform::identity(), None);
+    pixmap.fill_path(
+        &path,
+        &paint,
+        FillRule::Winding,
+        Transform::identity(),
+        None,
+    );
     r.recycle(path);
 }
 
@@ -199,10 +243,14 @@ fn dot(r: &mut Renderer, pixmap: &mut Pixmap, x: f32, y: f32, rad: f32, col: cra
     pixmap.stroke_path(&circle, &paint, &stroke, ts, None);
 }
 
+/// A rectangle snapped to whole pixels: crisp edges, and tiny-skia fills it without the
+/// anti-aliasing rasteriser.
 fn fill_rect(pixmap: &mut Pixmap, x: f32, y: f32, w: f32, h: f32, c: tiny_skia::Color) {
-    if let Some(rect) = Rect::from_xywh(x, y, w, h) {
+    let (l, t) = (x.round(), y.round());
+    let (r, b) = ((x + w).round().max(l + 1.0), (y + h).round().max(t + 1.0));
+    if let Some(rect) = Rect::from_ltrb(l, t, r, b) {
         let mut paint = Paint {
-            anti_alias: true,
+            anti_alias: false,
             ..Paint::default()
         };
         paint.set_color(c);
@@ -220,8 +268,8 @@ fn phase_strip(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
     // Small frames keep legible minimums.
     let font = (11.0 * ui).round().max(9.0);
     let margin = (10.0 * ui).round().max(5.0);
-    let row_h = (7.0 * ui).round().max(5.0);
-    let gap = (4.0 * ui).round().max(2.0);
+    let row_h = (7.0 * ui).round().max(6.0);
+    let gap = (4.0 * ui).round().max(3.0);
     let label_w = r.text.measure("right", font).0 as f32 + 2.0 * gap;
     let x0 = margin + label_w;
     let x1 = w - margin;
@@ -258,7 +306,14 @@ fn phase_strip(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
                 (false, Some(t_start)) => {
                     let xa = to_x(t_start.max(ta));
                     let xb = to_x(prev_t.min(tb));
-                    fill_rect(pixmap, xa, y, (xb - xa).max(1.0), row_h, color(cols[side], 1.0));
+                    fill_rect(
+                        pixmap,
+                        xa,
+                        y,
+                        (xb - xa).max(1.0),
+                        row_h,
+                        color(cols[side], 1.0),
+                    );
                     run = None;
                 }
                 _ => {}
@@ -268,7 +323,14 @@ fn phase_strip(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
         if let Some(t_start) = run {
             let xa = to_x(t_start.max(ta));
             let xb = to_x(prev_t.min(tb));
-            fill_rect(pixmap, xa, y, (xb - xa).max(1.0), row_h, color(cols[side], 1.0));
+            fill_rect(
+                pixmap,
+                xa,
+                y,
+                (xb - xa).max(1.0),
+                row_h,
+                color(cols[side], 1.0),
+            );
         }
         let name = if side == 0 { "left" } else { "right" };
         r.text.draw(

@@ -139,15 +139,20 @@ impl Default for TextRenderer {
 }
 
 impl TextRenderer {
-    /// Parses the embedded font.
+    /// A renderer with an empty glyph cache. The embedded font is parsed once per process
+    /// (it takes ~30 ms, as long as dozens of frames) and shared by every renderer.
     pub fn new() -> Self {
-        // The font is a fixed asset checked by the tests; failing to parse it is a build defect,
-        // not a user error.
-        #[allow(clippy::expect_used)]
-        let font = fontdue::Font::from_bytes(DEJAVU_SANS, fontdue::FontSettings::default())
-            .expect("the embedded DejaVu Sans parses");
+        static FONT: std::sync::OnceLock<Arc<fontdue::Font>> = std::sync::OnceLock::new();
+        let font = FONT.get_or_init(|| {
+            // The font is a fixed asset checked by the tests; failing to parse it is a build
+            // defect, not a user error.
+            #[allow(clippy::expect_used)]
+            let font = fontdue::Font::from_bytes(DEJAVU_SANS, fontdue::FontSettings::default())
+                .expect("the embedded DejaVu Sans parses");
+            Arc::new(font)
+        });
         TextRenderer {
-            font: Arc::new(font),
+            font: Arc::clone(font),
             cache: HashMap::new(),
         }
     }

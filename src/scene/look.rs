@@ -60,7 +60,7 @@ impl Default for LookSpec {
             grid_color: Rgba::rgb(0xb8, 0xb0, 0xa0),
             grid: 0.5,
             shadow: true,
-            shadow_opacity: 0.45,
+            shadow_opacity: 0.55,
             footprints: false,
             footprint_color: Rgba {
                 r: 0x8a,
@@ -247,4 +247,84 @@ pub fn parse_overlay(el: Option<&Element>) -> Result<OverlaySpec, XmlError> {
         .unwrap_or(o.phase_window);
     o.text_color = colour(el, "text-color", false)?.unwrap_or(o.text_color);
     Ok(o)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn parse(s: &str) -> Result<crate::scene::Scene, crate::scene::SceneError> {
+        crate::scene::parse(s.as_bytes(), Path::new("s.xml"), Path::new("."))
+    }
+
+    #[test]
+    fn defaults_without_the_elements() {
+        let s = parse("<scene/>").expect("valid");
+        assert_eq!(s.look, LookSpec::default());
+        assert_eq!(s.overlay, OverlaySpec::none());
+        assert!(!s.overlay.any());
+    }
+
+    #[test]
+    fn an_empty_overlay_turns_everything_on() {
+        let s = parse("<scene><overlay/></scene>").expect("valid");
+        assert_eq!(s.overlay.trail, Trail::Seconds(1.5));
+        assert!(s.overlay.label && s.overlay.phase_strip && s.overlay.ankles);
+    }
+
+    #[test]
+    fn every_attribute_is_read() {
+        let s = parse(
+            r##"<scene>
+  <look body="#102030" far-shade="0.5" shading="flat" joints="true" joint-color="#ffffff"
+        ground="checker" ground-color="#010203" grid-color="#040506" grid="0.25"
+        shadow="false" shadow-opacity="0.2" footprints="true" footprint-color="#11223344"/>
+  <overlay trail="all" ankles="false" pelvis="false" left-color="#aa0000"
+           right-color="#00aa00" pelvis-color="#0000aa" label="false" phase-strip="false"
+           phase-window="5" text-color="#222222"/>
+</scene>"##,
+        )
+        .expect("valid");
+        let l = &s.look;
+        assert_eq!(l.body, Rgba::rgb(0x10, 0x20, 0x30));
+        assert_eq!((l.far_shade, l.shading, l.joints), (0.5, false, true));
+        assert_eq!(
+            (l.ground, l.grid, l.shadow),
+            (GroundStyle::Checker, 0.25, false)
+        );
+        assert_eq!(l.shadow_opacity, 0.2);
+        assert_eq!(l.footprint_color.a, 0x44);
+        let o = &s.overlay;
+        assert_eq!(o.trail, Trail::All);
+        assert!(!o.ankles && !o.pelvis && !o.label && !o.phase_strip);
+        assert_eq!(o.phase_window, 5.0);
+        let s = parse(r#"<scene><overlay trail="none"/></scene>"#).expect("valid");
+        assert_eq!(s.overlay.trail, Trail::None);
+    }
+
+    #[test]
+    fn bad_values_name_the_attribute_and_the_range() {
+        for (xml, want) in [
+            (
+                r#"<scene><look grond="grid"/></scene>"#,
+                "did you mean `ground`",
+            ),
+            (
+                r#"<scene><look ground="dots"/></scene>"#,
+                "grid, checker, none",
+            ),
+            (r#"<scene><look far-shade="2"/></scene>"#, "valid: 0.2 to 1"),
+            (r#"<scene><look body="blue"/></scene>"#, "#rrggbb"),
+            (r#"<scene><overlay trail="-1"/></scene>"#, "`all` or `none`"),
+            (
+                r#"<scene><overlay phase-window="100"/></scene>"#,
+                "valid: 0.5 to 30",
+            ),
+        ] {
+            let e = parse(xml).expect_err(xml).to_string();
+            assert!(e.contains(want), "{xml}: {e}");
+            assert!(e.starts_with("s.xml:1:"), "{e}");
+        }
+    }
 }

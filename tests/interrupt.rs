@@ -1,0 +1,76 @@
+//! An interrupted render (the SIGINT/SIGTERM flag set) stops, removes its partial output and
+//! reports the interruption. Its own test binary: the flag is process-wide.
+
+use std::path::PathBuf;
+use std::sync::atomic::Ordering;
+
+use strider::encode::OutputFormat;
+use strider::pipeline::{self, Job, PipelineError, Progress, Silent, INTERRUPTED};
+
+/// Raises the interrupt flag once `n` frames are done, as a SIGINT would mid-run.
+struct StopAfter(usize);
+
+impl Progress for StopAfter {
+    fn tick(&self, done: usize, _total: usize) {
+        if done >= self.0 {
+            INTERRUPTED.store(true, Ordering::SeqCst);
+        }
+    }
+}
+
+#[test]
+fn an_interrupted_render_leaves_nothing() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("render-interrupt");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    let mut scene = strider::scene::builtin();
+    scene.image.width = 64;
+    scene.image.height = 48;
+    INTERRUPTED.store(true, Ordering::SeqCst);
+    for (name, format) in [
+        ("seq", OutputFormat::PngSequence),
+        ("a.apng", OutputFormat::Apng),
+        ("a.gif", OutputFormat::Gif),
+    ] {
+        let out = dir.join(name);
+        let job = Job {
+            scene: &scene,
+            range: 0..20,
+            output: &out,
+            format,
+            sheet_frames: 12,
+        };
+        let r = pipeline::run(&job, &Silent);
+        assert!(
+            matches!(r, Err(PipelineError::Interrupted)),
+            "{name}: {r:?}"
+        );
+    }
+    INTERRUPTED.store(false, Ordering::SeqCst);
+    // Mid-run: some frames are written, then the flag rises; the partial output goes.
+    for (name, format) in [
+        ("mid-seq", OutputFormat::PngSequence),
+        ("mid.apng", OutputFormat::Apng),
+        ("mid.gif", OutputFormat::Gif),
+    ] {
+        let out = dir.join(name);
+        let job = Job {
+            scene: &scene,
+            range: 0..40,
+            output: &out,
+            format,
+            sheet_frames: 12,
+        };
+        let r = pipeline::run(&job, &StopAfter(3));
+        INTERRUPTED.store(false, Ordering::SeqCst);
+        assert!(
+            matches!(r, Err(PipelineError::Interrupted)),
+            "{name}: {r:?}"
+        );
+    }
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .expect("dir")
+        .filter_map(|e| e.ok().map(|e| e.file_name()))
+        .collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+}

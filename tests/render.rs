@@ -1,0 +1,218 @@
+//! `strider render` end to end through the binary: every output format, `--stats`,
+//! determinism across thread counts, and no temporary files left behind.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_strider"))
+}
+
+fn scratch_dir(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("render-{name}"));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("scratch dir");
+    d
+}
+
+fn render(args: &[&str], threads: Option<&str>) -> std::process::Output {
+    let mut c = bin();
+    c.arg("render").args(args);
+    if let Some(t) = threads {
+        c.env("RAYON_NUM_THREADS", t);
+    }
+    c.output().expect("run strider")
+}
+
+fn ok(out: &std::process::Output) {
+    assert!(
+        out.status.success(),
+        "strider failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Every entry in `dir` (recursively one level) whose name marks a temporary.
+fn temporaries(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .map(|rd| {
+            rd.filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().to_string())
+                .filter(|n| n.ends_with(".tmp") || n.starts_with('.'))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+fn ffmpeg_available() -> bool {
+    Command::new("ffmpeg")
+        .arg("-version")
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+#[test]
+fn every_format_renders_a_few_frames() {
+    let d = scratch_dir("formats");
+    let common = ["--frames", "10..14", "--size", "96x72"];
+    let seq = d.join("seq");
+    let mut cases: Vec<(PathBuf, Vec<&str>)> = vec![
+        (seq.clone(), vec![]),
+        (d.join("a.apng"), vec![]),
+        (d.join("a.gif"), vec![]),
+        (d.join("sheet.png"), vec!["--format", "sheet"]),
+    ];
+    if ffmpeg_available() {
+        cases.push((d.join("a.mp4"), vec![]));
+    } else {
+        eprintln!("ffmpeg not installed: skipping the MP4 case");
+    }
+    for (out, extra) in &cases {
+        let mut args = vec!["-o", out.to_str().expect("utf-8 path")];
+        args.extend(common);
+        args.extend(extra.iter().copied());
+        ok(&render(&args, None));
+    }
+    let files: Vec<_> = (10..14)
+        .map(|i| seq.join(format!("frame_{i:04}.png")))
+        .collect();
+    for f in &files {
+        let bytes = std::fs::read(f).expect("frame written");
+        assert_eq!(&bytes[1..4], b"PNG");
+    }
+    assert!(!seq.join("frame_0009.png").exists() && !seq.join("frame_0014.png").exists());
+    let apng = std::fs::read(d.join("a.apng")).expect("apng");
+    assert!(
+        apng.windows(4).any(|w| w == b"acTL"),
+        "APNG has an animation chunk"
+    );
+    let gif = std::fs::read(d.join("a.gif")).expect("gif");
+    assert_eq!(&gif[..6], b"GIF89a");
+    let sheet = image::open(d.join("sheet.png")).expect("sheet decodes");
+    assert!(sheet.width() > 96 && sheet.height() > 72, "a grid of cells");
+    if ffmpeg_available() {
+        let mp4 = std::fs::read(d.join("a.mp4")).expect("mp4");
+        assert_eq!(&mp4[4..8], b"ftyp");
+    }
+    assert!(temporaries(&d).is_empty(), "{:?}", temporaries(&d));
+    assert!(temporaries(&seq).is_empty(), "{:?}", temporaries(&seq));
+}
+
+#[test]
+fn stats_are_one_line_of_json_with_every_stage() {
+    let d = scratch_dir("stats");
+    let stats = d.join("stats.json");
+    let out = render(
+        &[
+            "-o",
+            d.join("seq").to_str().expect("utf-8"),
+            "--frames",
+            "0..3",
+            "--size",
+            "64x48",
+            "--stats",
+            stats.to_str().expect("utf-8"),
+        ],
+        None,
+    );
+    ok(&out);
+    let text = std::fs::read_to_string(&stats).expect("stats file");
+    assert_eq!(text.lines().count(), 1, "{text}");
+    for key in [
+        "\"frames\":3",
+        "\"wall_s\":",
+        "\"frames_per_s\":",
+        "\"pose_s\":",
+        "\"raster_s\":",
+        "\"encode_s\":",
+        "\"write_s\":",
+        "\"peak_memory_bytes\":",
+    ] {
+        assert!(text.contains(key), "{key} missing in {text}");
+    }
+    // Without FILE the line goes to stderr.
+    let out = render(
+        &[
+            "-o",
+            d.join("seq2").to_str().expect("utf-8"),
+            "--frames",
+            "0..2",
+            "--size",
+            "64x48",
+            "--stats",
+        ],
+        None,
+    );
+    ok(&out);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.lines()
+            .any(|l| l.starts_with('{') && l.contains("\"raster_s\":")),
+        "{err}"
+    );
+}
+
+#[test]
+fn output_is_identical_on_one_and_two_threads() {
+    let d = scratch_dir("determinism");
+    for (name, threads) in [("one", "1"), ("two", "2")] {
+        let seq = d.join(format!("{name}-seq"));
+        let apng = d.join(format!("{name}.apng"));
+        for out in [&seq, &apng] {
+            ok(&render(
+                &[
+                    "-o",
+                    out.to_str().expect("utf-8"),
+                    "--frames",
+                    "40..52",
+                    "--size",
+                    "120x90",
+                ],
+                Some(threads),
+            ));
+        }
+    }
+    for i in 40..52 {
+        let name = format!("frame_{i:04}.png");
+        let a = std::fs::read(d.join("one-seq").join(&name)).expect("frame");
+        let b = std::fs::read(d.join("two-seq").join(&name)).expect("frame");
+        assert!(a == b, "{name} differs between 1 and 2 threads");
+    }
+    let a = std::fs::read(d.join("one.apng")).expect("apng");
+    let b = std::fs::read(d.join("two.apng")).expect("apng");
+    assert!(a == b, "the APNG differs between 1 and 2 threads");
+}
+
+#[test]
+fn bad_format_requests_fail_readably_and_write_nothing() {
+    let d = scratch_dir("bad");
+    let out = render(
+        &[
+            "-o",
+            d.join("x.png").to_str().expect("utf-8"),
+            "--frames",
+            "0..2",
+        ],
+        None,
+    );
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--format sheet"), "{err}");
+    let out = render(
+        &[
+            "-o",
+            d.join("x.gif").to_str().expect("utf-8"),
+            "--format",
+            "mp4",
+            "--frames",
+            "0..2",
+        ],
+        None,
+    );
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("does not match"));
+    assert!(
+        std::fs::read_dir(&d).expect("dir").next().is_none(),
+        "nothing written"
+    );
+}

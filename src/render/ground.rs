@@ -121,9 +121,7 @@ pub(crate) fn draw_ground(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<
     // A real plane: the top view sees ground everywhere; the perspective view a disc of
     // ground around the target whose lines fade towards its rim.
     let radius = if cam.is_perspective() {
-        (12.0 * g)
-            .clamp(4.0, 40.0)
-            .max(f64::from(cam.target().y) * 8.0)
+        (12.0 * g).clamp(4.0, 40.0).max(cam.target().y * 8.0)
     } else {
         let px = cam.project(target).px_per_m as f64;
         f64::from(w).hypot(f64::from(h)) / px / 2.0 + 2.0 * g

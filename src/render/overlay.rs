@@ -174,18 +174,18 @@ fn trail(r: &mut Renderer, pixmap: &mut Pixmap, col: crate::scene::Rgba, fade: b
             (-dy / l * half, dx / l * half)
         }
     };
-    for i in 0..n {
+    for (i, p) in pts.iter().enumerate() {
         let (nx, ny) = normal(i);
-        let (x, y) = (pts[i].0 + nx, pts[i].1 + ny);
+        let (x, y) = (p.0 + nx, p.1 + ny);
         if i == 0 {
             pb.move_to(x, y);
         } else {
             pb.line_to(x, y);
         }
     }
-    for i in (0..n).rev() {
+    for (i, p) in pts.iter().enumerate().rev() {
         let (nx, ny) = normal(i);
-        pb.line_to(pts[i].0 - nx, pts[i].1 - ny);
+        pb.line_to(p.0 - nx, p.1 - ny);
     }
     pb.close();
     let (x0, y0) = pts[0];

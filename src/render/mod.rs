@@ -13,14 +13,15 @@
 //! Everything per clip (trajectory samples, footprints, leg indices) is computed once in a
 //! [`ClipData`]; a frame only reads it, so rendering stays a pure function of the frame.
 
+pub(crate) mod capsule;
 pub mod ground;
 pub mod overlay;
 pub mod text;
 
 use glam::DVec3;
 use tiny_skia::{
-    Color, FillRule, GradientStop, LinearGradient, Paint, Path, PathBuilder, Pixmap, Point,
-    RadialGradient, SpreadMode, Stroke, Transform,
+    Color, FillRule, GradientStop, Paint, Path, PathBuilder, Pixmap, Point, RadialGradient,
+    SpreadMode, Stroke, Transform,
 };
 
 use crate::camera::{Camera, Projected};
@@ -154,6 +155,8 @@ pub struct Renderer {
     order: Vec<usize>,
     /// Scratch for overlay polylines (projected points).
     pub(crate) points: Vec<(f32, f32)>,
+    /// Scratch for polyline arc lengths.
+    pub(crate) lengths: Vec<f32>,
     /// Scratch for the label text.
     pub(crate) label: String,
     /// Text with the bundled font; its glyph cache lives as long as the renderer.
@@ -409,7 +412,7 @@ impl Renderer {
     }
 
     /// A limb: a capsule from `a` to `b` (x, y, radius in pixels; the radii differ under
-    /// perspective), filled with a gradient across the limb, light from the upper left.
+    /// perspective), shaded across the limb with light from the upper left.
     fn capsule(
         &mut self,
         pixmap: &mut Pixmap,
@@ -425,92 +428,24 @@ impl Renderer {
         } else {
             (1.0, 0.0)
         };
-        // Normal (perpendicular) to the bone.
-        let (nx, ny) = (-uy, ux);
-        let mut pb = self.builder();
-        let k = KAPPA;
-        // Side +n from a to b, round cap around b, side −n back, round cap around a.
-        pb.move_to(a.0 + nx * a.2, a.1 + ny * a.2);
-        pb.line_to(b.0 + nx * b.2, b.1 + ny * b.2);
-        let r = b.2;
-        pb.cubic_to(
-            b.0 + nx * r + ux * r * k,
-            b.1 + ny * r + uy * r * k,
-            b.0 + ux * r + nx * r * k,
-            b.1 + uy * r + ny * r * k,
-            b.0 + ux * r,
-            b.1 + uy * r,
-        );
-        pb.cubic_to(
-            b.0 + ux * r - nx * r * k,
-            b.1 + uy * r - ny * r * k,
-            b.0 - nx * r + ux * r * k,
-            b.1 - ny * r + uy * r * k,
-            b.0 - nx * r,
-            b.1 - ny * r,
-        );
-        pb.line_to(a.0 - nx * a.2, a.1 - ny * a.2);
-        let r = a.2;
-        pb.cubic_to(
-            a.0 - nx * r - ux * r * k,
-            a.1 - ny * r - uy * r * k,
-            a.0 - ux * r - nx * r * k,
-            a.1 - uy * r - ny * r * k,
-            a.0 - ux * r,
-            a.1 - uy * r,
-        );
-        pb.cubic_to(
-            a.0 - ux * r + nx * r * k,
-            a.1 - uy * r + ny * r * k,
-            a.0 + nx * r - ux * r * k,
-            a.1 + ny * r - uy * r * k,
-            a.0 + nx * r,
-            a.1 + ny * r,
-        );
-        pb.close();
-        let Some(path) = pb.finish() else { return };
-        let base = color(look.body, shade);
-        let mut paint = Paint {
-            anti_alias: true,
-            ..Paint::default()
+        let rgb = |c: Color| [c.red() * 255.0, c.green() * 255.0, c.blue() * 255.0];
+        let base = rgb(color(look.body, shade));
+        let mut s = capsule::Shade {
+            lit: base,
+            dark: base,
+            light: (0.0, 0.0),
         };
-        paint.set_color(base);
         if look.shading {
-            // The light's component across the bone: a limb pointing at the light is lit
-            // evenly, so the contrast fades with it instead of flipping sides.
-            let along = LIGHT.0 * ux + LIGHT.1 * uy;
-            let (px, py) = (LIGHT.0 - along * ux, LIGHT.1 - along * uy);
-            let plen = (px * px + py * py).sqrt();
-            if plen > 1e-3 {
-                let (lx, ly) = (px / plen, py / plen);
-                let r = 0.5 * (a.2 + b.2);
-                let (cx, cy) = (0.5 * (a.0 + b.0), 0.5 * (a.1 + b.1));
-                let contrast = plen;
-                // Two stops: tiny-skia has a fast path for evenly spaced pairs (a third stop
-                // made the gradient the most expensive stage of the frame).
-                let stops = vec![
-                    GradientStop::new(0.0, tint_shaded(look.body, shade, 0.3 * contrast)),
-                    GradientStop::new(1.0, color(look.body, shade * (1.0 - 0.4 * contrast))),
-                ];
-                if let Some(sh) = LinearGradient::new(
-                    Point::from_xy(cx + lx * r, cy + ly * r),
-                    Point::from_xy(cx - lx * r, cy - ly * r),
-                    stops,
-                    SpreadMode::Pad,
-                    Transform::identity(),
-                ) {
-                    paint.shader = sh;
-                }
-            }
+            // The shade follows the offset from the bone axis along the light direction:
+            // across the limb that is the light's perpendicular component (a limb pointing
+            // at the light is lit evenly, never flipping sides), and the round ends are lit
+            // along the bone as well.
+            s.light = LIGHT;
+            s.lit = rgb(tint_shaded(look.body, shade, 0.3));
+            s.dark = rgb(color(look.body, shade * 0.6));
         }
-        pixmap.fill_path(
-            &path,
-            &paint,
-            FillRule::Winding,
-            Transform::identity(),
-            None,
-        );
-        self.recycle(path);
+        let _ = (ux, uy);
+        capsule::fill(pixmap, a, b, &s);
     }
 
     /// The head: a disc with a soft highlight towards the light.

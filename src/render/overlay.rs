@@ -7,13 +7,10 @@
 use std::fmt::Write as _;
 
 use glam::DVec3;
-use tiny_skia::{
-    FillRule, GradientStop, LinearGradient, Paint, Pixmap, Point, Rect, SpreadMode, Stroke,
-    Transform,
-};
+use tiny_skia::{FillRule, Paint, Pixmap, Rect, Stroke, Transform};
 
 use super::text::Anchor;
-use super::{color, shaded, tint, FrameInput, Renderer};
+use super::{color, tint, FrameInput, Renderer};
 use crate::scene::Trail;
 use crate::skeleton::{Leg, Side};
 
@@ -136,12 +133,10 @@ pub(crate) fn draw_overlays(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInpu
     }
 }
 
-/// Draws the polyline in `r.points` as a ribbon `width` pixels wide, fading in from its
-/// oldest point when `fade`.
-///
-/// The ribbon is one filled polygon (the polyline offset to either side by half the width
-/// along each vertex's mean normal) rather than a tiny-skia stroke: the polyline is dense,
-/// so joins need no extra geometry, and this is several times cheaper than the stroker.
+/// Draws the polyline in `r.points` as a line `width` pixels wide, fading in from its
+/// oldest point when `fade` (rasterised from its distance field, see
+/// [`super::capsule::polyline`]: a tiny-skia stroke of these thin anti-aliased lines was a
+/// fifth of the frame).
 fn trail(r: &mut Renderer, pixmap: &mut Pixmap, col: crate::scene::Rgba, fade: bool, width: f32) {
     // Drop steps under ~2 px: they cost edges and add nothing visible.
     let mut n = 0;
@@ -160,67 +155,13 @@ fn trail(r: &mut Renderer, pixmap: &mut Pixmap, col: crate::scene::Rgba, fade: b
     if n < 2 {
         return;
     }
-    let mut pb = r.builder();
-    let pts = &r.points;
-    let half = 0.5 * width;
-    let normal = |i: usize| -> (f32, f32) {
-        let a = pts[i.saturating_sub(1)];
-        let b = pts[(i + 1).min(n - 1)];
-        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-        let l = dx.hypot(dy);
-        if l < 1e-6 {
-            (0.0, 0.0)
-        } else {
-            (-dy / l * half, dx / l * half)
-        }
+    let rgb = [f32::from(col.r), f32::from(col.g), f32::from(col.b)];
+    let fade = fade && {
+        let (a, b) = (r.points[0], r.points[n - 1]);
+        (b.0 - a.0).hypot(b.1 - a.1) > 2.0
     };
-    for (i, p) in pts.iter().enumerate() {
-        let (nx, ny) = normal(i);
-        let (x, y) = (p.0 + nx, p.1 + ny);
-        if i == 0 {
-            pb.move_to(x, y);
-        } else {
-            pb.line_to(x, y);
-        }
-    }
-    for (i, p) in pts.iter().enumerate().rev() {
-        let (nx, ny) = normal(i);
-        pb.line_to(p.0 - nx, p.1 - ny);
-    }
-    pb.close();
-    let (x0, y0) = pts[0];
-    let end = pts[n - 1];
-    let Some(path) = pb.finish() else { return };
-    let mut paint = Paint {
-        anti_alias: true,
-        ..Paint::default()
-    };
-    paint.set_color(shaded(col, 1.0, 0.85));
-    if fade {
-        let dist = (end.0 - x0).hypot(end.1 - y0);
-        if dist > 2.0 {
-            if let Some(sh) = LinearGradient::new(
-                Point::from_xy(x0, y0),
-                Point::from_xy(end.0, end.1),
-                vec![
-                    GradientStop::new(0.0, shaded(col, 1.0, 0.0)),
-                    GradientStop::new(1.0, shaded(col, 1.0, 0.9)),
-                ],
-                SpreadMode::Pad,
-                Transform::identity(),
-            ) {
-                paint.shader = sh;
-            }
-        }
-    }
-    pixmap.fill_path(
-        &path,
-        &paint,
-        FillRule::Winding,
-        Transform::identity(),
-        None,
-    );
-    r.recycle(path);
+    let alpha = if fade { 0.9 } else { 0.85 };
+    super::capsule::polyline(pixmap, &r.points, &mut r.lengths, width, rgb, alpha, fade);
 }
 
 /// A filled dot with a light rim, marking where a trajectory is now.

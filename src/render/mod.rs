@@ -582,6 +582,25 @@ mod tests {
     }
 
     #[test]
+    fn a_frame_is_the_same_whatever_range_it_is_rendered_in() {
+        // `--frames 150..151` must give the bytes of frame 150 of the whole clip: the
+        // trajectory samples sit on one global time grid.
+        let mut s = small(scene::builtin());
+        for trail in [Trail::Seconds(1.5), Trail::All] {
+            s.overlay.trail = trail;
+            s.look.footprints = true;
+            let whole = FrameSource::new(&s).expect("scene");
+            let part = FrameSource::for_range(&s, 150..151).expect("scene");
+            let mut a = whole.scratch().expect("scratch");
+            let mut b = part.scratch().expect("scratch");
+            assert!(
+                whole.render(150, &mut a).data() == part.render(150, &mut b).data(),
+                "{trail:?}"
+            );
+        }
+    }
+
+    #[test]
     fn a_following_camera_scrolls_the_ground_grid() {
         // Same pose phase one gait cycle apart: the figure looks alike, the ground ticks
         // have moved by the distance walked (not a whole number of grid cells).

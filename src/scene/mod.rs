@@ -6,6 +6,9 @@ use std::sync::Arc;
 
 use glam::DVec3;
 
+pub mod look;
+pub use look::{GroundStyle, LookSpec, OverlaySpec, Trail};
+
 use crate::figure::{self, FigureError};
 use crate::skeleton::Skeleton;
 use crate::xml::{self, Element, FileError, Loc, XmlError, XmlLimits};
@@ -153,6 +156,10 @@ pub struct Scene {
     pub image: ImageSpec,
     /// Explicit motion curves: `<path>`, `<keyframes>`, `<goal>` (empty when none).
     pub script: Script,
+    /// How the figure and ground look (`<look>`).
+    pub look: LookSpec,
+    /// Overlays (`<overlay>`); none without the element.
+    pub overlay: OverlaySpec,
 }
 
 /// Errors loading a scene.
@@ -181,6 +188,8 @@ pub const DEFAULT_SCENE: &str = r##"<scene fps="30" duration="10">
   <walk velocity="1.3"/>
   <camera view="side" follow="true"/>
   <image width="640" height="480" background="#f4f1ea"/>
+  <look shading="gradient" ground="grid" shadow="true" footprints="true"/>
+  <overlay trail="1.5" label="true" phase-strip="true"/>
 </scene>
 "##;
 
@@ -219,6 +228,8 @@ pub fn parse(src: &[u8], file: &Path, base: &Path) -> Result<Scene, SceneError> 
         "walk",
         "camera",
         "image",
+        "look",
+        "overlay",
         "path",
         "keyframes",
         "goal",
@@ -242,6 +253,8 @@ pub fn parse(src: &[u8], file: &Path, base: &Path) -> Result<Scene, SceneError> 
     let camera = parse_camera(root.single_child("camera")?)?;
     let image = parse_image(root.single_child("image")?)?;
     let script = script::parse_script(&root, &skeleton)?;
+    let look = look::parse_look(root.single_child("look")?)?;
+    let overlay = look::parse_overlay(root.single_child("overlay")?)?;
     Ok(Scene {
         source: file.display().to_string(),
         fps,
@@ -252,6 +265,8 @@ pub fn parse(src: &[u8], file: &Path, base: &Path) -> Result<Scene, SceneError> 
         camera,
         image,
         script,
+        look,
+        overlay,
     })
 }
 

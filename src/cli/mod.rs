@@ -294,6 +294,10 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         bail!("--sheet-frames 0: a contact sheet needs at least one frame");
     }
     let format = OutputFormat::from_path_and_flag(&args.output, args.format.as_deref())?;
+    // Unreachable goals and paths are warnings: say them, then render anyway.
+    for w in crate::motion::Animator::new(&scene)?.warnings() {
+        eprintln!("{w}");
+    }
     let job = pipeline::Job {
         scene: &scene,
         range: range.clone(),

@@ -66,6 +66,8 @@ struct Walk {
     legs: [(usize, usize, usize, Option<usize>); 2],
     spine: Option<usize>,
     head: Option<usize>,
+    /// The head's ancestors from the root down (precomputed: no allocation per frame).
+    head_chain: Vec<usize>,
 }
 
 /// Evaluates the scene's motion at any time.
@@ -160,6 +162,19 @@ impl Animator {
             legs,
             spine: sk.index_of(JointName::Vl5),
             head: sk.index_of(JointName::Skullbase),
+            head_chain: sk
+                .index_of(JointName::Skullbase)
+                .map(|h| {
+                    let mut chain = Vec::new();
+                    let mut j = sk.parents()[h];
+                    while let Some(p) = j {
+                        chain.push(p);
+                        j = sk.parents()[p];
+                    }
+                    chain.reverse();
+                    chain
+                })
+                .unwrap_or_default(),
         }))
     }
 
@@ -213,13 +228,7 @@ impl Animator {
         // The head looks straight ahead, level: its world rotation is the identity.
         if let Some(head) = walk.head {
             let mut parent_world = DQuat::IDENTITY;
-            let mut chain = Vec::new();
-            let mut j = skeleton.parents()[head];
-            while let Some(p) = j {
-                chain.push(p);
-                j = skeleton.parents()[p];
-            }
-            for &p in chain.iter().rev() {
+            for &p in &walk.head_chain {
                 parent_world *= pose.local[p];
             }
             pose.local[head] = parent_world.inverse().normalize();

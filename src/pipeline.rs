@@ -216,7 +216,24 @@ pub fn render_png_sequence(
 ) -> Result<Stats, PipelineError> {
     check_range(&range, scene.frame_count)?;
     let source = FrameSource::new(scene)?;
-    prepare_dir(dir)?;
+    // Allocate one frame before touching the disk: a size that cannot be had fails here.
+    drop(source.scratch()?);
+    let created = prepare_dir(dir)?;
+    let result = render_frames(&source, range, dir, progress);
+    if result.is_err() && created {
+        // A directory this run made and left empty goes too (fails harmlessly otherwise).
+        let _ = std::fs::remove_dir(dir);
+    }
+    result
+}
+
+fn render_frames(
+    source: &FrameSource,
+    range: Range<usize>,
+    dir: &Path,
+    progress: &dyn Progress,
+) -> Result<Stats, PipelineError> {
+    let scene = source.scene();
     let started = Instant::now();
     let done = AtomicUsize::new(0);
     let total = range.len();
@@ -292,14 +309,22 @@ pub fn render_png_sequence(
     Ok(stats)
 }
 
-fn prepare_dir(dir: &Path) -> Result<(), PipelineError> {
-    if dir.exists() && !dir.is_dir() {
+/// Makes the output directory; true when this call created it.
+fn prepare_dir(dir: &Path) -> Result<bool, PipelineError> {
+    if dir.is_dir() {
+        return Ok(false);
+    }
+    if dir.exists() {
         return Err(PipelineError::NotADirectory(dir.display().to_string()));
     }
     std::fs::create_dir_all(dir).map_err(|source| PipelineError::Io {
         path: dir.display().to_string(),
-        source,
-    })
+        source: std::io::Error::new(
+            source.kind(),
+            format!("cannot create the output directory: {source}"),
+        ),
+    })?;
+    Ok(true)
 }
 
 /// Writes `bytes` to `dir/name` through a temporary file and a rename.
@@ -312,10 +337,15 @@ pub fn write_atomically(dir: &Path, name: &str, bytes: &[u8]) -> Result<(), Pipe
     };
     if let Err(e) = std::fs::write(&tmp, bytes) {
         let _ = std::fs::remove_file(&tmp);
-        return Err(io(&tmp, e));
+        let why = std::io::Error::new(e.kind(), format!("cannot write: {e}"));
+        return Err(io(&tmp, why));
     }
     std::fs::rename(&tmp, &dst).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
-        io(&dst, e)
+        let why = std::io::Error::new(
+            e.kind(),
+            format!("cannot rename the finished frame into place: {e}"),
+        );
+        io(&dst, why)
     })
 }

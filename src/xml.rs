@@ -53,6 +53,8 @@ pub struct XmlLimits {
     pub max_elements: usize,
     /// Longest attribute value, bytes.
     pub max_attr_bytes: usize,
+    /// Most attributes on one element.
+    pub max_attrs: usize,
 }
 
 impl XmlLimits {
@@ -62,6 +64,7 @@ impl XmlLimits {
         max_depth: 256,
         max_elements: 200_000,
         max_attr_bytes: 1 << 20,
+        max_attrs: 64,
     };
     /// Limits for X3D humanoids, which may carry mesh geometry in long attributes.
     pub const X3D: XmlLimits = XmlLimits {
@@ -69,8 +72,13 @@ impl XmlLimits {
         max_depth: 512,
         max_elements: 1_000_000,
         max_attr_bytes: 32 << 20,
+        max_attrs: 256,
     };
 }
+
+/// Longest element or attribute name, bytes (ours are all short; this keeps messages,
+/// which quote names, short too).
+pub const MAX_NAME_BYTES: usize = 256;
 
 /// One attribute with the position of its name.
 #[derive(Debug, Clone)]
@@ -98,49 +106,61 @@ pub struct Element {
     pub loc: Loc,
 }
 
-/// Maps byte offsets to line:column, walking forward only (offsets arrive in order).
+/// Maps byte offsets to line:column. Offsets normally arrive in order, so the index
+/// walks forward and keeps the column count as it goes: the whole document costs
+/// O(length) however many positions are asked for (a long single-line file with many
+/// elements must not cost O(length²)).
 struct LineIndex<'a> {
     src: &'a [u8],
     file: &'a str,
     offset: usize,
+    /// Where counting starts: after a UTF-8 byte-order mark, which is not a column.
+    first: usize,
     line: u32,
-    line_start: usize,
+    /// Characters from the start of the current line up to `offset`.
+    col_chars: u32,
 }
 
 impl<'a> LineIndex<'a> {
     fn new(src: &'a [u8], file: &'a str) -> Self {
+        let first = if src.starts_with(b"\xEF\xBB\xBF") {
+            3
+        } else {
+            0
+        };
         LineIndex {
             src,
             file,
-            offset: 0,
+            offset: first,
+            first,
             line: 1,
-            line_start: 0,
+            col_chars: 0,
         }
     }
 
     fn loc(&mut self, offset: usize) -> Loc {
-        let offset = offset.min(self.src.len());
+        let offset = offset.min(self.src.len()).max(self.first);
         if offset < self.offset {
             // Rare (error positions may point backwards): recount from the start.
-            self.offset = 0;
+            self.offset = self.first;
             self.line = 1;
-            self.line_start = 0;
+            self.col_chars = 0;
         }
-        for (i, &b) in self.src[self.offset..offset].iter().enumerate() {
+        for &b in &self.src[self.offset..offset] {
             if b == b'\n' {
-                self.line += 1;
-                self.line_start = self.offset + i + 1;
+                self.line = self.line.saturating_add(1);
+                self.col_chars = 0;
+            } else if b & 0xC0 != 0x80 {
+                // Count characters, not bytes: skip UTF-8 continuation bytes. (A CR of
+                // a CRLF pair is never before a position on the same line.)
+                self.col_chars = self.col_chars.saturating_add(1);
             }
         }
         self.offset = offset;
-        let col = String::from_utf8_lossy(&self.src[self.line_start..offset])
-            .chars()
-            .count() as u32
-            + 1;
         Loc {
             file: self.file.to_string(),
             line: self.line,
-            col,
+            col: self.col_chars.saturating_add(1),
         }
     }
 }
@@ -337,18 +357,42 @@ fn build_element(
     lines: &mut LineIndex,
     limits: XmlLimits,
 ) -> Result<Element, XmlError> {
-    let name = String::from_utf8_lossy(e.name().as_ref()).to_string();
     let loc = lines.loc(start);
+    if e.name().as_ref().len() > MAX_NAME_BYTES {
+        return Err(XmlError {
+            loc,
+            message: format!("an element name longer than {MAX_NAME_BYTES} bytes"),
+        });
+    }
+    let name = String::from_utf8_lossy(e.name().as_ref()).to_string();
     let tag = &src[start..end.min(src.len())];
-    let mut attrs = Vec::new();
+    let mut attrs: Vec<Attr> = Vec::new();
     let mut search_from = 1 + name.len();
-    for a in e.attributes() {
-        let a = a.map_err(|err| XmlError {
-            loc: loc.clone(),
-            message: format!("bad attribute in <{name}>: {err}"),
-        })?;
+    // quick-xml's own duplicate check is quadratic in the attribute count; ours runs on
+    // at most `max_attrs` attributes.
+    for a in e.attributes().with_checks(false) {
+        if attrs.len() >= limits.max_attrs {
+            return Err(XmlError {
+                loc: loc.clone(),
+                message: format!(
+                    "<{}> has more than {} attributes; refusing the file",
+                    truncate(&name, 40),
+                    limits.max_attrs
+                ),
+            });
+        }
+        let a = a.map_err(|err| attr_syntax_error(err, &name, start, lines))?;
+        if a.key.as_ref().len() > MAX_NAME_BYTES {
+            return Err(XmlError {
+                loc: loc.clone(),
+                message: format!(
+                    "<{name}> has an attribute name longer than {MAX_NAME_BYTES} bytes"
+                ),
+            });
+        }
         let key = String::from_utf8_lossy(a.key.as_ref()).to_string();
-        let offset = find_attr(tag, key.as_bytes(), search_from).unwrap_or(0);
+        // Positions only move forward, even if the name cannot be found in the tag.
+        let offset = find_attr(tag, key.as_bytes(), search_from).unwrap_or(search_from);
         search_from = offset + key.len();
         let aloc = lines.loc(start + offset);
         if a.value.len() > limits.max_attr_bytes {
@@ -373,7 +417,7 @@ fn build_element(
         if attrs.iter().any(|x: &Attr| x.name == key) {
             return Err(XmlError {
                 loc: aloc,
-                message: format!("attribute `{key}` given twice"),
+                message: format!("attribute `{}` given twice", truncate(&key, 40)),
             });
         }
         attrs.push(Attr {
@@ -389,6 +433,30 @@ fn build_element(
         text: String::new(),
         loc,
     })
+}
+
+/// An attribute syntax error, at its own position (quick-xml counts from after the `<`).
+fn attr_syntax_error(
+    err: quick_xml::events::attributes::AttrError,
+    name: &str,
+    start: usize,
+    lines: &mut LineIndex,
+) -> XmlError {
+    use quick_xml::events::attributes::AttrError as E;
+    let (pos, what) = match err {
+        E::ExpectedEq(p) => (p, "an attribute name must be followed by `=`".to_string()),
+        E::ExpectedValue(p) => (p, "`=` must be followed by a quoted value".to_string()),
+        E::UnquotedValue(p) => (
+            p,
+            "an attribute value must be in `\"` or `'` quotes".to_string(),
+        ),
+        E::ExpectedQuote(p, q) => (p, format!("missing closing quote `{}`", q as char)),
+        E::Duplicated(p, _) => (p, "an attribute given twice".to_string()),
+    };
+    XmlError {
+        loc: lines.loc(start + 1 + pos),
+        message: format!("XML syntax error in <{}>: {what}", truncate(name, 40)),
+    }
 }
 
 /// Finds `key` followed by optional spaces and `=` in the tag's bytes, at a word boundary.
@@ -750,6 +818,12 @@ pub enum FileError {
         /// The path as given.
         path: String,
     },
+    /// A FIFO, socket or device where a regular file is expected.
+    #[error("{path}: is not a regular file (a device, FIFO or socket); expected a file")]
+    NotRegular {
+        /// The path as given.
+        path: String,
+    },
     /// The file is larger than the loader accepts.
     #[error("{path}: file is {size} bytes; the limit is {limit} bytes")]
     TooLarge {
@@ -771,6 +845,11 @@ pub fn read_limited(path: &Path, limit: usize) -> Result<Vec<u8>, FileError> {
     })?;
     if meta.is_dir() {
         return Err(FileError::IsDirectory { path: shown });
+    }
+    if !meta.is_file() {
+        // A FIFO, socket or device (`/dev/stdin`, `/dev/zero`) could block forever or
+        // never end.
+        return Err(FileError::NotRegular { path: shown });
     }
     if meta.len() > limit as u64 {
         return Err(FileError::TooLarge {

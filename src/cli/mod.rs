@@ -7,7 +7,7 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 
-use anyhow::{bail, Context};
+use anyhow::bail;
 use clap::{Parser, Subcommand};
 
 use crate::pipeline::{self, Progress};
@@ -178,8 +178,9 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     };
     pipeline::check_range(&range, scene.frame_count)?;
     let progress = TermProgress::new(range.len());
-    let stats = pipeline::render_png_sequence(&scene, range, &args.output, &progress)
-        .with_context(|| format!("rendering {}", scene.source))?;
+    // No context wrapper: pipeline errors already start with the file (and line:column)
+    // they are about, which is what a reader of a CI log looks for first.
+    let stats = pipeline::render_png_sequence(&scene, range, &args.output, &progress)?;
     drop(progress);
     eprintln!(
         "rendered {} frames in {:.3} s ({:.0} frames/s) to {}",
@@ -191,10 +192,37 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// SIGINT/SIGTERM while rendering: stop starting frames; frames in flight finish their
+/// atomic write, temporaries are removed and the exit code is 130. A second signal exits
+/// at once. Only `render` installs it: the other commands keep the default (die at once).
+fn install_interrupt_handler() {
+    let _ = ctrlc::set_handler(|| {
+        if pipeline::INTERRUPTED.swap(true, Ordering::SeqCst) {
+            eprintln!("error: interrupted twice; exiting now");
+            std::process::exit(130);
+        }
+    });
+}
+
+/// The error and its causes, `: `-separated, leaving out a cause whose text the message
+/// already contains (many of our messages quote their source, e.g. `path: reason`).
+pub fn error_chain(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if out.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
+}
+
 /// Runs the command line; returns the process exit code.
 pub fn main() -> i32 {
-    // SIGINT/SIGTERM: stop starting frames; in-flight frames finish their atomic write.
-    let _ = ctrlc::set_handler(|| pipeline::INTERRUPTED.store(true, Ordering::SeqCst));
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -204,14 +232,17 @@ pub fn main() -> i32 {
         }
     };
     let result = match &cli.command {
-        Command::Render(a) => render(a),
+        Command::Render(a) => {
+            install_interrupt_handler();
+            render(a)
+        }
         Command::Ik(a) => ik::run(a, &mut std::io::stdout().lock()),
         Command::Analyze(a) => analyze(a),
     };
     match result {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_chain(&e));
             if pipeline::INTERRUPTED.load(Ordering::SeqCst) {
                 130
             } else {

@@ -88,6 +88,9 @@ pub enum FigureError {
     Height(f64),
 }
 
+/// Largest coordinate of a joint centre or site position in a figure file, metres.
+pub const MAX_COORD: f64 = 100.0;
+
 /// Valid body heights, metres.
 pub const HEIGHT_RANGE: (f64, f64) = (0.3, 3.0);
 
@@ -136,8 +139,16 @@ impl RawFigure {
         // The toe site rides on the toe joint (metatarsal, else midtarsal) when the figure
         // has one, so it stays on the ground while the heel rises.
         let sides = [
-            ("l", JointName::LAnkle, [JointName::LMetatarsal, JointName::LMidtarsal]),
-            ("r", JointName::RAnkle, [JointName::RMetatarsal, JointName::RMidtarsal]),
+            (
+                "l",
+                JointName::LAnkle,
+                [JointName::LMetatarsal, JointName::LMidtarsal],
+            ),
+            (
+                "r",
+                JointName::RAnkle,
+                [JointName::RMetatarsal, JointName::RMidtarsal],
+            ),
         ];
         for (prefix, ankle, toes) in sides {
             let Some(a) = specs.iter().find(|s| s.name == ankle).map(|s| s.center) else {
@@ -261,13 +272,19 @@ pub fn builtin_skeleton(height: f64) -> Result<Skeleton, FigureError> {
 /// content (the root element), not by extension.
 pub fn load_file(path: &Path) -> Result<RawFigure, FigureError> {
     let bytes = xml::read_limited(path, XmlLimits::X3D.max_bytes)?;
-    let head = String::from_utf8_lossy(&bytes[..bytes.len().min(4096)]).to_string();
+    parse_bytes(&bytes, path)
+}
+
+/// Parses a figure file's bytes (strider figure XML or X3D, recognised by content);
+/// `path` names it in messages. The entry point of [`load_file`] and of the fuzz targets.
+pub fn parse_bytes(bytes: &[u8], path: &Path) -> Result<RawFigure, FigureError> {
+    let head = String::from_utf8_lossy(&bytes[..bytes.len().min(4096)]);
     let limits = if head.contains("<X3D") || head.contains("<HAnimHumanoid") {
         XmlLimits::X3D
     } else {
         XmlLimits::SCENE
     };
-    let root = xml::parse_document(&bytes, path, limits)?;
+    let root = xml::parse_document(bytes, path, limits)?;
     parse_root(&root)
 }
 
@@ -299,13 +316,72 @@ pub fn parse_figure(el: &Element) -> Result<RawFigure, XmlError> {
         );
     }
     let root = parse_joint(root_el)?;
-    let mut sites = Vec::new();
+    // Duplicate joints (in any spelling) are refused here, where both positions are known.
+    let mut seen: Vec<(JointName, Option<Loc>)> = Vec::new();
+    let mut duplicate: Option<XmlError> = None;
+    walk(&root, &mut |j| {
+        if duplicate.is_some() {
+            return;
+        }
+        if let Some((_, first)) = seen.iter().find(|(n, _)| *n == j.name) {
+            let loc = j.loc.clone().unwrap_or_else(|| el.loc.clone());
+            let first = first
+                .as_ref()
+                .map(|l| format!(" (first declared at {l})"))
+                .unwrap_or_default();
+            duplicate = Some(XmlError {
+                loc,
+                message: format!(
+                    "joint `{}` appears twice in the figure{first}; joint names must be unique",
+                    j.name
+                ),
+            });
+        } else {
+            seen.push((j.name, j.loc.clone()));
+        }
+    });
+    if let Some(e) = duplicate {
+        return Err(e);
+    }
+    let mut sites: Vec<RawSite> = Vec::new();
     for s in el.children_named("site") {
         s.check_attrs(&["name", "joint", "position"])?;
         s.check_children(&[])?;
-        let name = s.required("name")?.value.trim().to_string();
-        let joint = joint_name(s.required("joint")?)?;
-        let p: [f64; 3] = xml::parse_vec(s.required("position")?)?;
+        let name_attr = s.required("name")?;
+        let name = name_attr.value.trim().to_string();
+        if name.is_empty() || name.len() > 64 {
+            return Err(XmlError {
+                loc: name_attr.loc.clone(),
+                message: "a site name must be 1 to 64 characters long".to_string(),
+            });
+        }
+        if sites.iter().any(|x| x.name == name) {
+            return Err(XmlError {
+                loc: name_attr.loc.clone(),
+                message: format!("site `{name}` is declared twice; site names must be unique"),
+            });
+        }
+        let joint_attr = s.required("joint")?;
+        let joint = joint_name(joint_attr)?;
+        if !seen.iter().any(|(n, _)| *n == joint) {
+            return Err(XmlError {
+                loc: joint_attr.loc.clone(),
+                message: format!(
+                    "site `{name}` is attached to joint `{joint}`, which the figure does not declare"
+                ),
+            });
+        }
+        let position = s.required("position")?;
+        let p: [f64; 3] = xml::parse_vec(position)?;
+        if p.iter().any(|v| v.abs() > MAX_COORD) {
+            return Err(XmlError {
+                loc: position.loc.clone(),
+                message: format!(
+                    "site `{name}` position `{}` is out of range; valid: each coordinate -{MAX_COORD} to {MAX_COORD} m",
+                    xml::truncate(position.value.trim(), 60)
+                ),
+            });
+        }
         sites.push(RawSite {
             name,
             joint,
@@ -335,11 +411,16 @@ fn parse_joint(el: &Element) -> Result<RawJoint, XmlError> {
     el.check_attrs(&["name", "center"])?;
     el.check_children(&["joint", "limit"])?;
     let name = joint_name(el.required("name")?)?;
-    let c: [f64; 3] = xml::parse_vec(el.required("center")?)?;
-    if c.iter().any(|v| v.abs() > 100.0) {
-        return Err(el.error(format!(
-            "joint `{name}` centre {c:?} is more than 100 m from the origin; centres are in metres"
-        )));
+    let center = el.required("center")?;
+    let c: [f64; 3] = xml::parse_vec(center)?;
+    if c.iter().any(|v| v.abs() > MAX_COORD) {
+        return Err(XmlError {
+            loc: center.loc.clone(),
+            message: format!(
+                "joint `{name}` centre `{}` is out of range; valid: each coordinate -{MAX_COORD} to {MAX_COORD} m",
+                xml::truncate(center.value.trim(), 60)
+            ),
+        });
     }
     let mut limits = JointLimits::default();
     for l in el.children_named("limit") {
@@ -497,7 +578,11 @@ mod tests {
         }
         let dup = "<figure><joint name=\"HumanoidRoot\" center=\"0 1 0\"><joint name=\"humanoid_root\" center=\"0 2 0\"/></joint></figure>";
         let el = xml::parse_document(dup.as_bytes(), Path::new("f.xml"), XmlLimits::SCENE).unwrap();
-        let err = parse_figure(&el).unwrap().build(None, "f.xml").unwrap_err();
-        assert!(err.to_string().contains("appears twice"), "{err}");
+        let err = parse_figure(&el).unwrap_err().to_string();
+        assert!(err.starts_with("f.xml:1:53:"), "{err}");
+        assert!(
+            err.contains("appears twice") && err.contains("first declared at f.xml:1:9"),
+            "{err}"
+        );
     }
 }

@@ -20,6 +20,9 @@ pub const MAX_PIXELS: u64 = 8192 * 4608;
 pub const FPS_RANGE: (f64, f64) = (1.0, 1000.0);
 /// Longest scene, seconds.
 pub const MAX_DURATION: f64 = 3600.0;
+/// Largest world coordinate a scene may give (camera target and position), metres: a
+/// walk of the longest scene at the highest speed covers 18 km.
+pub const MAX_COORD: f64 = 100_000.0;
 
 /// An sRGB colour with alpha, 8 bits per channel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -305,9 +308,20 @@ fn parse_walk(el: &Element) -> Result<WalkSpec, XmlError> {
 }
 
 fn parse_vec3(el: &Element, name: &str) -> Result<Option<DVec3>, XmlError> {
-    el.attr(name)
-        .map(|a| xml::parse_vec::<3>(a).map(DVec3::from_array))
-        .transpose()
+    let Some(a) = el.attr(name) else {
+        return Ok(None);
+    };
+    let v = xml::parse_vec::<3>(a)?;
+    if v.iter().any(|c| c.abs() > MAX_COORD) {
+        return Err(XmlError {
+            loc: a.loc.clone(),
+            message: format!(
+                "`{name}` = `{}` is out of range; valid: each coordinate -{MAX_COORD} to {MAX_COORD} m",
+                xml::truncate(a.value.trim(), 60)
+            ),
+        });
+    }
+    Ok(Some(DVec3::from_array(v)))
 }
 
 fn parse_camera(el: Option<&Element>) -> Result<CameraSpec, XmlError> {

@@ -1,0 +1,5 @@
+<figure>
+ <joint name="HumanoidRoot" center="0 1 0">
+  <joint name="l_hip" center="0.1 0.9 0"/>
+ </joint>
+</figure>

@@ -1,0 +1,371 @@
+//! Hostile and malformed input: every document is refused (or, for a BOM and CRLF line
+//! endings, accepted) with a message naming the problem, in bounded time, both through
+//! the library (`scene::parse`, `figure::parse_bytes`) and through the `strider` binary
+//! (non-zero exit, the message on stderr, no output directory made).
+//!
+//! Also runs the fuzz regression inputs in `tests/data/fuzz-regressions/<target>/`, with
+//! the same bodies as the fuzz targets in `fuzz/fuzz_targets/`.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use strider::pipeline::FrameSource;
+use strider::{figure, scene};
+
+/// Generous: each case takes milliseconds; a quadratic or exponential path takes minutes.
+const TIME_LIMIT: Duration = Duration::from_secs(5);
+
+fn tmp_dir(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("hostile")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A deterministic pseudo-random byte string (xorshift).
+fn random_bytes(n: usize, mut seed: u64) -> Vec<u8> {
+    (0..n)
+        .map(|_| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 24) as u8
+        })
+        .collect()
+}
+
+/// (name, document, text the error must contain; `None` = must be accepted).
+fn cases() -> Vec<(&'static str, Vec<u8>, Option<&'static str>)> {
+    let laughs = {
+        let mut d =
+            String::from("<?xml version=\"1.0\"?>\n<!DOCTYPE scene [\n <!ENTITY lol \"lol\">\n");
+        for i in 1..10 {
+            let prev = if i == 1 {
+                "lol".to_string()
+            } else {
+                format!("lol{}", i - 1)
+            };
+            d.push_str(&format!(
+                " <!ENTITY lol{i} \"{}\">\n",
+                format!("&{prev};").repeat(10)
+            ));
+        }
+        d.push_str("]>\n<scene fps=\"&lol9;\"/>\n");
+        d.into_bytes()
+    };
+    let deep = {
+        let n = 100_000;
+        let mut d = "<scene>".to_string();
+        d.push_str(&"<figure>".repeat(n));
+        d.push_str(&"</figure>".repeat(n));
+        d.push_str("</scene>");
+        d.into_bytes()
+    };
+    let big_attr = {
+        let mut d = b"<scene><image background=\"".to_vec();
+        d.extend(std::iter::repeat_n(b'a', 3 << 20));
+        d.extend_from_slice(b"\"/></scene>");
+        d
+    };
+    let big_file = {
+        let mut d = b"<scene>".to_vec();
+        d.extend(std::iter::repeat_n(b' ', 20 << 20));
+        d.extend_from_slice(b"</scene>");
+        d
+    };
+    // 150 000 elements on one line: position lookups must not be O(length) each.
+    let long_line = {
+        let mut d = "<scene>".to_string();
+        for _ in 0..150_000 {
+            d.push_str("<!-- c --><x/>");
+        }
+        d.push_str("</scene>");
+        d.into_bytes()
+    };
+    let many_attrs = {
+        let mut d = "<scene".to_string();
+        for i in 0..100_000 {
+            d.push_str(&format!(" a{i}=\"1\""));
+        }
+        d.push_str("/>");
+        d.into_bytes()
+    };
+    let long_name = format!("<scene><{}/></scene>", "w".repeat(1 << 20)).into_bytes();
+    let mut random = random_bytes(64 << 10, 0x5eed);
+    random[0] = b'<';
+    vec![
+        ("billion-laughs", laughs, Some("DOCTYPE")),
+        (
+            "external-entity",
+            b"<?xml version=\"1.0\"?>\n<!DOCTYPE scene [<!ENTITY x SYSTEM \"file:///etc/passwd\">]>\n<scene fps=\"&x;\"/>\n".to_vec(),
+            Some("DOCTYPE"),
+        ),
+        (
+            "external-dtd-reference",
+            b"<!DOCTYPE scene SYSTEM \"file:///etc/passwd\">\n<scene fps=\"&x;\"/>\n".to_vec(),
+            Some(":2:8: attribute `fps`"),
+        ),
+        ("deep-nesting", deep, Some("nested deeper than 256 levels")),
+        ("megabyte-attribute", big_attr, Some("the limit is 1048576 bytes")),
+        ("file-too-large", big_file, Some("the limit is 16777216 bytes")),
+        ("long-line", long_line, Some("unknown element <x>")),
+        ("many-attributes", many_attrs, Some("more than 64 attributes")),
+        ("long-name", long_name, Some("element name longer than 256 bytes")),
+        (
+            "invalid-utf8",
+            b"<scene>\n  <walk velocity=\"1\xff\"/>\n</scene>".to_vec(),
+            Some(":2:20: invalid UTF-8"),
+        ),
+        ("random-bytes", random, Some("fuzz.xml:")),
+        (
+            "nan",
+            b"<scene>\n  <walk velocity=\"NaN\"/>\n</scene>".to_vec(),
+            Some(":2:9: `velocity` = `NaN` is not a finite number"),
+        ),
+        (
+            "inf",
+            b"<scene duration=\"inf\"/>".to_vec(),
+            Some(":1:8: `duration` = `inf` is not a finite number"),
+        ),
+        (
+            "1e308-coordinate",
+            b"<scene>\n  <camera target=\"1e308 0 0\"/>\n</scene>".to_vec(),
+            Some(":2:11: `target` = `1e308 0 0` is out of range; valid: each coordinate -100000 to 100000 m"),
+        ),
+        (
+            "1e308-velocity",
+            b"<scene><walk velocity=\"1e308\"/></scene>".to_vec(),
+            Some("`velocity` = 1e308 is out of range; valid: greater than 0 and at most 5 m/s"),
+        ),
+        (
+            "1e9-frames",
+            b"<scene fps=\"1000\" duration=\"3600\"/>".to_vec(),
+            Some("duration × fps = 3600000 frames; valid: 1 to 1000000 frames"),
+        ),
+        ("empty", Vec::new(), Some("empty document")),
+        ("whitespace-only", b"  \n\n ".to_vec(), Some("empty document")),
+        ("two-roots", b"<scene/>\n<scene/>".to_vec(), Some(":2:1: a second root element")),
+        ("unclosed", b"<scene>\n  <walk>".to_vec(), Some("never closed")),
+        (
+            "text-outside-root",
+            b"<scene/> trailing".to_vec(),
+            Some("text outside the root element"),
+        ),
+        (
+            "bom-crlf-positions",
+            b"\xEF\xBB\xBF<scene>\r\n  <walk velocty=\"1.3\"/>\r\n</scene>\r\n".to_vec(),
+            Some("fuzz.xml:2:9: unknown attribute `velocty`"),
+        ),
+        (
+            "bom-crlf-valid",
+            b"\xEF\xBB\xBF<?xml version=\"1.0\" encoding=\"UTF-8\"?>\r\n<scene duration=\"0.1\">\r\n  <walk velocity=\"1.3\"/>\r\n</scene>\r\n"
+                .to_vec(),
+            None,
+        ),
+    ]
+}
+
+#[test]
+fn hostile_documents_are_refused_by_the_library_in_bounded_time() {
+    for (name, doc, want) in cases() {
+        let t0 = Instant::now();
+        let result = scene::parse(&doc, Path::new("fuzz.xml"), Path::new("."));
+        let took = t0.elapsed();
+        assert!(took < TIME_LIMIT, "{name}: took {took:?}");
+        match (result, want) {
+            (Ok(_), None) => {}
+            (Ok(_), Some(w)) => panic!("{name}: accepted; expected an error containing {w:?}"),
+            (Err(e), None) => panic!("{name}: refused: {e}"),
+            (Err(e), Some(w)) => {
+                let msg = e.to_string();
+                assert!(msg.contains(w), "{name}: {msg:.300}");
+                assert!(
+                    msg.starts_with("fuzz.xml:"),
+                    "{name}: no position: {msg:.300}"
+                );
+                assert!(msg.len() < 2000, "{name}: message of {} bytes", msg.len());
+            }
+        }
+        // The figure loader shares the XML layer: refused too, as fast, never a panic.
+        let t0 = Instant::now();
+        let fig = figure::parse_bytes(&doc, Path::new("fuzz.xml"));
+        assert!(
+            t0.elapsed() < TIME_LIMIT,
+            "{name}: figure took {:?}",
+            t0.elapsed()
+        );
+        assert!(fig.is_err(), "{name}: a scene is not a figure");
+    }
+}
+
+#[test]
+fn hostile_documents_are_refused_by_the_binary() {
+    let dir = tmp_dir("binary");
+    for (name, doc, want) in cases() {
+        let file = dir.join(format!("{name}.xml"));
+        std::fs::write(&file, &doc).unwrap();
+        let out = dir.join(format!("{name}-out"));
+        let t0 = Instant::now();
+        let o = Command::new(env!("CARGO_BIN_EXE_strider"))
+            .arg("render")
+            .arg(&file)
+            .arg("-o")
+            .arg(&out)
+            .args(["--frames", "0..1", "--size", "64x48"])
+            .output()
+            .unwrap();
+        assert!(t0.elapsed() < TIME_LIMIT, "{name}: took {:?}", t0.elapsed());
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        match want {
+            None => {
+                assert!(o.status.success(), "{name}: {stderr}");
+                assert!(out.join("frame_0000.png").is_file(), "{name}");
+            }
+            Some(w) => {
+                assert_eq!(o.status.code(), Some(1), "{name}: {stderr:.300}");
+                let w = w.replace("fuzz.xml", &file.display().to_string());
+                assert!(stderr.contains("error: "), "{name}: {stderr:.300}");
+                assert!(
+                    stderr.contains(&w) || stderr.contains(w.trim_start_matches(':')),
+                    "{name}: {stderr:.300}"
+                );
+                assert!(
+                    stderr.contains(&format!("{}:", file.display())),
+                    "{name}: no position: {stderr:.300}"
+                );
+                assert!(!out.exists(), "{name}: output made");
+            }
+        }
+    }
+}
+
+#[test]
+fn hostile_figures_are_refused_with_positions() {
+    let cases: [(&str, &[u8], &str); 6] = [
+        (
+            "huge-centre",
+            b"<figure>\n<joint name=\"HumanoidRoot\" center=\"0 1e308 0\"/>\n</figure>",
+            "f.xml:2:28: joint `HumanoidRoot` centre `0 1e308 0` is out of range",
+        ),
+        (
+            "site-on-missing-joint",
+            b"<figure>\n<joint name=\"HumanoidRoot\" center=\"0 1 0\"/>\n<site name=\"l_heel\" joint=\"l_ankle\" position=\"0 0 0\"/>\n</figure>",
+            "f.xml:3:21: site `l_heel` is attached to joint `l_ankle`, which the figure does not declare",
+        ),
+        (
+            "duplicate-site",
+            b"<figure>\n<joint name=\"HumanoidRoot\" center=\"0 1 0\"/>\n<site name=\"a\" joint=\"HumanoidRoot\" position=\"0 0 0\"/>\n<site name=\"a\" joint=\"HumanoidRoot\" position=\"0 0 0\"/>\n</figure>",
+            "f.xml:4:7: site `a` is declared twice",
+        ),
+        (
+            "duplicate-joint",
+            b"<figure>\n<joint name=\"HumanoidRoot\" center=\"0 1 0\">\n  <joint name=\"l_hip\" center=\"0.1 0.9 0\"/>\n  <joint name=\"l_hip\" center=\"0.1 0.8 0\"/>\n</joint>\n</figure>",
+            "f.xml:4:3: joint `l_hip` appears twice in the figure (first declared at f.xml:3:3)",
+        ),
+        (
+            "unknown-joint",
+            b"<figure>\n<joint name=\"l_knee_joint\" center=\"0 1 0\"/>\n</figure>",
+            "f.xml:2:8: unknown joint name `l_knee_joint`",
+        ),
+        (
+            "not-a-figure",
+            b"<scene/>",
+            "f.xml:1:1: the root element is <scene>",
+        ),
+    ];
+    for (name, doc, want) in cases {
+        let e = figure::parse_bytes(doc, Path::new("f.xml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(want), "{name}: {e}");
+    }
+}
+
+/// The body of `fuzz/fuzz_targets/scene.rs`.
+fn fuzz_scene(data: &[u8]) {
+    let base = Path::new("/nonexistent-strider-fuzz");
+    let Ok(mut scene) = scene::parse(data, Path::new("fuzz.xml"), base) else {
+        return;
+    };
+    scene.image.width = scene.image.width.min(64);
+    scene.image.height = scene.image.height.min(48);
+    let Ok(source) = FrameSource::new(&scene) else {
+        return;
+    };
+    let Ok(mut scratch) = source.scratch() else {
+        return;
+    };
+    let last = scene.frame_count - 1;
+    for index in [0, last / 2, last] {
+        let _ = source.render(index, &mut scratch);
+    }
+}
+
+/// The body of `fuzz/fuzz_targets/figure.rs`.
+fn fuzz_figure(data: &[u8]) {
+    let Ok(raw) = figure::parse_bytes(data, Path::new("fuzz-figure.xml")) else {
+        return;
+    };
+    let _ = raw.natural_height();
+    for height in [None, Some(1.75)] {
+        if let Ok(sk) = raw.build(height, "fuzz-figure.xml") {
+            let _ = sk.missing_for_walk();
+            let pose = sk.rest_pose();
+            let mut world = strider::skeleton::WorldPose::default();
+            sk.forward(&pose, &mut world);
+        }
+    }
+}
+
+/// The body of `fuzz/fuzz_targets/x3d.rs`.
+fn fuzz_x3d(data: &[u8]) {
+    let mut doc = b"<X3D profile=\"Immersive\" version=\"3.3\"><Scene>".to_vec();
+    doc.extend_from_slice(data);
+    doc.extend_from_slice(b"</Scene></X3D>");
+    for bytes in [data, &doc[..]] {
+        let Ok(raw) = figure::parse_bytes(bytes, Path::new("fuzz.x3d")) else {
+            continue;
+        };
+        if let Ok(sk) = raw.build(None, "fuzz.x3d") {
+            let _ = sk.missing_for_walk();
+        }
+    }
+}
+
+#[test]
+fn fuzz_regressions_stay_fixed() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz-regressions");
+    let targets: [(&str, fn(&[u8])); 3] = [
+        ("scene", fuzz_scene),
+        ("figure", fuzz_figure),
+        ("x3d", fuzz_x3d),
+    ];
+    let mut ran = 0;
+    for (target, body) in targets {
+        let Ok(entries) = std::fs::read_dir(root.join(target)) else {
+            continue;
+        };
+        let mut files: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
+        files.sort();
+        for f in files {
+            let data = std::fs::read(&f).unwrap();
+            let t0 = Instant::now();
+            body(&data);
+            assert!(
+                t0.elapsed() < TIME_LIMIT,
+                "{}: took {:?}",
+                f.display(),
+                t0.elapsed()
+            );
+            ran += 1;
+        }
+    }
+    assert!(
+        ran > 0,
+        "no fuzz regression inputs found under {}",
+        root.display()
+    );
+}

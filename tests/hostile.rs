@@ -338,7 +338,8 @@ fn fuzz_x3d(data: &[u8]) {
 #[test]
 fn fuzz_regressions_stay_fixed() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz-regressions");
-    let targets: [(&str, fn(&[u8])); 3] = [
+    type Body = fn(&[u8]);
+    let targets: [(&str, Body); 3] = [
         ("scene", fuzz_scene),
         ("figure", fuzz_figure),
         ("x3d", fuzz_x3d),

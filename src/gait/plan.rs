@@ -479,7 +479,9 @@ impl WalkPlan {
             interior[i].y += fix.y;
             interior[i].z += fix.z;
             // Never let the template pull the ankle backwards or below its rest height.
-            interior[i].z = interior[i].z.clamp(a_to.z + 0.02 * h, a_hs.z - 0.02 * h);
+            // (A step shorter than the margins has an empty range: keep the lower bound.)
+            let lo = a_to.z + 0.02 * h;
+            interior[i].z = interior[i].z.clamp(lo, (a_hs.z - 0.02 * h).max(lo));
         }
         let mut swing = self.swing_from(side, a_to, &interior, a_hs, t_to, t_hs1)?;
         // Clearance: lift the interior control points until the lowest point of the foot

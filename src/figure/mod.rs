@@ -579,7 +579,7 @@ mod tests {
         let dup = "<figure><joint name=\"HumanoidRoot\" center=\"0 1 0\"><joint name=\"humanoid_root\" center=\"0 2 0\"/></joint></figure>";
         let el = xml::parse_document(dup.as_bytes(), Path::new("f.xml"), XmlLimits::SCENE).unwrap();
         let err = parse_figure(&el).unwrap_err().to_string();
-        assert!(err.starts_with("f.xml:1:53:"), "{err}");
+        assert!(err.starts_with("f.xml:1:51:"), "{err}");
         assert!(
             err.contains("appears twice") && err.contains("first declared at f.xml:1:9"),
             "{err}"

@@ -574,7 +574,14 @@ pub fn run(job: &Job<'_>, progress: &dyn Progress) -> Result<Stats, PipelineErro
     let sink_stats = match result {
         Ok(s) => s,
         Err(e) => {
-            sink.abort();
+            // A PNG sequence keeps the frames it finished (each complete, renamed into place)
+            // and the files that were there before: only temporaries go. Single-file
+            // outputs discard their unfinished temporary; an existing file is untouched.
+            if job.format == OutputFormat::PngSequence {
+                sink.cleanup();
+            } else {
+                sink.abort();
+            }
             return Err(e);
         }
     };

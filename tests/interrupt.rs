@@ -47,7 +47,7 @@ fn an_interrupted_render_leaves_nothing() {
         );
     }
     INTERRUPTED.store(false, Ordering::SeqCst);
-    // Mid-run: some frames are written, then the flag rises; the partial output goes.
+    // Mid-run: some frames are written, then the flag rises.
     for (name, format) in [
         ("mid-seq", OutputFormat::PngSequence),
         ("mid.apng", OutputFormat::Apng),
@@ -68,9 +68,27 @@ fn an_interrupted_render_leaves_nothing() {
             "{name}: {r:?}"
         );
     }
+    // A PNG sequence keeps the frames it completed (each renamed into place whole) and
+    // no temporaries; the single-file outputs leave nothing.
+    let seq = dir.join("mid-seq");
+    if seq.exists() {
+        for e in std::fs::read_dir(&seq)
+            .expect("seq dir")
+            .filter_map(|e| e.ok())
+        {
+            let name = e.file_name().to_string_lossy().to_string();
+            assert!(
+                name.starts_with("frame_") && name.ends_with(".png"),
+                "left in the sequence: {name}"
+            );
+            image::open(e.path())
+                .unwrap_or_else(|err| panic!("{name} is not a complete PNG: {err}"));
+        }
+    }
     let left: Vec<_> = std::fs::read_dir(&dir)
         .expect("dir")
         .filter_map(|e| e.ok().map(|e| e.file_name()))
+        .filter(|n| n != "mid-seq")
         .collect();
     assert!(left.is_empty(), "left behind: {left:?}");
 }

@@ -16,6 +16,7 @@ pub mod hanim;
 pub mod ik;
 pub mod motion;
 pub mod pipeline;
+pub mod plot;
 pub mod render;
 pub mod scene;
 pub mod skeleton;

@@ -33,6 +33,9 @@ pub enum Command {
     Analyze(AnalyzeArgs),
     /// Export a scene's motion (world joint positions per frame) to a file.
     Export(ExportArgs),
+    /// Plot a scene's walk: ankle velocity and distance (the paper's Fig. 1), knee and hip
+    /// flexion against normative curves, as PNG figures.
+    Plot(PlotArgs),
 }
 
 /// Export formats.
@@ -154,6 +157,27 @@ fn analyze(args: &AnalyzeArgs) -> anyhow::Result<()> {
         println!("{}", report.to_json());
     } else {
         print!("{}", report.to_text());
+    }
+    Ok(())
+}
+
+/// `strider plot`.
+#[derive(Debug, clap::Args)]
+pub struct PlotArgs {
+    /// Scene file (XML). Without it, the built-in default scene.
+    pub scene: Option<PathBuf>,
+    /// Output directory (created if missing) for `ankle_velocity.png`,
+    /// `ankle_distance.png`, `knee.png` and `hip.png`.
+    #[arg(short = 'o', long = "output", value_name = "DIR")]
+    pub output: PathBuf,
+}
+
+fn plot(args: &PlotArgs) -> anyhow::Result<()> {
+    let scene = load_scene(args.scene.as_deref())?;
+    let written = crate::plot::plot_scene(&scene, &args.output)
+        .with_context(|| format!("plotting {}", scene.source))?;
+    for path in &written {
+        eprintln!("wrote {}", path.display());
     }
     Ok(())
 }
@@ -310,6 +334,7 @@ pub fn main() -> i32 {
         Command::Ik(a) => ik::run(a, &mut std::io::stdout().lock()),
         Command::Analyze(a) => analyze(a),
         Command::Export(a) => export(a),
+        Command::Plot(a) => plot(a),
     };
     match result {
         Ok(()) => 0,

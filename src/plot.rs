@@ -22,7 +22,6 @@ use crate::analyze::{self, AnalyzeError};
 use crate::encode::{encode_png, EncodeError, Frame};
 use crate::gait::{Contact, WalkPlan};
 use crate::motion::{Animator, MotionError};
-use crate::pipeline::{self, PipelineError};
 use crate::render::text::{Anchor, HAlign, TextRenderer, VAlign};
 use crate::scene::Scene;
 use crate::skeleton::Side;
@@ -59,8 +58,13 @@ pub enum PlotError {
     #[error("{0}: exists and is not a directory; give a directory for the plots")]
     NotADirectory(String),
     /// Creating the directory or writing a file failed.
-    #[error(transparent)]
-    Write(#[from] PipelineError),
+    #[error("{path}: {source}")]
+    Write {
+        /// The file or directory.
+        path: String,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
     /// PNG encoding failed.
     #[error(transparent)]
     Encode(#[from] EncodeError),
@@ -204,14 +208,21 @@ pub fn plot_scene(scene: &Scene, dir: &Path) -> Result<Vec<std::path::PathBuf>, 
         encode_png(&Frame::from_pixmap(pixmap), &mut bytes)?;
         encoded.push((*name, bytes));
     }
-    std::fs::create_dir_all(dir).map_err(|source| PipelineError::Io {
-        path: dir.display().to_string(),
+    let io = |path: &Path, source| PlotError::Write {
+        path: path.display().to_string(),
         source,
-    })?;
+    };
+    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
     let mut written = Vec::new();
     for (name, bytes) in encoded {
-        pipeline::write_atomically(dir, name, &bytes)?;
-        written.push(dir.join(name));
+        // Through a temporary name and a rename: never a truncated PNG.
+        let tmp = dir.join(format!(".{name}.tmp"));
+        let dst = dir.join(name);
+        if let Err(e) = std::fs::write(&tmp, &bytes).and_then(|()| std::fs::rename(&tmp, &dst)) {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(io(&dst, e));
+        }
+        written.push(dst);
     }
     Ok(written)
 }

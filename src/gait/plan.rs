@@ -892,6 +892,20 @@ fn fit_velocity(
             b[r] += 0.5 * dt * len;
         }
     }
+    // Smoothness: penalise the second differences of the speeds, so the ankle speeds up
+    // once and slows down once (one hump, as in the paper's Fig. 1) rather than following
+    // every control point's spacing with a sawtooth.
+    let dt_mean = t_swing / n_seg as f64;
+    let lambda = 0.5 * dt_mean * dt_mean;
+    for j in 1..m.saturating_sub(1) {
+        let idx = [j - 1, j, j + 1];
+        let c = [1.0, -2.0, 1.0];
+        for (r, cr) in idx.iter().zip(c) {
+            for (k, ck) in idx.iter().zip(c) {
+                a[*r][*k] += lambda * cr * ck;
+            }
+        }
+    }
     for col in 0..m {
         let pivot = a[col][col];
         if pivot.abs() < 1e-300 {

@@ -96,7 +96,8 @@ pub struct Leg {
     pub heel: usize,
     /// Toe tip contact site index.
     pub toe: usize,
-    /// Ball of the foot (toe-off pivot), model space rest position, metres.
+    /// Ball of the foot (toe-off pivot): the toe joint's centre, or a point on the sole
+    /// without one; model space rest position, metres.
     pub ball: DVec3,
     /// The toe joint at the ball (metatarsal, else midtarsal), if the figure has one
     /// between heel and toe: it keeps the toes flat while the heel rises.
@@ -325,14 +326,15 @@ impl Skeleton {
         let heel_p = self.sites[heel].rest;
         let toe_p = self.sites[toe].rest;
         // The ball (metatarsophalangeal line) is where the foot rolls at toe-off: the
-        // metatarsal joint when the figure has one, else ~73 % of the way heel → toe,
-        // the proportion of the H-Anim default foot. Always on the sole (heel height).
+        // toe joint's centre when the figure has one (the hind foot and the toes then turn
+        // about the same point, so the toes stay put), else ~73 % of the way heel → toe on
+        // the sole, the proportion of the H-Anim default foot.
         let toe_joint = ball_joint
             .iter()
             .filter_map(|j| self.index_of(*j))
             .find(|&j| self.rest[j].z > heel_p.z && self.rest[j].z < toe_p.z);
         let ball = toe_joint
-            .map(|j| DVec3::new(self.rest[j].x, heel_p.y, self.rest[j].z))
+            .map(|j| self.rest[j])
             .unwrap_or_else(|| heel_p.lerp(toe_p, 0.73));
         Some(Leg {
             hip,

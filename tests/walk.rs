@@ -54,6 +54,8 @@ fn feet_stay_on_and_above_the_ground() {
         "walk_short.xml",
         "walk_tall.xml",
         "walk_exaggerated.xml",
+        "x3d_boxman.xml",
+        "x3d_hanim_loa3.xml",
     ] {
         let r = analyze(&load(name), 1).expect("analysis");
         assert!(

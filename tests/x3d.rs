@@ -120,7 +120,8 @@ fn loa3_reference_loads_with_94_joints() {
     assert_eq!(site("l_forefoot_tip").joint, JointName::LMetatarsal);
     assert!(close(site("r_heel").position, [-0.0692, 0.0, -0.1221]));
     assert!(close(site("l_toe").position, [0.1354, 0.0, 0.1476]));
-    assert_eq!(site("l_toe").joint, JointName::LAnkle);
+    // The toe contact rides on the toe joint, so it stays down while the heel rises.
+    assert_eq!(site("l_toe").joint, JointName::LMetatarsal);
     assert!(fig.meshes.is_empty(), "the Invisible model has no geometry");
     assert!((fig.natural_height() - 1.7504).abs() < 1e-12);
 

@@ -977,10 +977,18 @@ fn derive_contact_sites(root: &RawJoint, sites: &mut Vec<RawSite>) {
                 sites.iter().find(|s| s.name == full).cloned()
             });
             if let Some(s) = found {
-                let joint = if find_joint(root, ankle) {
-                    ankle
-                } else {
-                    s.joint
+                // The heel rides on the ankle's segment; the toe on the toe joint (metatarsal,
+                // else midtarsal) when the figure has one, so it stays on the ground while
+                // the heel rises — as on the built-in figure.
+                let toes = match prefix {
+                    "l" => [JointName::LMetatarsal, JointName::LMidtarsal],
+                    _ => [JointName::RMetatarsal, JointName::RMidtarsal],
+                };
+                let toe_joint = toes.into_iter().find(|j| find_joint(root, *j));
+                let joint = match (contact, toe_joint) {
+                    ("toe", Some(j)) => j,
+                    _ if find_joint(root, ankle) => ankle,
+                    _ => s.joint,
                 };
                 sites.push(RawSite {
                     name,

@@ -83,6 +83,17 @@ pub struct Site {
     pub rest: DVec3,
 }
 
+/// Surface geometry rigidly attached to one joint's segment (from an X3D figure).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SegmentMesh {
+    /// Index of the joint whose segment carries the mesh.
+    pub joint: usize,
+    /// Vertex rest positions, model space, metres.
+    pub vertices: Vec<DVec3>,
+    /// Triangles as indices into `vertices`.
+    pub triangles: Vec<[u32; 3]>,
+}
+
 /// Indices of one leg's joints and contact sites.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Leg {
@@ -172,6 +183,7 @@ pub struct Skeleton {
     index: [Option<u16>; JOINT_COUNT],
     sites: Vec<Site>,
     height: f64,
+    meshes: Vec<SegmentMesh>,
 }
 
 /// One joint handed to [`Skeleton::from_parts`], in depth-first order.
@@ -249,6 +261,7 @@ impl Skeleton {
             index,
             sites: site_list,
             height,
+            meshes: Vec::new(),
         })
     }
 
@@ -290,6 +303,34 @@ impl Skeleton {
     /// Body height, metres.
     pub fn height(&self) -> f64 {
         self.height
+    }
+
+    /// Segment meshes (empty for figures without geometry).
+    pub fn meshes(&self) -> &[SegmentMesh] {
+        &self.meshes
+    }
+
+    /// Attaches segment meshes; those naming a joint the figure lacks, or with an index out
+    /// of range, are dropped (the importer validates them; this keeps the invariant).
+    pub fn with_meshes(mut self, meshes: Vec<(JointName, Vec<DVec3>, Vec<[u32; 3]>)>) -> Skeleton {
+        for (joint, vertices, triangles) in meshes {
+            let Some(j) = self.index_of(joint) else {
+                continue;
+            };
+            let n = vertices.len() as u32;
+            let triangles: Vec<[u32; 3]> = triangles
+                .into_iter()
+                .filter(|t| t.iter().all(|&i| i < n))
+                .collect();
+            if !triangles.is_empty() {
+                self.meshes.push(SegmentMesh {
+                    joint: j,
+                    vertices,
+                    triangles,
+                });
+            }
+        }
+        self
     }
 
     /// Index of a joint, if the figure has it.

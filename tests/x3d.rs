@@ -438,3 +438,34 @@ fn use_fan_out_and_duplicate_defs_are_refused() {
     let err = parse_str(&dup).unwrap_err().to_string();
     assert!(err.contains("DEF `a` is defined twice"), "{err}");
 }
+
+#[test]
+fn boxman_geometry_reaches_the_skeleton_and_moves_with_its_joints() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/x3d/BoxMan.x3d");
+    let fig = figure::load_file(&path).unwrap();
+    let sk = fig.build(Some(1.75), "BoxMan").unwrap();
+    let tris: usize = sk.meshes().iter().map(|m| m.triangles.len()).sum();
+    assert_eq!(tris, 444, "every skin triangle is kept");
+    // Scaled with the figure: vertices lie within the body's height.
+    for m in sk.meshes() {
+        for v in &m.vertices {
+            assert!(v.y > -0.05 && v.y < 1.8, "{v}");
+        }
+    }
+    // A mesh on the left knee's segment follows a rotation of the hip rigidly.
+    let knee = sk.index_of(strider::hanim::JointName::LKnee).unwrap();
+    let hip = sk.index_of(strider::hanim::JointName::LHip).unwrap();
+    let m = sk
+        .meshes()
+        .iter()
+        .find(|m| m.joint == knee)
+        .expect("a calf mesh");
+    let mut pose = sk.rest_pose();
+    pose.local[hip] = glam::DQuat::from_rotation_x(-0.6);
+    let mut w = strider::skeleton::WorldPose::default();
+    sk.forward(&pose, &mut w);
+    let moved = w.pos[knee] + w.rot[knee] * (m.vertices[0] - sk.rest()[knee]);
+    let d_rest = m.vertices[0].distance(sk.rest()[knee]);
+    assert!((moved.distance(w.pos[knee]) - d_rest).abs() < 1e-12);
+    assert!(moved.z > m.vertices[0].z + 0.05, "the calf swung forward");
+}

@@ -209,10 +209,23 @@ impl RawFigure {
                 }
             }
         }
-        Skeleton::from_parts(specs, sites, target).map_err(|source| FigureError::Skeleton {
-            file: file.to_string(),
-            source,
-        })
+        let meshes = self
+            .meshes
+            .iter()
+            .map(|m| {
+                (
+                    m.joint,
+                    m.vertices.iter().map(|v| *v * scale).collect(),
+                    m.triangles.clone(),
+                )
+            })
+            .collect();
+        Skeleton::from_parts(specs, sites, target)
+            .map(|sk| sk.with_meshes(meshes))
+            .map_err(|source| FigureError::Skeleton {
+                file: file.to_string(),
+                source,
+            })
     }
 }
 

@@ -137,6 +137,8 @@ enum Prim {
     },
     /// The head.
     Head { c: Projected, radius_m: f64 },
+    /// A flat-shaded triangle of a segment mesh; `shade` is its brightness.
+    Triangle { p: [Projected; 3], shade: f32 },
 }
 
 impl Prim {
@@ -144,6 +146,7 @@ impl Prim {
         match self {
             Prim::Capsule { a, b, .. } => 0.5 * (a.depth + b.depth),
             Prim::Head { c, .. } => c.depth,
+            Prim::Triangle { p, .. } => (p[0].depth + p[1].depth + p[2].depth) / 3.0,
         }
     }
 }
@@ -242,6 +245,10 @@ impl Renderer {
     fn collect(&mut self, f: &FrameInput<'_>) {
         let (camera, skeleton, world) = (f.camera, f.skeleton, f.world);
         self.prims.clear();
+        if f.look.mesh && !skeleton.meshes().is_empty() {
+            self.collect_meshes(f);
+            return;
+        }
         let h = skeleton.height();
         let names = skeleton.names();
         let markers = f.look.joints;
@@ -360,6 +367,28 @@ impl Renderer {
         }
     }
 
+    /// The figure's own geometry: every triangle moved rigidly with its joint, flat-shaded
+    /// by a light from the camera's upper left (two-sided: files wind both ways), to be
+    /// painted back to front with the rest.
+    fn collect_meshes(&mut self, f: &FrameInput<'_>) {
+        let (camera, skeleton, world) = (f.camera, f.skeleton, f.world);
+        let rest = skeleton.rest();
+        let fwd = camera.forward();
+        let light = (-fwd + DVec3::Y * 0.8 + fwd.cross(DVec3::Y) * 0.4).normalize_or(DVec3::Y);
+        for m in skeleton.meshes() {
+            let (pos, rot, origin) = (world.pos[m.joint], world.rot[m.joint], rest[m.joint]);
+            for t in &m.triangles {
+                let w = t.map(|i| pos + rot * (m.vertices[i as usize] - origin));
+                let n = (w[1] - w[0]).cross(w[2] - w[0]).normalize_or_zero();
+                let shade = (0.45 + 0.55 * n.dot(light).abs()) as f32;
+                self.prims.push(Prim::Triangle {
+                    p: w.map(|v| camera.project(v)),
+                    shade,
+                });
+            }
+        }
+    }
+
     fn paint(&mut self, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
         self.order.clear();
         self.order.extend(0..self.prims.len());
@@ -406,6 +435,34 @@ impl Renderer {
                 Prim::Head { c, radius_m } => {
                     let r = (radius_m as f32 * c.px_per_m).max(0.5);
                     self.head(pixmap, look, c.x, c.y, r);
+                }
+                Prim::Triangle { p, shade } => {
+                    let mut paint = Paint {
+                        anti_alias: true,
+                        ..Paint::default()
+                    };
+                    paint.set_color(color(look.body, shade));
+                    let mut pb = PathBuilder::new();
+                    pb.move_to(p[0].x, p[0].y);
+                    pb.line_to(p[1].x, p[1].y);
+                    pb.line_to(p[2].x, p[2].y);
+                    pb.close();
+                    if let Some(path) = pb.finish() {
+                        pixmap.fill_path(
+                            &path,
+                            &paint,
+                            FillRule::Winding,
+                            Transform::identity(),
+                            None,
+                        );
+                        // A hairline in the same colour closes the anti-aliasing seams
+                        // between neighbouring triangles.
+                        let stroke = Stroke {
+                            width: 0.6,
+                            ..Stroke::default()
+                        };
+                        pixmap.stroke_path(&path, &paint, &stroke, Transform::identity(), None);
+                    }
                 }
             }
         }

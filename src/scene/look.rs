@@ -25,6 +25,9 @@ pub struct LookSpec {
     /// Shade limbs with a gradient across each limb (light from the upper left);
     /// `false` paints flat colours.
     pub shading: bool,
+    /// Draw the figure's segment meshes (X3D geometry), flat-shaded and depth-sorted,
+    /// instead of capsules, where the figure has them.
+    pub mesh: bool,
     /// Draw a marker at every joint.
     pub joints: bool,
     /// Joint marker colour.
@@ -53,6 +56,7 @@ impl Default for LookSpec {
             body: Rgba::rgb(0x3b, 0x6e, 0xa8),
             far_shade: 0.7,
             shading: true,
+            mesh: false,
             joints: false,
             joint_color: Rgba::rgb(0xf4, 0xf1, 0xea),
             ground: GroundStyle::Grid,
@@ -156,6 +160,7 @@ pub fn parse_look(el: Option<&Element>) -> Result<LookSpec, XmlError> {
         "body",
         "far-shade",
         "shading",
+        "geometry",
         "joints",
         "joint-color",
         "ground",
@@ -172,6 +177,9 @@ pub fn parse_look(el: Option<&Element>) -> Result<LookSpec, XmlError> {
     l.far_shade = el.f64_in("far-shade", 0.2, 1.0, "")?.unwrap_or(l.far_shade);
     if let Some(s) = el.choice("shading", &["gradient", "flat"])? {
         l.shading = s == "gradient";
+    }
+    if let Some(g) = el.choice("geometry", &["capsules", "mesh"])? {
+        l.mesh = g == "mesh";
     }
     l.joints = el.bool("joints")?.unwrap_or(l.joints);
     l.joint_color = colour(el, "joint-color", false)?.unwrap_or(l.joint_color);

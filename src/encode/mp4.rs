@@ -406,12 +406,12 @@ impl FrameSink for Mp4Sink {
     }
 
     fn stats(&self) -> SinkStats {
-        SinkStats {
-            frames: self.frames.load(Ordering::Relaxed),
-            encode_seconds: self.encode_nanos.load(Ordering::Relaxed) as f64 * 1e-9,
-            write_seconds: self.write_nanos.load(Ordering::Relaxed) as f64 * 1e-9,
-            bytes_written: self.bytes.load(Ordering::Relaxed),
-        }
+        super::util::read_stats(
+            &self.frames,
+            &self.encode_nanos,
+            &self.write_nanos,
+            &self.bytes,
+        )
     }
 
     fn order(&self) -> FrameOrder {

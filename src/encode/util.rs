@@ -6,7 +6,9 @@ use std::fs;
 use std::io;
 use std::path::{Path, PathBuf};
 
-use super::{EncodeError, Frame};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use super::{EncodeError, Frame, SinkStats};
 
 /// `dir/.NAME.tmp` for `dir/NAME`: hidden, same directory (so the rename is atomic), and with
 /// an extension no encoder or ffmpeg pattern picks up.
@@ -193,5 +195,21 @@ pub(crate) fn check_size(
             clip_width: w,
             clip_height: h,
         }),
+    }
+}
+
+/// A sink's counters as [`SinkStats`]: frames written, nanoseconds encoding and writing,
+/// bytes written. One reading for every sink that keeps these four counters.
+pub(crate) fn read_stats(
+    frames: &AtomicU64,
+    encode_nanos: &AtomicU64,
+    write_nanos: &AtomicU64,
+    bytes: &AtomicU64,
+) -> SinkStats {
+    SinkStats {
+        frames: frames.load(Ordering::Relaxed),
+        encode_seconds: encode_nanos.load(Ordering::Relaxed) as f64 * 1e-9,
+        write_seconds: write_nanos.load(Ordering::Relaxed) as f64 * 1e-9,
+        bytes_written: bytes.load(Ordering::Relaxed),
     }
 }

@@ -197,11 +197,9 @@ fn the_distance_grows_by_two_steps_a_cycle_and_only_forward_outside_toe_off() {
     }
 }
 
-/// The strict form of the two tests above. It fails on the current gait: just after toe
-/// off the plan's swing ankle moves back 5–7 mm (velocity down to about −0.9 m/s for
-/// ~10 ms) before it goes forward. Un-ignore once `src/gait/` hands the foot over smoothly.
+/// The strict form of the two tests above: the ankle never moves backwards, not even in
+/// the instant after toe off (the swing leaves along the ankle's own velocity).
 #[test]
-#[ignore = "gait defect: the swing ankle moves back ~5-7 mm right after toe-off"]
 fn the_ankle_never_moves_backwards() {
     let s = series();
     for (k, f) in s.feet.iter().enumerate() {

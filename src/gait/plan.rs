@@ -679,16 +679,14 @@ impl WalkPlan {
                 DVec3::new(self.foot_x[side.index()], q.y, q.z)
             })
             .collect();
-        // The toe lifts before it travels: a first point just above toe off.
-        interior.insert(0, a_to + DVec3::new(0.0, 0.03, 0.008) * (h / 1.75));
         // The foot only ever moves forward in the air: a path that doubled back would turn
         // the ankle's velocity round in an instant.
-        for i in 1..interior.len() {
-            let floor = interior[i - 1].z + 0.02 * h / 1.75;
+        for i in 0..interior.len() {
+            let prev = if i == 0 { a_to.z } else { interior[i - 1].z };
+            let floor = prev + 0.02 * h / 1.75;
             interior[i].z = interior[i].z.max(floor).min(a_hs.z - 0.01 * h / 1.75);
         }
-        let mut sigmas: Vec<f64> = keys.iter().map(|k| k.0).collect();
-        sigmas.insert(0, 0.07);
+        let sigmas: Vec<f64> = keys.iter().map(|k| k.0).collect();
         let mut swing = self.swing_from(side, a_to, &interior, &sigmas, a_hs, v_to, t_to, t_hs1)?;
         // Clearance: lift the interior control points until the lowest point of the foot
         // stays above the clearance in mid swing.
@@ -711,7 +709,7 @@ impl WalkPlan {
                 let deficit = wanted - low;
                 if deficit > 0.0 {
                     any = true;
-                    for (i, &ks) in sigmas.iter().enumerate().skip(1) {
+                    for (i, &ks) in sigmas.iter().enumerate() {
                         let wgt = (1.0 - (ks - sigma).abs() / 0.25).max(0.0);
                         lift[i] = lift[i].max(deficit * wgt * 1.2);
                     }
@@ -746,7 +744,7 @@ impl WalkPlan {
         // The toe lifts before it travels: the path leaves toe off steeply upwards.
         // Leave toe off along the ankle's own velocity at the end of stance (upwards when
         // the foot stops there), so position and velocity are continuous.
-        let leave = (v_to.normalize_or(DVec3::Y) + DVec3::Y).normalize();
+        let leave = (v_to.normalize_or(DVec3::Y) + DVec3::Y * 3.0).normalize();
         let lead = interior[0] - leave * (2.0 * interior[0].distance(a_to));
         // The tangent at heel strike is parallel to `trail − last interior point`: place the
         // phantom so the ankle comes down onto the heel nearly vertically and the heel does

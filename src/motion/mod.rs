@@ -219,8 +219,6 @@ impl Animator {
             let thorax = DQuat::from_rotation_y(-0.6 * pelvis.yaw);
             pose.local[spine] = prot.inverse() * thorax;
         }
-        let w = std::f64::consts::TAU / plan.params().t_cycle;
-        let _ = w;
         for arm in &walk.arms {
             pose.local[arm.shoulder] = arm.shoulder_track.rotation(t);
             pose.local[arm.elbow] = arm.elbow_track.rotation(t);

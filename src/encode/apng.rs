@@ -189,20 +189,14 @@ impl FrameSink for ApngSink {
             });
         }
         check_size(&mut st.clip, &self.path, index, frame)?;
-        let result = if index == st.reorder.next {
-            st.reorder.next += 1;
-            let mut r = self.consume(&mut st, frame);
-            while r.is_ok() {
-                let Some(next) = st.reorder.pop_ready() else {
-                    break;
-                };
-                r = self.consume(&mut st, &next.as_frame());
-            }
-            r
-        } else {
-            st.reorder
-                .push(&self.path, index, OwnedFrame::from_frame(frame))
-        };
+        let result = super::util::feed_in_order(
+            &mut *st,
+            |s: &mut ApngState| &mut s.reorder,
+            &self.path,
+            index,
+            frame,
+            |s, f| self.consume(s, f),
+        );
         add_nanos(&self.total_nanos, t0.elapsed());
         drop(st);
         if result.is_ok() {

@@ -213,3 +213,25 @@ pub(crate) fn read_stats(
         bytes_written: bytes.load(Ordering::Relaxed),
     }
 }
+
+/// Feeds `frame` (number `index`) to an in-order sink: consumes it now if it is next, and
+/// then every queued frame that has become next; otherwise queues a copy. `reorder` picks
+/// the sink state's reorder buffer, `consume` encodes one frame into the state.
+pub(crate) fn feed_in_order<S>(
+    st: &mut S,
+    reorder: fn(&mut S) -> &mut Reorder<OwnedFrame>,
+    path: &Path,
+    index: u32,
+    frame: &Frame<'_>,
+    mut consume: impl FnMut(&mut S, &Frame<'_>) -> Result<(), EncodeError>,
+) -> Result<(), EncodeError> {
+    if index != reorder(st).next {
+        return reorder(st).push(path, index, OwnedFrame::from_frame(frame));
+    }
+    reorder(st).next += 1;
+    consume(st, frame)?;
+    while let Some(next) = reorder(st).pop_ready() {
+        consume(st, &next.as_frame())?;
+    }
+    Ok(())
+}

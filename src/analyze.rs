@@ -112,7 +112,18 @@ pub struct GaitReport {
     /// Smallest and largest per-frame velocity jump ratios are not reported; this is the
     /// median velocity jump over joints and frames, m/s, for scale.
     pub typical_velocity_jump: f64,
+    /// The stretch of steady walking the cycle measures come from, s (the scene minus a
+    /// cycle at each end, and minus a start from standing and a stop).
+    pub steady_span: (f64, f64),
+    /// How long the figure stands still at the beginning, s: every joint within 0.1 mm of
+    /// where it is in the first sample (0 for a walk under way from frame 0).
+    pub still_at_start: f64,
+    /// How long the figure stands still at the end, s (within 0.1 mm of the last sample).
+    pub still_at_end: f64,
 }
+
+/// A joint this close (m) to where it was counts as still.
+const STILL: f64 = 1e-4;
 
 /// Errors of the analysis.
 #[derive(Debug, thiserror::Error)]
@@ -197,10 +208,12 @@ pub fn analyze(scene: &Scene, samples_per_frame: usize) -> Result<GaitReport, An
     let mut contact_frac = [0.0; 2];
     let mut both = 0usize;
     let mut counted = 0usize;
-    let steady = |i: usize| {
-        let t = i as f64 * dt;
-        t >= tc && t <= scene.duration - tc
-    };
+    // Cycle measures come from steady walking only: not the first and last cycle of the
+    // scene (a lab discards those too), nor a start from standing or a stop.
+    let (s0, s1) = plan.steady_span();
+    let (steady_a, steady_b) = (s0.max(tc), s1.min(scene.duration - tc));
+    let steady_t = |t: f64| t >= steady_a && t <= steady_b;
+    let steady = |i: usize| steady_t(i as f64 * dt);
     for (i, (&lo_l, &lo_r)) in low[0].iter().zip(low[1].iter()).enumerate() {
         if !steady(i) {
             continue;
@@ -282,7 +295,7 @@ pub fn analyze(scene: &Scene, samples_per_frame: usize) -> Result<GaitReport, An
     let mut strikes: Vec<(f64, usize)> = Vec::new();
     for s in 0..2 {
         for &t in &rep.feet[s].heel_strikes {
-            if t >= 0.5 * tc && t <= scene.duration - 0.5 * tc {
+            if t >= (0.5 * tc).max(s0) && t <= (scene.duration - 0.5 * tc).min(s1) {
                 strikes.push((t, s));
             }
         }
@@ -329,6 +342,9 @@ pub fn analyze(scene: &Scene, samples_per_frame: usize) -> Result<GaitReport, An
     let mut cycles = 0;
     for w in hs.windows(2) {
         let (t0, t1) = (w[0], w[1]);
+        if !(t0 >= s0 && t1 <= s1) {
+            continue;
+        }
         for (j, (kv, hv)) in kc.iter_mut().zip(hc.iter_mut()).enumerate() {
             let t = t0 + (t1 - t0) * j as f64 / 50.0;
             let x = t / dt;
@@ -386,6 +402,18 @@ pub fn analyze(scene: &Scene, samples_per_frame: usize) -> Result<GaitReport, An
     all.sort_by(f64::total_cmp);
     rep.typical_velocity_jump = all.get(all.len() / 2).copied().unwrap_or(0.0);
     rep.max_velocity_jump = worst;
+    rep.steady_span = (steady_a, steady_b);
+    // Standing still: every joint within STILL of the first (last) sample.
+    let near = |a: &[DVec3], b: &[DVec3]| a.iter().zip(b).all(|(p, q)| p.distance(*q) <= STILL);
+    if let (Some(first), Some(last)) = (joints.first(), joints.last()) {
+        let moved = joints.iter().position(|j| !near(j, first)).unwrap_or(n);
+        rep.still_at_start = moved.saturating_sub(1) as f64 * dt;
+        let moved = joints
+            .iter()
+            .rposition(|j| !near(j, last))
+            .map_or(0, |i| i + 1);
+        rep.still_at_end = (n - 1).saturating_sub(moved) as f64 * dt;
+    }
     Ok(rep)
 }
 
@@ -416,7 +444,7 @@ impl GaitReport {
         }
         let _ = write!(
             s,
-            "\"lowest_foot_mm\":{:.4},\"pelvis_vertical_cm\":{:.3},\"pelvis_lateral_cm\":{:.3},\"knee_stance_peak_deg\":{:.3},\"knee_swing_peak_deg\":{:.3},\"knee_swing_peak_pct\":{:.1},\"hip_range_deg\":{:.3},\"knee_rms_deg\":{:.3},\"knee_offset_deg\":{:.3},\"hip_rms_deg\":{:.3},\"hip_offset_deg\":{:.3},\"max_velocity_jump_m_per_s\":{:.5},\"max_velocity_jump_joint\":\"{}\",\"knee_curve_deg\":{},\"hip_curve_deg\":{}}}",
+            "\"lowest_foot_mm\":{:.4},\"pelvis_vertical_cm\":{:.3},\"pelvis_lateral_cm\":{:.3},\"knee_stance_peak_deg\":{:.3},\"knee_swing_peak_deg\":{:.3},\"knee_swing_peak_pct\":{:.1},\"hip_range_deg\":{:.3},\"knee_rms_deg\":{:.3},\"knee_offset_deg\":{:.3},\"hip_rms_deg\":{:.3},\"hip_offset_deg\":{:.3},\"steady_from_s\":{:.4},\"steady_to_s\":{:.4},\"still_at_start_s\":{:.4},\"still_at_end_s\":{:.4},\"max_velocity_jump_m_per_s\":{:.5},\"max_velocity_jump_joint\":\"{}\",\"knee_curve_deg\":{},\"hip_curve_deg\":{}}}",
             self.lowest_foot_mm,
             self.pelvis_vertical_cm,
             self.pelvis_lateral_cm,
@@ -428,6 +456,10 @@ impl GaitReport {
             self.knee_rms.1,
             self.hip_rms.0,
             self.hip_rms.1,
+            self.steady_span.0,
+            self.steady_span.1,
+            self.still_at_start,
+            self.still_at_end,
             self.max_velocity_jump.0,
             self.max_velocity_jump.1,
             json_list(&self.knee_curve),
@@ -479,6 +511,18 @@ impl GaitReport {
             "max velocity jump  {:8.4} m/s ({}), median {:.4} m/s",
             self.max_velocity_jump.0, self.max_velocity_jump.1, self.typical_velocity_jump
         );
+        let _ = writeln!(
+            s,
+            "steady walking     {:.2} – {:.2} s (the cycle measures above)",
+            self.steady_span.0, self.steady_span.1
+        );
+        if self.still_at_start > 0.0 || self.still_at_end > 0.0 {
+            let _ = writeln!(
+                s,
+                "standing still     {:.2} s at the start, {:.2} s at the end",
+                self.still_at_start, self.still_at_end
+            );
+        }
         s
     }
 }

@@ -219,19 +219,12 @@ fn clip_data(scene: &Scene, animator: &Animator, range: &Range<usize>) -> ClipDa
         clip.samples = s;
     }
     if scene.look.footprints {
-        let p = plan.params();
         for side in Side::BOTH {
             let [heel, _, toe] = plan.foot_points(side);
-            let first = plan.first_heel_strike(side);
-            // From the step whose stance covers t = 0 to the last one that has begun.
-            let k0 = ((-p.t_stance - first) / p.t_cycle).floor() as i64;
-            let k1 = ((t_b - first) / p.t_cycle).floor() as i64;
-            for k in k0..=k1 {
-                let t_hs = first + k as f64 * p.t_cycle;
-                if t_hs + p.t_stance < 0.0 || t_hs > t_b {
-                    continue;
-                }
-                let foot = plan.foot(side, t_hs + 0.4 * p.t_stance);
+            // Every plant from the one the foot stands on at t = 0 to the last one that has
+            // begun (a standing position before a start shows from the first frame).
+            for (t_hs, t_flat) in plan.plants_between(side, 0.0, t_b) {
+                let foot = plan.foot(side, t_flat);
                 let (Contact::Flat, Some(q)) = (foot.contact, foot.rotation) else {
                     continue;
                 };

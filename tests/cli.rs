@@ -133,6 +133,30 @@ fn scene_errors_say_where_and_what() {
             &["SCENE:2:10: `width` = 1000000 is out of range; valid: 1 to 8192 pixels"],
         ),
         ("empty-file", "", &["SCENE:1:1: empty document"]),
+        (
+            "start-at-without-standing",
+            "<scene>\n  <walk start-at=\"1\"/>\n</scene>\n",
+            &["SCENE:2:9: `start-at` needs start=\"standing\""],
+        ),
+        (
+            "unknown-start",
+            "<scene>\n  <walk start=\"running\"/>\n</scene>\n",
+            &["SCENE:2:9: `start` = `running`", "steady", "standing"],
+        ),
+        (
+            "stop-before-start-is-done",
+            "<scene>\n  <walk start=\"standing\" start-at=\"1\" stop-at=\"1.5\"/>\n</scene>\n",
+            &[
+                "SCENE:2:3: <walk>: stop-at = 1.5 s is too early",
+                "start-at = 1 s",
+                "valid: stop-at > 2.",
+            ],
+        ),
+        (
+            "stop-out-of-range",
+            "<scene>\n  <walk stop-at=\"-2\"/>\n</scene>\n",
+            &["SCENE:2:9: `stop-at` = -2 is out of range; valid: 0 to 3600 s"],
+        ),
     ];
     for (name, xml, want) in cases {
         assert_refused(name, Some(xml), &["--frames", "0..1"], want);

@@ -56,6 +56,7 @@ fn feet_stay_on_and_above_the_ground() {
         "walk_exaggerated.xml",
         "x3d_boxman.xml",
         "x3d_hanim_loa3.xml",
+        "walk_start_stop.xml",
     ] {
         let r = analyze(&load(name), 1).expect("analysis");
         assert!(
@@ -69,10 +70,9 @@ fn feet_stay_on_and_above_the_ground() {
                 "{name}: toe rises only {} m",
                 f.toe_rise
             );
-            // Regression guard: the target is 0.1 mm per step, met by the slow,
-            // fast and tall walks but not yet by all (see the closing notes).
+            // The target: a planted foot never slides (0.1 mm per step).
             assert!(
-                f.max_slide_mm < 1.0,
+                f.max_slide_mm <= 0.1,
                 "{name}: planted foot slides {} mm",
                 f.max_slide_mm
             );
@@ -118,4 +118,129 @@ fn frames_are_pure_functions_of_time() {
     anim.pose_at(sk, 7.1, &mut b);
     anim.pose_at(sk, 2.5, &mut b);
     assert_eq!(a, b);
+}
+
+/// The start/stop example scene and the same walk without its transitions.
+fn start_stop_and_steady() -> (scene::Scene, scene::Scene) {
+    let sc = load("walk_start_stop.xml");
+    let mut steady = sc.clone();
+    if let Some(w) = steady.walk.as_mut() {
+        w.start_at = None;
+        w.stop_at = None;
+    }
+    (sc, steady)
+}
+
+#[test]
+fn a_standing_start_and_a_stop_are_still_then_walk_then_still() {
+    let (sc, _) = start_stop_and_steady();
+    let w = sc.walk.clone().expect("walk");
+    let (start_at, stop_at) = (w.start_at.expect("start"), w.stop_at.expect("stop"));
+    let r = analyze(&sc, 1).expect("analysis");
+    // Exactly still (every joint within 0.1 mm) until start-at, to the frame.
+    assert!(
+        (r.still_at_start - start_at).abs() <= 1.0 / sc.fps + 1e-9,
+        "still for {} s, start-at {start_at}",
+        r.still_at_start
+    );
+    // Standing still again within 2¾ cycles of stop-at (up to half a cycle to the next
+    // heel strike, three steps, the pelvis settling and the arms coming to rest), and to
+    // the end.
+    let p = GaitParams::resolve(&w, sc.skeleton.height()).expect("laws");
+    let still_from = sc.duration - r.still_at_end;
+    assert!(
+        still_from > stop_at && still_from < stop_at + 2.75 * p.t_cycle,
+        "still from {still_from} s, stop-at {stop_at} s, cycle {} s",
+        p.t_cycle
+    );
+    // The steady stretch between still measures like the laws.
+    assert!(r.steady_span.1 - r.steady_span.0 > 2.0 * p.t_cycle);
+    assert!(
+        (r.cadence / p.step_frequency - 1.0).abs() < 0.005,
+        "{}",
+        r.cadence
+    );
+    assert!(
+        (r.step_length / p.step_length - 1.0).abs() < 0.01,
+        "{}",
+        r.step_length
+    );
+    assert!((r.speed / p.velocity - 1.0).abs() < 0.01, "{}", r.speed);
+    // No jolts through the transitions: the worst velocity change from one frame to the
+    // next is no worse than steady walking's (the toe-off roll).
+    let steady = analyze(&scene::builtin(), 1).expect("analysis");
+    assert!(
+        r.max_velocity_jump.0 < 1.1 * steady.max_velocity_jump.0,
+        "{:?} vs steady {:?}",
+        r.max_velocity_jump,
+        steady.max_velocity_jump
+    );
+}
+
+#[test]
+fn the_pelvis_speeds_up_and_slows_down_without_going_back() {
+    let (sc, _) = start_stop_and_steady();
+    let anim = strider::motion::Animator::new(&sc).expect("motion");
+    let plan = anim.plan().expect("plan");
+    let v = plan.params().velocity;
+    let dt = 1.0 / 240.0;
+    let n = (sc.duration / dt) as usize;
+    let z: Vec<f64> = (0..n)
+        .map(|i| plan.pelvis(i as f64 * dt).position.z)
+        .collect();
+    let speeds: Vec<f64> = z.windows(2).map(|w| (w[1] - w[0]) / dt).collect();
+    assert!(
+        speeds.iter().all(|&s| s >= 0.0),
+        "the pelvis moves backwards"
+    );
+    assert!(
+        speeds.iter().all(|&s| s <= 1.25 * v),
+        "the pelvis overshoots its speed"
+    );
+    // Acceleration stays human: well under 0.5 g.
+    let worst = speeds
+        .windows(2)
+        .map(|w| ((w[1] - w[0]) / dt).abs())
+        .fold(0.0f64, f64::max);
+    assert!(worst < 5.0, "pelvis acceleration {worst} m/s²");
+    // It ends standing over both feet, side by side and flat.
+    let t_end = sc.duration;
+    let l = plan.foot(strider::skeleton::Side::Left, t_end);
+    let r = plan.foot(strider::skeleton::Side::Right, t_end);
+    assert!(
+        (l.ankle.z - r.ankle.z).abs() < 1e-9,
+        "feet not side by side"
+    );
+    assert_eq!(l.contact, strider::gait::Contact::Flat);
+    assert_eq!(r.contact, strider::gait::Contact::Flat);
+}
+
+#[test]
+fn between_the_transitions_the_walk_is_the_steady_walk() {
+    let (sc, steady) = start_stop_and_steady();
+    let a = strider::motion::Animator::new(&sc).expect("motion");
+    let b = strider::motion::Animator::new(&steady).expect("motion");
+    let (s0, s1) = a.plan().expect("plan").steady_span();
+    let shift = a.plan().expect("plan").origin();
+    assert!(s1 - s0 > 1.0, "steady span {s0}..{s1}");
+    let sk = &sc.skeleton;
+    let (mut pa, mut pb) = (sk.rest_pose(), sk.rest_pose());
+    let mut dz = None;
+    let mut t = s0;
+    while t <= s1 {
+        a.pose_at(sk, t, &mut pa);
+        b.pose_at(sk, t - shift, &mut pb);
+        // The same walk to rounding (the two evaluate their phases from different time
+        // origins): within a micro-radian and a micrometre …
+        for (qa, qb) in pa.local.iter().zip(&pb.local) {
+            let d = (*qa - *qb).length().min((*qa + *qb).length());
+            assert!(d < 1e-6, "t {t}: {qa:?} vs {qb:?}");
+        }
+        let d = pa.root_position - pb.root_position;
+        assert!(d.x.abs() < 1e-6 && d.y.abs() < 1e-6, "t {t}: {d:?}");
+        // … moved forward by a constant.
+        let dz0 = *dz.get_or_insert(d.z);
+        assert!((d.z - dz0).abs() < 1e-6, "t {t}: {} vs {dz0}", d.z);
+        t += 0.01;
+    }
 }

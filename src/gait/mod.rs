@@ -2,9 +2,11 @@
 //!
 //! [`params`] resolves the `<walk>` attributes with the timing laws; [`plan`] turns them
 //! into footsteps, foot roll, swing paths (Cardinal splines timed by ease-in/ease-out
-//! velocity curves) and the pelvis with the gait determinants.
+//! velocity curves) and the pelvis with the gait determinants; [`transition`] lays out the
+//! footsteps of a start from standing and of a stop.
 pub mod params;
 pub mod plan;
+pub mod transition;
 
 pub use params::{GaitError, GaitParams};
 pub use plan::{Contact, FootTarget, PelvisTarget, PlanError, WalkPlan};

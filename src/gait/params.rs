@@ -9,6 +9,7 @@
 //! t_ds         = (−0.0016 × step_frequency + 0.2908) × t_cycle   (steps/min)
 //! ```
 
+use super::transition::Timeline;
 use crate::scene::WalkSpec;
 
 /// The highest step frequency the laws allow, steps/min (paper: above it, not a walk).
@@ -58,6 +59,10 @@ pub struct GaitParams {
     pub pelvic_tilt: f64,
     /// Lateral pelvic displacement, peak to peak, m.
     pub lateral_displacement: f64,
+    /// Standing start: when the figure starts to move, scene s (`None`: steady from frame 0).
+    pub start_at: Option<f64>,
+    /// Stop: from when the figure comes to a stop, scene s (`None`: it walks on).
+    pub stop_at: Option<f64>,
 }
 
 /// A walk that the laws cannot produce. The message names the parameters and the range.
@@ -174,7 +179,7 @@ impl GaitParams {
         let lateral = spec
             .lateral_displacement
             .unwrap_or(DEFAULT_LATERAL_FRACTION * h);
-        Ok(GaitParams {
+        let p = GaitParams {
             body_height: h,
             velocity: v,
             step_length: l,
@@ -190,7 +195,23 @@ impl GaitParams {
                 .to_radians(),
             pelvic_tilt: spec.pelvic_tilt.unwrap_or(DEFAULT_PELVIC_TILT).to_radians(),
             lateral_displacement: lateral,
-        })
+            start_at: spec.start_at,
+            stop_at: spec.stop_at,
+        };
+        if let (Some(start), Some(stop)) = (p.start_at, p.stop_at) {
+            let earliest = Timeline::earliest_stop(&p, start);
+            if stop <= earliest {
+                return Err(GaitError(format!(
+                    "stop-at = {} s is too early: starting from standing at start-at = {} s, the figure takes its two starting steps until {} s (step time {} s); valid: stop-at > {} s",
+                    fmt(stop),
+                    fmt(start),
+                    fmt(earliest),
+                    fmt(t_step),
+                    fmt(earliest)
+                )));
+            }
+        }
+        Ok(p)
     }
 }
 

@@ -7,7 +7,14 @@
 //!
 //! World space: H-Anim axes (+Y up, +Z forward, +X the figure's left), metres; the walk
 //! goes along +Z from the origin. The left heel strikes at t = 0, the right half a cycle
-//! later.
+//! later (with a standing start, at the timeline's origin instead: [`Timeline`]).
+//!
+//! A start from standing and a stop ([`super::transition`]) break the periodicity for a few
+//! steps. The plan keeps the steady walk as above and, around each transition, overrides
+//! it: the footsteps come from the timeline, the pelvis's forward travel from a distance
+//! curve, its height from a table of the same constraint height smoothed over time, and the
+//! swings of the steps involved are built one by one. Outside those windows the walk is the
+//! steady one, bit for bit.
 //!
 //! The six gait determinants (Saunders, Inman and Eberhart 1953):
 //! * **compass gait**: the pelvis height comes from the stance leg, whose ankle is fixed;
@@ -22,8 +29,13 @@
 
 use glam::{DQuat, DVec3};
 
+use std::collections::BTreeMap;
+
 use super::params::GaitParams;
-use crate::curves::{ArcLengthTable, CardinalSpline, CurveError, TimedCardinal, VelocityCurve};
+use super::transition::{Timeline, SETTLE, START_STEPS};
+use crate::curves::{
+    ArcLengthTable, CardinalSpline, CurveError, DistanceCurve, TimedCardinal, VelocityCurve,
+};
 use crate::ik::{EndOrientation, LimbGoal, LimbRig, LimbSolution, Swivel, Target};
 use crate::skeleton::{Side, Skeleton};
 
@@ -37,12 +49,20 @@ const FOOT_FLAT: f64 = 0.16;
 const HEEL_OFF: f64 = 0.55;
 /// Start of the toe rocker, as a fraction of stance (pre-swing, ≈ 53 % of the cycle).
 const TOE_ROCK: f64 = 0.85;
+/// Furthest the trailing foot rolls in pre-swing, in units of the nominal toe-off roll
+/// (1.6 ≈ 83° of hind-foot pitch). Past it the hip would need the ankle to whip round the
+/// ball faster than a foot does; the leg straightens and the toe leaves the ground instead.
+const MAX_ROLL: f64 = 1.6;
 /// Pitch of the toes about the toe tip at toe off, radians.
 const TOE_ROCK_PITCH: f64 = 30.0 * std::f64::consts::PI / 180.0;
 /// Smallest clearance of the swing foot's lowest point in mid swing, m per m of height.
 const CLEARANCE: f64 = 0.012 / 1.75;
 /// Step width between the two feet's centre lines, m per m of body height.
 const STEP_WIDTH: f64 = 0.11 / 1.75;
+/// Knee flexion of a figure standing still, radians (relaxed, not locked).
+const STAND_KNEE: f64 = 6.0 * std::f64::consts::PI / 180.0;
+/// At heel strike the leading ankle is this fraction of the step ahead of its hip.
+const PLANT_LEAD: f64 = 0.42;
 
 /// Where a foot is in its cycle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -130,12 +150,112 @@ pub struct WalkPlan {
     legs: [LegGeometry; 2],
     /// Stance knee flexion target by fraction of stance, radians.
     stance_knee: TimedCardinal<f64>,
-    /// Forward position of the left foot's first plant (ankle, foot flat), m.
+    /// Forward position of the steady pattern's step 0 (the left ankle, foot flat), m.
     plant_z0: f64,
     foot_x: [f64; 2],
     swing: [SwingPath; 2],
     /// Pelvis height as a Fourier series over the cycle: mean, then (cos, sin) pairs, m.
     height_series: Vec<f64>,
+    /// Toe-off to heel-strike ankle distance of the steady swing of each side, m.
+    steady_swing_len: [f64; 2],
+    /// Step times and the transitions.
+    timeline: Timeline,
+    /// Forward shift of the steady pattern after a standing start, m (0 without one).
+    offset: f64,
+    /// The overrides around a start and a stop; `None` for a steady walk (and while the
+    /// steady pattern itself is being built).
+    transient: Option<Transient>,
+}
+
+/// Where a foot is at an instant: in stance on the plant of cycle `k`, `tau` seconds after
+/// its heel strike (negative for a standing position before its virtual heel strike), or
+/// `since` seconds into the swing that leaves the plant of cycle `k`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Phase {
+    Stance { k: i64, tau: f64 },
+    Swing { k: i64, since: f64 },
+}
+
+/// The pelvis's forward travel `D(t)` (m, from the rest position) over a transition.
+#[derive(Debug, Clone)]
+struct Travel {
+    curve: DistanceCurve,
+    /// The curve also holds before its first key (standing before a start) …
+    hold_before: bool,
+    /// … and after its last (standing after a stop).
+    hold_after: bool,
+}
+
+/// The pelvis height over a transition, sampled every `dt` from `t0` (m), and how it joins
+/// the steady series at either end.
+#[derive(Debug, Clone)]
+struct HeightTable {
+    t0: f64,
+    dt: f64,
+    y: Vec<f64>,
+    hold_before: bool,
+    hold_after: bool,
+    /// Length of the cross-fade with the steady series at an end that does not hold, s.
+    blend: f64,
+}
+
+impl HeightTable {
+    fn end(&self) -> f64 {
+        self.t0 + self.dt * (self.y.len() - 1) as f64
+    }
+
+    /// The table's height at `t` and its weight against the steady series (1 = table).
+    fn eval(&self, t: f64) -> Option<(f64, f64)> {
+        let (t1, n) = (self.end(), self.y.len());
+        if (t < self.t0 && !self.hold_before) || (t > t1 && !self.hold_after) {
+            return None;
+        }
+        let x = ((t - self.t0) / self.dt).clamp(0.0, (n - 1) as f64);
+        let i = (x.floor() as usize).min(n - 2);
+        let u = x - i as f64;
+        // Catmull–Rom through the samples: the height stays C¹ between them.
+        let at = |j: isize| self.y[(j.max(0) as usize).min(n - 1)];
+        let (p0, p1, p2, p3) = (
+            at(i as isize - 1),
+            at(i as isize),
+            at(i as isize + 1),
+            at(i as isize + 2),
+        );
+        let y = 0.5
+            * (2.0 * p1
+                + (p2 - p0) * u
+                + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * u * u
+                + (3.0 * p1 - p0 - 3.0 * p2 + p3) * u * u * u);
+        let mut w: f64 = 1.0;
+        if !self.hold_before {
+            w = w.min(smoothstep((t - self.t0) / self.blend));
+        }
+        if !self.hold_after {
+            w = w.min(smoothstep((t1 - t) / self.blend));
+        }
+        Some((y, w))
+    }
+}
+
+/// A window of time in which the walk is not the steady pattern, s.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Window {
+    from: f64,
+    to: f64,
+    hold_before: bool,
+    hold_after: bool,
+}
+
+#[derive(Debug, Clone)]
+struct Transient {
+    windows: Vec<Window>,
+    travel: Vec<Travel>,
+    heights: Vec<HeightTable>,
+    /// Swings built for the steps of the transitions, by side and cycle.
+    swings: [BTreeMap<i64, SwingPath>; 2],
+    /// The steady walking between the transitions, s: outside every window and every
+    /// swing built for one.
+    steady: (f64, f64),
 }
 
 /// Harmonics of the cycle kept in the pelvis height.
@@ -219,6 +339,7 @@ impl WalkPlan {
             ],
             0.0,
         )?;
+        let timeline = Timeline::new(&params, params.start_at, params.stop_at);
         let mut plan = WalkPlan {
             params,
             root_rest,
@@ -228,16 +349,418 @@ impl WalkPlan {
             foot_x: [0.5 * STEP_WIDTH * h, -0.5 * STEP_WIDTH * h],
             swing: [placeholder_swing()?, placeholder_swing()?],
             height_series: vec![root_rest.y],
+            steady_swing_len: [0.0; 2],
+            timeline,
+            offset: 0.0,
+            transient: None,
         };
         // At heel strike the leading ankle is ~42 % of a step ahead of its hip (a thigh
         // ~20° forward of vertical with the knee straight), the trailing one ~58 % behind:
         // real walkers reach further forward than back.
-        plan.plant_z0 = plan.legs[0].hip_from_root.z + root_rest.z + 0.42 * params.step_length;
+        plan.plant_z0 =
+            plan.legs[0].hip_from_root.z + root_rest.z + PLANT_LEAD * params.step_length;
+        if timeline.start_at.is_some() {
+            // After the short starting steps the steady pattern continues from where they
+            // ended: step j ≥ n sits at z_stand + L (Σ fractions + j − n + 1).
+            let n = START_STEPS.len();
+            let sum: f64 = START_STEPS.iter().sum();
+            plan.offset =
+                plan.stand_z() + params.step_length * (sum - (n as f64 - 1.0)) - plan.plant_z0;
+        }
         plan.fit_height();
         for side in Side::BOTH {
-            plan.swing[side.index()] = plan.build_swing(side)?;
+            plan.swing[side.index()] = plan.build_swing(side, 0)?;
+            let t_hs = plan.first_heel_strike(side);
+            let a_to = plan
+                .stance_foot_adjusted(side, 0, params.t_stance - 1e-9, t_hs + params.t_stance)
+                .ankle;
+            plan.steady_swing_len[side.index()] =
+                a_to.distance(plan.stance_foot(side, 1, 0.0).ankle);
+        }
+        if !timeline.is_steady() {
+            plan.build_transient()?;
         }
         Ok(plan)
+    }
+
+    /// Forward position of the ankles when standing still before a start, m.
+    fn stand_z(&self) -> f64 {
+        0.5 * (self.legs[0].ankle_rest.z + self.legs[1].ankle_rest.z)
+    }
+
+    /// The timeline, when the walk has transitions and they are in force.
+    fn tl(&self) -> Option<&Timeline> {
+        self.transient.as_ref().map(|_| &self.timeline)
+    }
+
+    /// Global step index of cycle `k` of `side`.
+    fn step_index(side: Side, k: i64) -> i64 {
+        2 * k + i64::from(side == Side::Right)
+    }
+
+    /// Whether the plant of cycle `k` of `side` is a standing position before a start.
+    fn is_standing(&self, side: Side, k: i64) -> bool {
+        self.tl()
+            .is_some_and(|tl| tl.is_standing(Self::step_index(side, k)))
+    }
+
+    /// The last cycle of `side` when the walk stops: its plant is where the foot stays.
+    fn final_cycle(&self, side: Side) -> Option<i64> {
+        let jc = self.tl()?.closing_step()?;
+        let r = i64::from(side == Side::Right);
+        // The closing step is the side's own, or the other foot's, set beside this one.
+        let j = if (jc - r).rem_euclid(2) == 0 {
+            jc
+        } else {
+            jc - 1
+        };
+        Some((j - r).div_euclid(2))
+    }
+
+    fn is_final(&self, side: Side, k: i64) -> bool {
+        self.final_cycle(side) == Some(k)
+    }
+
+    /// Forward position of the ankle of step `j` with the foot flat, m.
+    fn plant_z(&self, j: i64) -> f64 {
+        let l = self.params.step_length;
+        if let Some(tl) = self.tl() {
+            if tl.is_standing(j) {
+                let side = if j.rem_euclid(2) == 0 { 0 } else { 1 };
+                return self.legs[side].ankle_rest.z;
+            }
+            if let Some(jc) = tl.closing_step() {
+                if j > jc {
+                    return self.plant_z(jc);
+                }
+            }
+            if let Some(js) = tl.stop_step {
+                if j >= js {
+                    let sum: f64 = (js..=j).map(|i| tl.step_fraction(i)).sum();
+                    return self.plant_z(js - 1) + l * sum;
+                }
+            }
+            if tl.start_at.is_some() && (j as usize) < START_STEPS.len() {
+                let sum: f64 = (0..=j).map(|i| tl.step_fraction(i)).sum();
+                return self.stand_z() + l * sum;
+            }
+        }
+        j as f64 * l + self.plant_z0 + self.offset
+    }
+
+    /// The pelvis's forward travel at the heel strike of step `j` (m from rest): the hip
+    /// of the leading leg `PLANT_LEAD` of the step just taken behind its ankle.
+    fn travel_at_step(&self, j: i64) -> f64 {
+        let lead = PLANT_LEAD * self.params.step_length * self.timeline.step_fraction(j);
+        self.plant_z(j) - self.root_rest.z - self.legs[0].hip_from_root.z - lead
+    }
+
+    /// The pelvis's forward travel at `t`, m from the rest position.
+    fn travel(&self, t: f64) -> f64 {
+        if let Some(tr) = &self.transient {
+            for c in &tr.travel {
+                let (a, b) = (c.curve.start(), c.curve.end());
+                if (t >= a || c.hold_before) && (t <= b || c.hold_after) {
+                    return c.curve.distance(t);
+                }
+            }
+        }
+        self.params.velocity * (t - self.timeline.origin) + self.offset
+    }
+
+    /// How much of the gait's rhythm is present at `t`: 0 standing still, 1 walking.
+    pub fn activity(&self, t: f64) -> f64 {
+        match self.tl() {
+            Some(tl) => tl.activity(t),
+            None => 1.0,
+        }
+    }
+
+    /// Scene time of the left foot's step 0 heel strike, s (0 unless the walk starts from
+    /// standing).
+    pub fn origin(&self) -> f64 {
+        self.timeline.origin
+    }
+
+    /// The span of steady walking, s: the walk is the periodic pattern between the
+    /// transitions (`−∞` / `+∞` where there is none). Empty when a start runs into a stop.
+    pub fn steady_span(&self) -> (f64, f64) {
+        match &self.transient {
+            Some(tr) => tr.steady,
+            None => (f64::NEG_INFINITY, f64::INFINITY),
+        }
+    }
+
+    /// The planted cycles of `side` whose stance overlaps `[t_a, t_b]` (s): each as the
+    /// cycle's heel-strike time (`−∞` for a standing position held from before the clip) and a
+    /// time at which the foot is flat on that plant.
+    pub fn plants_between(&self, side: Side, t_a: f64, t_b: f64) -> Vec<(f64, f64)> {
+        let p = &self.params;
+        let first = self.first_heel_strike(side);
+        let mut k0 = ((t_a - p.t_stance - first) / p.t_cycle).floor() as i64;
+        let mut k1 = ((t_b - first) / p.t_cycle).floor() as i64;
+        if self.is_standing(side, -1) {
+            k0 = k0.max(-1);
+        }
+        if let Some(kf) = self.final_cycle(side) {
+            k1 = k1.min(kf);
+        }
+        let mut out = Vec::new();
+        for k in k0..=k1 {
+            let t_hs = first + k as f64 * p.t_cycle;
+            let from = if self.is_standing(side, k) {
+                f64::NEG_INFINITY
+            } else {
+                t_hs
+            };
+            let to = if self.is_final(side, k) {
+                f64::INFINITY
+            } else {
+                t_hs + p.t_stance
+            };
+            if to < t_a || from > t_b {
+                continue;
+            }
+            out.push((from, t_hs + 0.4 * p.t_stance));
+        }
+        out
+    }
+
+    /// Builds the overrides of the transitions (the steady pattern is already built).
+    fn build_transient(&mut self) -> Result<(), PlanError> {
+        let tl = self.timeline;
+        let p = self.params;
+        let tc = p.t_cycle;
+        let mut windows = Vec::new();
+        let mut travel_keys: Vec<Vec<(f64, f64)>> = Vec::new();
+        // Travel keys are computed with the transitions in force (the step table).
+        self.transient = Some(Transient {
+            windows: Vec::new(),
+            travel: Vec::new(),
+            heights: Vec::new(),
+            swings: [BTreeMap::new(), BTreeMap::new()],
+            steady: (f64::NEG_INFINITY, f64::INFINITY),
+        });
+        let start_keys = |plan: &WalkPlan, s: f64, to_step: i64| -> Vec<(f64, f64)> {
+            let mut keys = vec![(s - 1.0, 0.0), (s, 0.0)];
+            keys.extend((0..=to_step).map(|j| (tl.step_time(j), plan.travel_at_step(j))));
+            keys
+        };
+        let stop_keys = |plan: &WalkPlan, from_step: i64, jc: i64| -> Vec<(f64, f64)> {
+            let mut keys: Vec<(f64, f64)> = (from_step..=jc)
+                .map(|j| (tl.step_time(j), plan.travel_at_step(j)))
+                .collect();
+            // Standing still over both feet: where the pelvis stood at rest over its ankles.
+            let rest = plan.plant_z(jc) - plan.stand_z();
+            let settle = tl.step_time(jc) + SETTLE * tc;
+            keys.push((settle, rest));
+            keys.push((settle + 1.0, rest));
+            keys
+        };
+        // The start: standing → steady by step 3 (the travel is linear from there, every
+        // step full length, the rhythm whole); the window ends a cycle later, which is
+        // where the height table has faded into the steady series. The stop: steady up to
+        // step js − 2; its window opens with a cycle's fade from the series before that.
+        let start = tl.start_at.map(|s| {
+            let w = Window {
+                from: s - tc,
+                to: tl.step_time(4) + tc,
+                hold_before: true,
+                hold_after: false,
+            };
+            (s, w)
+        });
+        let stop = tl.stop_step.zip(tl.closing_step()).map(|(js, jc)| {
+            let w = Window {
+                from: tl.step_time(js - 3) - tc,
+                to: tl.step_time(jc) + SETTLE * tc + tc,
+                hold_before: false,
+                hold_after: true,
+            };
+            (js, jc, w)
+        });
+        match (start, stop) {
+            (Some((s, ws)), Some((js, jc, wp))) if wp.from < ws.to => {
+                // Too close for a steady stretch between: one window over both.
+                windows.push(Window {
+                    from: ws.from,
+                    to: wp.to,
+                    hold_before: true,
+                    hold_after: true,
+                });
+                let mut keys = start_keys(self, s, js - 1);
+                keys.extend(stop_keys(self, js, jc));
+                travel_keys.push(keys);
+            }
+            (start, stop) => {
+                if let Some((s, ws)) = start {
+                    windows.push(ws);
+                    travel_keys.push(start_keys(self, s, 4));
+                }
+                if let Some((js, jc, wp)) = stop {
+                    windows.push(wp);
+                    travel_keys.push(stop_keys(self, js - 3, jc));
+                }
+            }
+        }
+        let mut travel = Vec::new();
+        for (keys, w) in travel_keys.iter_mut().zip(&windows) {
+            // Guard the monotone curve against a figure whose rest ankles are ahead of its
+            // hips (the pelvis never moves backwards; at worst it pauses).
+            for i in 1..keys.len() {
+                keys[i].1 = keys[i].1.max(keys[i - 1].1);
+            }
+            travel.push(Travel {
+                curve: DistanceCurve::new(keys)?,
+                hold_before: w.hold_before,
+                hold_after: w.hold_after,
+            });
+        }
+        if let Some(tr) = self.transient.as_mut() {
+            tr.travel = travel;
+            tr.windows = windows.clone();
+        }
+        // The pelvis height over each window, now that the footsteps and travel are set.
+        let heights: Vec<HeightTable> = windows.iter().map(|w| self.height_table(w)).collect();
+        if let Some(tr) = self.transient.as_mut() {
+            tr.heights = heights;
+        }
+        // The swings whose time or end points fall in a window.
+        if let Some(tr) = self.transient.as_mut() {
+            for w in &windows {
+                if w.hold_before {
+                    tr.steady.0 = tr.steady.0.max(w.to);
+                }
+                if w.hold_after {
+                    tr.steady.1 = tr.steady.1.min(w.from);
+                }
+            }
+        }
+        for side in Side::BOTH {
+            let first = self.first_heel_strike(side);
+            for w in &windows {
+                let mut k0 = ((w.from - first) / tc).floor() as i64 - 2;
+                let mut k1 = ((w.to - first) / tc).ceil() as i64 + 1;
+                if w.hold_before {
+                    k0 = k0.max(-1);
+                }
+                if let Some(kf) = self.final_cycle(side) {
+                    k1 = k1.min(kf - 1);
+                }
+                for k in k0..=k1 {
+                    let t_to = first + k as f64 * tc + p.t_stance;
+                    let t_hs = first + (k + 1) as f64 * tc;
+                    let touches =
+                        (w.hold_before || t_hs >= w.from) && (w.hold_after || t_to <= w.to);
+                    if !touches || self.is_standing(side, k + 1) {
+                        continue;
+                    }
+                    let sw = self.build_swing(side, k)?;
+                    if let Some(tr) = self.transient.as_mut() {
+                        tr.swings[side.index()].insert(k, sw);
+                        if w.hold_before {
+                            tr.steady.0 = tr.steady.0.max(t_hs);
+                        }
+                        if w.hold_after {
+                            tr.steady.1 = tr.steady.1.min(t_to);
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The constraint height of [`WalkPlan::pelvis_raw`] over a window, smoothed in time
+    /// like the steady series (a Gaussian of σ = t_cycle / 40, about the same low-pass as
+    /// its eight harmonics), then lowered locally wherever the smoothing rose above it, so
+    /// every leg target stays reachable.
+    fn height_table(&self, w: &Window) -> HeightTable {
+        let tc = self.params.t_cycle;
+        let dt = tc / 256.0;
+        let sigma = tc / 40.0;
+        let reach = (3.0 * sigma / dt).ceil() as usize;
+        // Pad by the kernel so the ends are smoothed from real samples.
+        let t0 = w.from - reach as f64 * dt;
+        let n = ((w.to - w.from) / dt).ceil() as usize + 1 + 2 * reach;
+        let mut raw: Vec<f64> = (0..n)
+            .map(|i| self.pelvis_raw(t0 + i as f64 * dt).position.y)
+            .collect();
+        // A standing start holds the figure exactly still until `start-at`: the height is
+        // smoothed as if the motion after it were mirrored before it (so it leaves with zero
+        // velocity), and held before it. `start-at` is a sample: the window opens a whole
+        // number of samples before it.
+        let pivot = match (w.hold_before, self.timeline.start_at) {
+            (true, Some(s)) => Some((((s - t0) / dt).round() as usize).min(n - 1)),
+            _ => None,
+        };
+        let mirror = |v: &mut [f64]| {
+            if let Some(is) = pivot {
+                for i in 0..is {
+                    if let Some(&m) = v.get(2 * is - i) {
+                        v[i] = m;
+                    }
+                }
+            }
+        };
+        mirror(&mut raw);
+        let kernel: Vec<f64> = {
+            let k: Vec<f64> = (0..=2 * reach)
+                .map(|i| {
+                    let x = (i as f64 - reach as f64) * dt / sigma;
+                    (-0.5 * x * x).exp()
+                })
+                .collect();
+            let sum: f64 = k.iter().sum();
+            k.into_iter().map(|v| v / sum).collect()
+        };
+        let smooth = |v: &[f64]| -> Vec<f64> {
+            (0..v.len())
+                .map(|i| {
+                    kernel
+                        .iter()
+                        .enumerate()
+                        .map(|(j, kv)| {
+                            let idx = (i + j).saturating_sub(reach).min(v.len() - 1);
+                            kv * v[idx]
+                        })
+                        .sum()
+                })
+                .collect()
+        };
+        let mut y = smooth(&raw);
+        for _ in 0..12 {
+            let excess: Vec<f64> = y.iter().zip(&raw).map(|(a, b)| (a - b).max(0.0)).collect();
+            if excess.iter().fold(0.0f64, |m, &e| m.max(e)) < 1e-7 {
+                break;
+            }
+            // Spread each excess over the kernel's reach before smoothing it, so the
+            // correction covers the excess where it occurs.
+            let mut spread: Vec<f64> = (0..n)
+                .map(|i| {
+                    let a = i.saturating_sub(reach);
+                    let b = (i + reach).min(n - 1);
+                    excess[a..=b].iter().fold(0.0f64, |m, &e| m.max(e))
+                })
+                .collect();
+            mirror(&mut spread);
+            let lower = smooth(&spread);
+            for (v, d) in y.iter_mut().zip(&lower) {
+                *v -= 1.05 * d + 1e-8;
+            }
+        }
+        if let Some(is) = pivot {
+            let hold = y[is];
+            y[..is].fill(hold);
+        }
+        HeightTable {
+            t0: w.from,
+            dt,
+            y: y[reach..n - reach].to_vec(),
+            hold_before: w.hold_before,
+            hold_after: w.hold_after,
+            blend: tc,
+        }
     }
 
     /// The resolved parameters.
@@ -245,11 +768,62 @@ impl WalkPlan {
         &self.params
     }
 
-    /// Time of the first heel strike of `side` (s).
+    /// Time of the heel strike of cycle 0 of `side` (s): the left at the origin, the
+    /// right half a cycle later.
     pub fn first_heel_strike(&self, side: Side) -> f64 {
         match side {
-            Side::Left => 0.0,
-            Side::Right => 0.5 * self.params.t_cycle,
+            Side::Left => self.timeline.origin,
+            Side::Right => self.timeline.origin + 0.5 * self.params.t_cycle,
+        }
+    }
+
+    /// The foot's phase at `t`, with the standing positions of a start and the final plants
+    /// of a stop.
+    fn phase(&self, side: Side, t: f64) -> Phase {
+        let p = &self.params;
+        let (k, tau) = self.cycle_of(side, t);
+        if k < -1 && self.is_standing(side, k) {
+            // Before its first swing the foot stands on its standing position (cycle −1).
+            let hs = self.first_heel_strike(side) - p.t_cycle;
+            return Phase::Stance { k: -1, tau: t - hs };
+        }
+        if let Some(kf) = self.final_cycle(side) {
+            if k >= kf {
+                let hs = self.first_heel_strike(side) + kf as f64 * p.t_cycle;
+                return Phase::Stance { k: kf, tau: t - hs };
+            }
+        }
+        if tau < p.t_stance {
+            Phase::Stance { k, tau }
+        } else {
+            Phase::Swing {
+                k,
+                since: tau - p.t_stance,
+            }
+        }
+    }
+
+    /// Stance-knee flexion target of the plant of cycle `k` at fraction `f` of its stance
+    /// and time `t`, radians: the gait's curve, eased towards a relaxed standing knee as
+    /// the walk starts or stops. The flexion into toe off is kept whole, so the first step
+    /// leaves the ground like any other.
+    fn knee_target(&self, side: Side, k: i64, f: f64, t: f64) -> f64 {
+        let a = self.activity(t);
+        let f = if self.is_final(side, k) {
+            f.min(HEEL_OFF)
+        } else if self.is_standing(side, k) {
+            f.max(FOOT_FLAT)
+        } else {
+            f
+        };
+        let gait = self.stance_knee.eval(f);
+        if a >= 1.0 {
+            return gait;
+        }
+        if f < HEEL_OFF {
+            STAND_KNEE + a * (gait - STAND_KNEE)
+        } else {
+            gait - (1.0 - a) * (self.stance_knee.eval(HEEL_OFF) - STAND_KNEE)
         }
     }
 
@@ -262,12 +836,10 @@ impl WalkPlan {
 
     /// Ankle position when the foot of `side` is planted flat in cycle `k` (world, m).
     fn plant(&self, side: Side, k: i64) -> DVec3 {
-        let p = &self.params;
-        let t_hs = self.first_heel_strike(side) + k as f64 * p.t_cycle;
         DVec3::new(
             self.foot_x[side.index()],
             self.legs[side.index()].ankle_rest.y,
-            p.velocity * t_hs + self.plant_z0,
+            self.plant_z(Self::step_index(side, k)),
         )
     }
 
@@ -276,7 +848,15 @@ impl WalkPlan {
         let p = &self.params;
         let geo = &self.legs[side.index()];
         let plant = self.plant(side, k);
-        let f = tau / p.t_stance;
+        let mut f = tau / p.t_stance;
+        if self.is_standing(side, k) {
+            // Standing already flat: no heel strike to roll down from.
+            f = f.max(FOOT_FLAT);
+        }
+        if self.is_final(side, k) && f >= FOOT_FLAT {
+            // Where the walk stops, the foot stays flat.
+            f = FOOT_FLAT;
+        }
         if f < FOOT_FLAT {
             let pitch = HEEL_STRIKE_PITCH * (1.0 - smoothstep(f / FOOT_FLAT));
             let rot = pitch_rotation(pitch);
@@ -336,17 +916,17 @@ impl WalkPlan {
         // From heel off on (in single support the pelvis height already gives this leg its
         // knee target, so the roll only departs from nominal once the pelvis moves on to the
         // other leg: continuously).
-        if f < HEEL_OFF {
+        if f < HEEL_OFF || nominal.contact != Contact::Ball {
             return nominal;
         }
         let pelvis = self.pelvis(t);
         let hip = self.hip(side, &pelvis);
-        let want = self.knee_distance(side, self.stance_knee.eval(f));
+        let want = self.knee_distance(side, self.knee_target(side, k, f, t));
         if hip.distance(nominal.ankle) <= want {
             return nominal;
         }
         // The distance falls monotonically as the foot rolls: bisect for the roll.
-        let (mut lo, mut hi) = (nominal_roll(f), 2.0);
+        let (mut lo, mut hi) = (nominal_roll(f), MAX_ROLL.max(nominal_roll(f)));
         for _ in 0..40 {
             let mid = 0.5 * (lo + hi);
             if hip.distance(self.rolled_foot(side, k, mid).ankle) > want {
@@ -362,17 +942,20 @@ impl WalkPlan {
     fn pelvis_flat(&self, t: f64) -> PelvisTarget {
         let p = &self.params;
         let w = std::f64::consts::TAU / p.t_cycle;
+        let a = self.activity(t);
+        // Phase within the steady pattern.
+        let t = t - self.timeline.origin;
         PelvisTarget {
             position: DVec3::new(
-                0.5 * p.lateral_displacement * (w * (t - 0.28 * p.t_cycle)).cos(),
+                a * 0.5 * p.lateral_displacement * (w * (t - 0.28 * p.t_cycle)).cos(),
                 self.root_rest.y,
-                self.root_rest.z + p.velocity * t,
+                self.root_rest.z + self.travel(t + self.timeline.origin),
             ),
             // Left heel strike: the left hip is forward, the pelvis turned to the right.
-            yaw: -p.pelvic_rotation * (w * t).cos(),
+            yaw: -a * p.pelvic_rotation * (w * t).cos(),
             // Peaks just after double support of the left foot (≈ 15 % of the cycle): the
             // right (swing) hip drops.
-            list: p.pelvic_tilt * (w * t + 0.2 * std::f64::consts::PI).sin(),
+            list: a * p.pelvic_tilt * (w * t + 0.2 * std::f64::consts::PI).sin(),
         }
     }
 
@@ -409,12 +992,17 @@ impl WalkPlan {
         let mut weight = 0.0;
         let mut ceiling = f64::INFINITY;
         for side in Side::BOTH {
-            let (k, tau) = self.cycle_of(side, t);
             // Never straighter than 5°: the knee must not snap straight (near full
             // extension 1 mm of reach is ~5° of knee).
             let l = self.knee_distance(side, 5f64.to_radians());
             let handover = 0.5 * p.t_ds;
-            if tau >= p.t_stance {
+            let (k, tau) = match self.phase(side, t) {
+                Phase::Stance { k, tau } => (k, tau),
+                Phase::Swing { k, since } => (k, since + p.t_stance),
+            };
+            let standing = self.is_standing(side, k);
+            let last = self.is_final(side, k);
+            if tau >= p.t_stance && !last {
                 // A swing foot about to land already caps the height, so the leg reaches
                 // its landing point with the knee bent and the pelvis settles into double
                 // support instead of dropping at heel strike.
@@ -429,12 +1017,14 @@ impl WalkPlan {
                 continue;
             }
             let foot = self.stance_foot(side, k, tau);
-            let knee = self.stance_knee.eval(tau / p.t_stance);
+            let knee = self.knee_target(side, k, tau / p.t_stance, t);
             let d = self.knee_distance(side, knee);
-            // The weight passes to the leading leg in the first half of double support.
-            let w = if tau < handover {
+            // The weight passes to the leading leg in the first half of double support (a
+            // foot standing still before a start is loaded already, and one where the walk
+            // stops keeps its load).
+            let w = if tau < handover && !standing {
                 smoothstep(tau / handover)
-            } else if tau > p.t_step {
+            } else if tau > p.t_step && !last {
                 1.0 - smoothstep((tau - p.t_step) / handover)
             } else {
                 1.0
@@ -447,7 +1037,11 @@ impl WalkPlan {
             // `stance_foot_adjusted`), so its cap is lifted out of the way, smoothly, once the
             // other foot is down.
             if let Some(y) = self.height_for(side, &pelvis, foot.ankle, l) {
-                let release = 0.3 * smoothstep((tau - p.t_step) / handover);
+                let release = if last {
+                    0.0
+                } else {
+                    0.3 * smoothstep((tau - p.t_step) / handover)
+                };
                 ceiling = ceiling.min(y + release);
             }
         }
@@ -473,10 +1067,19 @@ impl WalkPlan {
     pub fn pelvis(&self, t: f64) -> PelvisTarget {
         let mut pelvis = self.pelvis_flat(t);
         let w = std::f64::consts::TAU / self.params.t_cycle;
+        let phase = t - self.timeline.origin;
         let mut y = self.height_series[0];
         for k in 1..=HEIGHT_HARMONICS {
-            let (s, c) = (k as f64 * w * t).sin_cos();
+            let (s, c) = (k as f64 * w * phase).sin_cos();
             y += self.height_series[2 * k - 1] * c + self.height_series[2 * k] * s;
+        }
+        if let Some(tr) = &self.transient {
+            for table in &tr.heights {
+                if let Some((yt, wt)) = table.eval(t) {
+                    y += (yt - y) * wt;
+                    break;
+                }
+            }
         }
         pelvis.position.y = y;
         pelvis
@@ -487,8 +1090,9 @@ impl WalkPlan {
         let n = 256;
         let tc = self.params.t_cycle;
         let w = std::f64::consts::TAU / tc;
+        let o = self.timeline.origin;
         let raw: Vec<f64> = (0..n)
-            .map(|i| self.pelvis_raw(i as f64 * tc / n as f64).position.y)
+            .map(|i| self.pelvis_raw(o + i as f64 * tc / n as f64).position.y)
             .collect();
         let mut coef = vec![0.0; 2 * HEIGHT_HARMONICS + 1];
         coef[0] = raw.iter().sum::<f64>() / n as f64;
@@ -505,7 +1109,7 @@ impl WalkPlan {
         self.height_series = coef;
         // The raw height never exceeds a leg's reach; where the smooth one does, lower it.
         let over = (0..n)
-            .map(|i| self.pelvis(i as f64 * tc / n as f64).position.y - raw[i])
+            .map(|i| self.pelvis(o + i as f64 * tc / n as f64).position.y - raw[i])
             .fold(0.0f64, f64::max);
         self.height_series[0] -= over;
     }
@@ -518,12 +1122,20 @@ impl WalkPlan {
     /// The foot of `side` at time `t`.
     pub fn foot(&self, side: Side, t: f64) -> FootTarget {
         let p = &self.params;
-        let (k, tau) = self.cycle_of(side, t);
-        if tau < p.t_stance {
-            return self.stance_foot_adjusted(side, k, tau, t);
+        match self.phase(side, t) {
+            Phase::Stance { k, tau } => self.stance_foot_adjusted(side, k, tau, t),
+            Phase::Swing { k, since } => {
+                if let Some(sw) = self
+                    .transient
+                    .as_ref()
+                    .and_then(|tr| tr.swings[side.index()].get(&k))
+                {
+                    return self.swing_target(side, sw, since, t, DVec3::ZERO);
+                }
+                let shift = DVec3::new(0.0, 0.0, 2.0 * p.step_length * k as f64);
+                self.swing_target(side, &self.swing[side.index()], since, t, shift)
+            }
         }
-        let shift = DVec3::new(0.0, 0.0, 2.0 * p.step_length * k as f64);
-        self.swing_target(side, &self.swing[side.index()], tau - p.t_stance, t, shift)
     }
 
     /// The swing foot `since` seconds after toe off, at absolute time `t`, with the path
@@ -608,22 +1220,23 @@ impl WalkPlan {
         let _ = self.legs[side.index()].rig.solve(&goal, out);
     }
 
-    /// Builds the swing of `side` for cycle 0: toe off → next heel strike.
-    fn build_swing(&self, side: Side) -> Result<SwingPath, PlanError> {
+    /// Builds the swing of `side` that leaves the plant of cycle `k`: toe off → next heel
+    /// strike.
+    fn build_swing(&self, side: Side, k: i64) -> Result<SwingPath, PlanError> {
         let p = self.params;
         let h = p.body_height;
         let geo = &self.legs[side.index()];
-        let t_hs0 = self.first_heel_strike(side);
+        let t_hs0 = self.first_heel_strike(side) + k as f64 * p.t_cycle;
         let t_to = t_hs0 + p.t_stance;
         let t_hs1 = t_hs0 + p.t_cycle;
-        let foot_to = self.stance_foot_adjusted(side, 0, p.t_stance - 1e-9, t_to - 1e-9);
+        let foot_to = self.stance_foot_adjusted(side, k, p.t_stance - 1e-9, t_to - 1e-9);
         let a_to = foot_to.ankle;
-        let a_hs = self.stance_foot(side, 1, 0.0).ankle;
+        let a_hs = self.stance_foot(side, k + 1, 0.0).ankle;
         // The ankle's velocity at the end of stance (the pre-swing roll may still be moving).
         let dt_v = 1e-5;
         let v_to = (a_to
             - self
-                .stance_foot_adjusted(side, 0, p.t_stance - dt_v, t_to - dt_v)
+                .stance_foot_adjusted(side, k, p.t_stance - dt_v, t_to - dt_v)
                 .ankle)
             / dt_v;
         // Leg configurations through the swing, in the sagittal plane: the thigh's angle
@@ -632,7 +1245,13 @@ impl WalkPlan {
         // of a straight blend between its toe-off and heel-strike flexion — the shape of
         // adult normal walking (hip: fast early, done by 75 % of the swing; knee: peak ~30 %).
         let speed = (p.velocity / 1.3).clamp(0.4, 1.8);
-        let knee_scale = 0.85 + 0.15 * speed;
+        // A short swing (the steps of a start or a stop) flexes the knee less: the foot
+        // only needs to clear the ground over a shorter distance.
+        let shorter = match &self.transient {
+            Some(_) => (a_to.distance(a_hs) / self.steady_swing_len[side.index()]).clamp(0.25, 1.0),
+            None => 1.0,
+        };
+        let knee_scale = (0.85 + 0.15 * speed) * shorter;
         let keys: [(f64, f64, f64); 6] = [
             (0.15, 0.36, 25.0),
             (0.30, 0.62, 33.0),
@@ -687,7 +1306,8 @@ impl WalkPlan {
             interior[i].z = interior[i].z.max(floor).min(a_hs.z - 0.01 * h / 1.75);
         }
         let sigmas: Vec<f64> = keys.iter().map(|k| k.0).collect();
-        let mut swing = self.swing_from(side, a_to, &interior, &sigmas, a_hs, v_to, t_to, t_hs1)?;
+        let mut swing =
+            self.swing_from(side, k, a_to, &interior, &sigmas, a_hs, v_to, t_to, t_hs1)?;
         // Clearance: lift the interior control points until the lowest point of the foot
         // stays above the clearance in mid swing.
         for _ in 0..6 {
@@ -699,7 +1319,7 @@ impl WalkPlan {
                     continue;
                 }
                 let t = t_to + sigma * p.t_swing;
-                let low = self.lowest_swing_point(side, &swing, t);
+                let low = self.lowest_swing_point(side, &swing, t, t_to);
                 // Full clearance through mid swing, less as the heel comes down to land.
                 // The toe leaves the ground gradually: ramp the requirement in.
                 let wanted = CLEARANCE
@@ -721,7 +1341,7 @@ impl WalkPlan {
             for (pt, dy) in interior.iter_mut().zip(&lift) {
                 pt.y += dy;
             }
-            swing = self.swing_from(side, a_to, &interior, &sigmas, a_hs, v_to, t_to, t_hs1)?;
+            swing = self.swing_from(side, k, a_to, &interior, &sigmas, a_hs, v_to, t_to, t_hs1)?;
         }
         Ok(swing)
     }
@@ -730,6 +1350,7 @@ impl WalkPlan {
     fn swing_from(
         &self,
         side: Side,
+        k: i64,
         a_to: DVec3,
         interior: &[DVec3],
         sigmas: &[f64],
@@ -802,14 +1423,14 @@ impl WalkPlan {
             timing,
             ankle_euler,
             toe_bend_at_toe_off: self
-                .stance_foot_adjusted(side, 0, p.t_stance - 1e-9, t_to - 1e-9)
+                .stance_foot_adjusted(side, k, p.t_stance - 1e-9, t_to - 1e-9)
                 .toe_bend,
             foot_at_toe_off: self
-                .stance_foot_adjusted(side, 0, p.t_stance - 1e-9, t_to - 1e-9)
+                .stance_foot_adjusted(side, k, p.t_stance - 1e-9, t_to - 1e-9)
                 .rotation
                 .unwrap_or(DQuat::IDENTITY),
             foot_at_heel_strike: self
-                .stance_foot(side, 1, 0.0)
+                .stance_foot(side, k + 1, 0.0)
                 .rotation
                 .unwrap_or(DQuat::IDENTITY),
         })
@@ -817,19 +1438,17 @@ impl WalkPlan {
 
     /// The stance foot at `t` regardless of phase (for measuring the ends of a swing).
     fn foot_nominal(&self, side: Side, t: f64) -> FootTarget {
-        let (k, tau) = self.cycle_of(side, t);
         let p = &self.params;
-        if tau < p.t_stance {
-            self.stance_foot_adjusted(side, k, tau, t)
-        } else {
-            let t_to = t - tau + p.t_stance - 1e-9;
-            self.stance_foot_adjusted(side, k, p.t_stance - 1e-9, t_to)
+        match self.phase(side, t) {
+            Phase::Stance { k, tau } => self.stance_foot_adjusted(side, k, tau, t),
+            Phase::Swing { k, since } => {
+                self.stance_foot_adjusted(side, k, p.t_stance - 1e-9, t - since - 1e-9)
+            }
         }
     }
 
-    fn lowest_swing_point(&self, side: Side, swing: &SwingPath, t: f64) -> f64 {
-        let p = &self.params;
-        let since = t - self.first_heel_strike(side) - p.t_stance;
+    fn lowest_swing_point(&self, side: Side, swing: &SwingPath, t: f64, t_to: f64) -> f64 {
+        let since = t - t_to;
         let foot = self.swing_target(side, swing, since, t, DVec3::ZERO);
         let rot = foot.rotation.unwrap_or(DQuat::IDENTITY);
         self.foot_points(side)
@@ -950,8 +1569,30 @@ fn fit_velocity(
         0.0
     };
     let last = keys.len() - 1;
-    for key in keys.iter_mut().take(last).skip(1) {
-        key.1 += delta;
+    if keys[1..last].iter().all(|k| k.1 + delta >= 0.0) {
+        for key in keys.iter_mut().take(last).skip(1) {
+            key.1 += delta;
+        }
+    } else {
+        // A short swing that leaves toe off fast (the steps of a stop): shifting every
+        // speed down would run backwards, so scale the interior speeds instead. Their share
+        // of the distance is linear in them; the start speed's share is fixed.
+        let start_share = 0.5 * keys[0].1 * (keys[1].0 - keys[0].0);
+        let interior: f64 = total - start_share;
+        if want > start_share && interior > 0.0 {
+            let k = (want - start_share) / interior;
+            for key in keys.iter_mut().take(last).skip(1) {
+                key.1 *= k;
+            }
+        } else {
+            // Even stopping at the first key would overshoot: slow the start too (the
+            // only case where the speed is not continuous at toe off).
+            let k = want / start_share.max(1e-12);
+            keys[0].1 *= k;
+            for key in keys.iter_mut().take(last).skip(1) {
+                key.1 = 0.0;
+            }
+        }
     }
     VelocityCurve::new(&keys)
 }

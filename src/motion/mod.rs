@@ -147,7 +147,7 @@ impl Animator {
         let mut arms = Vec::new();
         for side in Side::BOTH {
             if let Some(arm) = sk.arm(side) {
-                let (s, e) = arm_tracks(&params, side, scene.duration)?;
+                let (s, e) = arm_tracks(&plan, side, scene.duration)?;
                 arms.push(ArmTracks {
                     shoulder: arm.shoulder,
                     elbow: arm.elbow,
@@ -263,16 +263,20 @@ impl Animator {
 }
 
 /// Keyframed arm swing for one side: shoulder flexion opposite to the same-side leg, the
-/// elbow bending more as the arm comes forward. Amplitude grows with speed. Keys every
-/// eighth of a cycle over the whole scene, interpolated by Catmull–Rom splines.
+/// elbow bending more as the arm comes forward. Amplitude grows with speed, and with the
+/// plan's activity as the figure starts from standing or comes to a stop (the arms hang
+/// when it stands). Keys every eighth of a cycle over the whole scene, interpolated by
+/// Catmull–Rom splines.
 fn arm_tracks(
-    p: &GaitParams,
+    plan: &WalkPlan,
     side: Side,
     duration: f64,
 ) -> Result<(KeyframeTrack, KeyframeTrack), MotionError> {
+    let p = plan.params();
     let speed = (p.velocity / 1.3).clamp(0.3, 2.0);
     let swing = (16.0 * speed).clamp(4.0, 30.0).to_radians();
     let elbow_mean = (16.0 + 6.0 * speed).to_radians();
+    let elbow_stand = 12f64.to_radians();
     let elbow_amp = (8.0 * speed).clamp(2.0, 16.0).to_radians();
     let abduct = match side {
         Side::Left => 6f64.to_radians(),
@@ -285,16 +289,30 @@ fn arm_tracks(
     } + 0.05 * std::f64::consts::TAU;
     let tc = p.t_cycle;
     let per_cycle = 8;
-    let first = -(per_cycle as i64);
-    let last = ((duration / tc).ceil() as i64 + 1) * per_cycle as i64;
+    let step = tc / per_cycle as f64;
+    let origin = plan.origin();
+    // Keys on the cycle's eighths from before the scene starts to after it ends.
+    let first = ((-origin - tc) / step).floor() as i64;
+    let last = ((duration + tc - origin) / step).ceil() as i64;
     let mut sh = Vec::new();
     let mut el = Vec::new();
     for k in first..=last {
-        let t = k as f64 * tc / per_cycle as f64;
-        let c = (std::f64::consts::TAU * t / tc - phase0).cos();
+        let t = origin + k as f64 * step;
+        // The arms join in a quarter cycle after the legs (and stop a quarter cycle after
+        // them): two key intervals, so a figure standing still before a start keeps its
+        // arms exactly still until then (a Catmull–Rom segment moves once its next key
+        // does).
+        let a = plan.activity(t - 0.25 * tc);
+        let c = (std::f64::consts::TAU * (t - origin) / tc - phase0).cos();
         // +x swings the arm back: at its own leg's heel strike the arm is back.
-        sh.push(EulerKey::new(t, swing * c - 2f64.to_radians(), 0.0, abduct));
-        el.push(EulerKey::new(t, -(elbow_mean - elbow_amp * c), 0.0, 0.0));
+        sh.push(EulerKey::new(
+            t,
+            a * swing * c - 2f64.to_radians(),
+            0.0,
+            abduct,
+        ));
+        let mean = elbow_stand + a * (elbow_mean - elbow_stand);
+        el.push(EulerKey::new(t, -(mean - a * elbow_amp * c), 0.0, 0.0));
     }
     Ok((KeyframeTrack::new(&sh, 0.0)?, KeyframeTrack::new(&el, 0.0)?))
 }

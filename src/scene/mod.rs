@@ -134,6 +134,12 @@ pub struct WalkSpec {
     pub pelvic_tilt: Option<f64>,
     /// Lateral pelvic displacement amplitude, m.
     pub lateral_displacement: Option<f64>,
+    /// `start="standing"`: the scene time (s) the figure starts to walk from standing
+    /// still (`start-at`, default 0); `None` walks steadily from frame 0.
+    pub start_at: Option<f64>,
+    /// `stop-at`: the scene time (s) from which the figure comes to a stop (it slows from
+    /// the next heel strike on and stands still about one and a half cycles later).
+    pub stop_at: Option<f64>,
     /// Where the element is, for errors the laws find.
     pub loc: Option<Loc>,
 }
@@ -311,8 +317,25 @@ fn parse_walk(el: &Element) -> Result<WalkSpec, XmlError> {
         "pelvic-rotation",
         "pelvic-tilt",
         "lateral-displacement",
+        "start",
+        "start-at",
+        "stop-at",
     ])?;
     el.check_children(&[])?;
+    let standing = el.choice("start", &["steady", "standing"])? == Some("standing");
+    let start_at = el.f64_in("start-at", 0.0, MAX_DURATION, "s")?;
+    if let (Some(_), false) = (start_at, standing) {
+        let at = el
+            .attr("start-at")
+            .map(|a| a.loc.clone())
+            .unwrap_or(el.loc.clone());
+        return Err(XmlError {
+            loc: at,
+            message:
+                "`start-at` needs start=\"standing\" (a steady walk is under way from frame 0)"
+                    .to_string(),
+        });
+    }
     Ok(WalkSpec {
         velocity: el.positive("velocity", 5.0, "m/s")?,
         step_length: el.positive("step-length", 3.0, "m")?,
@@ -323,6 +346,8 @@ fn parse_walk(el: &Element) -> Result<WalkSpec, XmlError> {
         pelvic_rotation: el.f64_in("pelvic-rotation", 0.0, 30.0, "degrees")?,
         pelvic_tilt: el.f64_in("pelvic-tilt", 0.0, 30.0, "degrees")?,
         lateral_displacement: el.f64_in("lateral-displacement", 0.0, 0.3, "m")?,
+        start_at: standing.then_some(start_at.unwrap_or(0.0)),
+        stop_at: el.f64_in("stop-at", 0.0, MAX_DURATION, "s")?,
         loc: Some(el.loc.clone()),
     })
 }

@@ -1242,8 +1242,10 @@ impl WalkPlan {
         // Leg configurations through the swing, in the sagittal plane: the thigh's angle
         // from the vertical moves from its toe-off value to its heel-strike value by the
         // fractions `hip`, and the knee flexes by `bump` (degrees, scaled with speed) on top
-        // of a straight blend between its toe-off and heel-strike flexion — the shape of
-        // adult normal walking (hip: fast early, done by 75 % of the swing; knee: peak ~30 %).
+        // of a blend from its toe-off to its heel-strike flexion by the fractions `knee` —
+        // the shape of adult normal walking (hip: fast early, done by 75 % of the swing;
+        // knee: peak ~30 %, extended by ~80 %, so the thigh does not have to reach past its
+        // heel-strike angle with a bent knee).
         let speed = (p.velocity / 1.3).clamp(0.4, 1.8);
         // A short swing (the steps of a start or a stop) flexes the knee less: the foot
         // only needs to clear the ground over a shorter distance.
@@ -1252,13 +1254,13 @@ impl WalkPlan {
             None => 1.0,
         };
         let knee_scale = (0.85 + 0.15 * speed) * shorter;
-        let keys: [(f64, f64, f64); 6] = [
-            (0.15, 0.36, 25.0),
-            (0.30, 0.62, 33.0),
-            (0.45, 0.85, 30.0),
-            (0.60, 0.96, 22.0),
-            (0.75, 1.0, 9.0),
-            (0.88, 1.0, 3.0),
+        let keys: [(f64, f64, f64, f64); 6] = [
+            (0.15, 0.36, 0.2, 26.2),
+            (0.30, 0.62, 0.45, 36.6),
+            (0.45, 0.85, 0.75, 37.3),
+            (0.60, 0.96, 0.92, 24.0),
+            (0.75, 1.0, 1.0, 3.0),
+            (0.88, 1.0, 1.0, 0.0),
         ];
         let l1 = geo.rig.upper_length();
         let l2 = geo.rig.lower_length();
@@ -1281,11 +1283,11 @@ impl WalkPlan {
         let (thigh1, knee1) = sagittal(self.hip(side, &self.pelvis(t_hs1)), a_hs);
         let mut interior: Vec<DVec3> = keys
             .iter()
-            .map(|&(sigma, hip_frac, bump)| {
+            .map(|&(sigma, hip_frac, knee_frac, bump)| {
                 let t = t_to + sigma * p.t_swing;
                 let hip = self.hip(side, &self.pelvis(t));
                 let a = thigh0 + (thigh1 - thigh0) * hip_frac;
-                let knee = knee0 + (knee1 - knee0) * sigma + (bump * knee_scale).to_radians();
+                let knee = knee0 + (knee1 - knee0) * knee_frac + (bump * knee_scale).to_radians();
                 // Never nearly straight in the air: near full extension the knee angle is
                 // ill-conditioned (1 mm of reach is ~5°) and would snap.
                 let b = a - knee.max(8f64.to_radians());

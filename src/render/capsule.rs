@@ -25,15 +25,84 @@ pub(crate) struct Shade {
     pub light: (f32, f32),
 }
 
+/// Pixels evaluated together. The distance field and the blend of a chunk are fixed-size
+/// loops without branches, which the compiler turns into SIMD code; a pixel outside the
+/// shape gets coverage 0, and blending with coverage 0 leaves it exactly as it was, so a
+/// chunk may run past the shape's edge.
+const LANES: usize = 8;
+
+/// The part of the image row whose pixel centres lie at height `yc` (pixels) and within
+/// `reach` of the segment a–b: an interval `(lo, hi)` of x (pixels), as the row crosses a
+/// convex stadium — the hull of the two end discs and the straight part. `None` when the
+/// row misses it. Exact up to rounding; callers widen it by a pixel.
+pub(crate) fn row_span(yc: f32, a: (f32, f32), b: (f32, f32), reach: f32) -> Option<(f32, f32)> {
+    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+    for c in [a, b] {
+        let dy = yc - c.1;
+        let h2 = reach * reach - dy * dy;
+        if h2 > 0.0 {
+            let h = h2.sqrt();
+            lo = lo.min(c.0 - h);
+            hi = hi.max(c.0 + h);
+        }
+    }
+    let (bx, by) = (b.0 - a.0, b.1 - a.1);
+    let bb = bx * bx + by * by;
+    let len = bb.sqrt();
+    let py = yc - a.1;
+    if len > 1e-6 && by.abs() > 1e-6 * len {
+        // The straight part: the row is within `reach` of the bone's line over
+        // `xc ± reach · len / |by|` around the crossing `xc`, and projects inside the
+        // segment (0 ≤ t ≤ 1) between the x of t = 0 and of t = 1.
+        let xc = a.0 + bx / by * py;
+        let half = reach * len / by.abs();
+        let (mut s0, mut s1) = (xc - half, xc + half);
+        if bx.abs() > 1e-6 * len {
+            let xt0 = a.0 - py * by / bx;
+            let xt1 = a.0 + (bb - py * by) / bx;
+            s0 = s0.max(xt0.min(xt1));
+            s1 = s1.min(xt0.max(xt1));
+        } else if !(0.0..=bb).contains(&(py * by)) {
+            s1 = s0;
+        }
+        if s0 < s1 {
+            lo = lo.min(s0);
+            hi = hi.max(s1);
+        }
+    } else if len > 1e-6 && py.abs() < reach {
+        // A horizontal bone: its straight part spans the row between the end points.
+        lo = lo.min(a.0.min(b.0));
+        hi = hi.max(a.0.max(b.0));
+    }
+    (lo < hi).then_some((lo, hi))
+}
+
+/// Pixel columns `[xs, xe)` of the row at `yc` whose centres may be within `reach` of a–b,
+/// clipped to `[0, w)`. The margin of 0.01 px covers rounding in [`row_span`]: the
+/// distance field changes by at most the distance moved, so a centre the span misses by
+/// rounding is within 10⁻⁴ px of the edge and gets no visible coverage.
+pub(crate) fn row_columns(
+    yc: f32,
+    a: (f32, f32),
+    b: (f32, f32),
+    reach: f32,
+    w: i32,
+) -> Option<(i32, i32)> {
+    let (lo, hi) = row_span(yc, a, b, reach)?;
+    // Pixel x has its centre at x + 0.5: columns with lo < x + 0.5 < hi.
+    const MARGIN: f32 = 0.01;
+    let xs = ((lo - 0.5 - MARGIN).ceil() as i32).max(0);
+    let xe = ((hi - 0.5 + MARGIN).floor() as i32 + 1).min(w);
+    (xs < xe).then_some((xs, xe))
+}
+
 /// Paints the capsule a–b (x, y, radius; pixels) source-over onto an opaque pixmap.
 pub(crate) fn fill(pixmap: &mut Pixmap, a: (f32, f32, f32), b: (f32, f32, f32), s: &Shade) {
     let (w, h) = (pixmap.width() as i32, pixmap.height() as i32);
     let rmax = a.2.max(b.2);
-    let x0 = ((a.0.min(b.0) - rmax - 1.0).floor() as i32).max(0);
-    let x1 = ((a.0.max(b.0) + rmax + 1.0).ceil() as i32).min(w);
     let y0 = ((a.1.min(b.1) - rmax - 1.0).floor() as i32).max(0);
     let y1 = ((a.1.max(b.1) + rmax + 1.0).ceil() as i32).min(h);
-    if x0 >= x1 || y0 >= y1 {
+    if y0 >= y1 || a.0.max(b.0) + rmax + 1.0 < 0.0 || a.0.min(b.0) - rmax - 1.0 > w as f32 {
         return;
     }
     let (bx, by) = (b.0 - a.0, b.1 - a.1);
@@ -42,56 +111,84 @@ pub(crate) fn fill(pixmap: &mut Pixmap, a: (f32, f32, f32), b: (f32, f32, f32), 
     let dr = b.2 - a.2;
     let stride = pixmap.width() as usize * 4;
     let data = pixmap.data_mut();
-    // Rows cross the band of half-width rmax + 1 around the bone's line over this many
-    // pixels either side of the line: scan only that part of the box (a diagonal limb
-    // fills about half its bounding box).
-    let len = bb.sqrt();
-    let band = if by.abs() > 1e-3 * len.max(1e-3) {
-        Some(((rmax + 1.5) * len / by.abs(), bx / by))
-    } else {
-        None
+    // The stops with the alpha channel (255: the pixmap stays opaque), so the blend treats
+    // all four bytes of a pixel alike.
+    let lit = [s.lit[0], s.lit[1], s.lit[2], 255.0];
+    let dark = [s.dark[0], s.dark[1], s.dark[2], 255.0];
+    // Coverage and shade of the pixel whose centre is `px` right of a (pixels), on the row
+    // `py` below a: the distance to the axis gives a one-pixel ramp across the edge, the
+    // offset from the axis towards the light the shade (−1 dark edge … 1 lit edge).
+    let field = |px: f32, py: f32| -> (f32, f32) {
+        let t = ((px * bx + py * by) * inv_bb).clamp(0.0, 1.0);
+        let (qx, qy) = (px - bx * t, py - by * t);
+        let r = a.2 + dr * t;
+        let d = (qx * qx + qy * qy).sqrt();
+        let cov = (r + 0.5 - d).clamp(0.0, 1.0);
+        let u = ((qx * s.light.0 + qy * s.light.1) / r.max(0.5)).clamp(-1.0, 1.0);
+        (cov, 0.5 - 0.5 * u)
+    };
+    let blend = |px: &mut [u8], cov: f32, k: f32| {
+        for ((d, lit), dark) in px.iter_mut().zip(lit).zip(dark) {
+            let src = lit + (dark - lit) * k;
+            let dst = f32::from(*d);
+            *d = (dst + (src - dst) * cov + 0.5) as u8;
+        }
     };
     for y in y0..y1 {
-        let py = y as f32 + 0.5 - a.1;
-        let row = &mut data[y as usize * stride..(y as usize + 1) * stride];
-        let (xs, xe) = match band {
-            Some((half, slope)) => {
-                let xc = a.0 + slope * py;
-                (
-                    ((xc - half).floor() as i32).max(x0),
-                    ((xc + half).ceil() as i32 + 1).min(x1),
-                )
-            }
-            None => (x0, x1),
+        let yc = y as f32 + 0.5;
+        let Some((xs, xe)) = row_columns(yc, (a.0, a.1), (b.0, b.1), rmax + 0.5, w) else {
+            continue;
         };
-        for x in xs..xe {
-            let px = x as f32 + 0.5 - a.0;
-            let t = ((px * bx + py * by) * inv_bb).clamp(0.0, 1.0);
-            let (qx, qy) = (px - bx * t, py - by * t);
-            let r = a.2 + dr * t;
-            let d2 = qx * qx + qy * qy;
-            let rr = r + 0.5;
-            if d2 >= rr * rr {
-                continue;
+        let py = yc - a.1;
+        let row = &mut data[y as usize * stride..(y as usize + 1) * stride];
+        let mut x = xs as usize;
+        while x < xe as usize {
+            let Some(chunk) = row
+                .get_mut(x * 4..(x + LANES) * 4)
+                .and_then(|c| <&mut [u8; LANES * 4]>::try_from(c).ok())
+            else {
+                // Fewer than LANES pixels left before the image edge.
+                for xi in x..xe as usize {
+                    let (cov, k) = field(xi as f32 + 0.5 - a.0, py);
+                    blend(&mut row[xi * 4..xi * 4 + 4], cov, k);
+                }
+                break;
+            };
+            let mut cov = [0f32; LANES];
+            let mut k = [0f32; LANES];
+            for j in 0..LANES {
+                (cov[j], k[j]) = field((x + j) as f32 + 0.5 - a.0, py);
             }
-            let d = d2.sqrt();
-            let cov = (r + 0.5 - d).min(1.0);
-            if cov <= 0.0 {
-                continue;
+            // The blend as flat byte-wide arrays (all four channels alike), so it
+            // vectorises too.
+            let mut src = [0f32; LANES * 4];
+            let mut cv = [0f32; LANES * 4];
+            for j in 0..LANES {
+                for c in 0..4 {
+                    src[j * 4 + c] = lit[c] + (dark[c] - lit[c]) * k[j];
+                    cv[j * 4 + c] = cov[j];
+                }
             }
-            // Offset towards the light, −1 (dark edge) … 1 (lit edge).
-            let u = ((qx * s.light.0 + qy * s.light.1) / r.max(0.5)).clamp(-1.0, 1.0);
-            let k = 0.5 - 0.5 * u;
-            let i = x as usize * 4;
-            let px_ = &mut row[i..i + 4];
-            for ((d, lit), dark) in px_.iter_mut().zip(s.lit).zip(s.dark) {
-                let src = lit + (dark - lit) * k;
+            for ((d, src), cov) in chunk.iter_mut().zip(src).zip(cv) {
                 let dst = f32::from(*d);
-                *d = (dst + (src - dst) * cov + 0.5) as u8;
+                *d = floor_byte(dst + (src - dst) * cov + 0.5);
             }
-            // The pixmap is opaque; alpha stays 255.
+            x += LANES;
         }
     }
+}
+
+/// `v as u8` (⌊v⌋ saturated to 0–255) for finite `v`, with float operations only: the
+/// compiler vectorises these, not the saturating cast. Adding 2²³ rounds a float in
+/// 0 ≤ v < 2²³ to an integer (to nearest); one step down where that rounded up gives ⌊v⌋,
+/// whose low mantissa bits are then the integer itself.
+#[inline(always)]
+fn floor_byte(v: f32) -> u8 {
+    const MAGIC: f32 = 8_388_608.0;
+    let v = v.clamp(0.0, 255.0);
+    let r = (v + MAGIC) - MAGIC;
+    let f = if r > v { r - 1.0 } else { r };
+    ((f + MAGIC).to_bits() & 0xff) as u8
 }
 
 /// Distance² from `p` to segment `a + t·(b − a)`, and `t`.
@@ -149,7 +246,12 @@ pub(crate) fn polyline(
         let seg_len = lengths[i + 1] - lengths[i];
         for y in y0..y1 {
             let py = y as f32 + 0.5;
-            for x in x0..x1 {
+            // Only the part of the row near the segment (a diagonal step fills a small
+            // part of its bounding box).
+            let Some((xs, xe)) = row_columns(py, a, b, reach, w) else {
+                continue;
+            };
+            for x in xs.max(x0)..xe.min(x1) {
                 let px = x as f32 + 0.5;
                 let (d2, t) = seg_dist2(px, py, a, b);
                 if d2 >= reach * reach {

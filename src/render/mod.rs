@@ -14,6 +14,7 @@
 //! [`ClipData`]; a frame only reads it, so rendering stays a pure function of the frame.
 
 pub(crate) mod capsule;
+pub(crate) mod fill;
 pub mod ground;
 pub mod overlay;
 pub mod text;

@@ -7,7 +7,7 @@
 use std::fmt::Write as _;
 
 use glam::DVec3;
-use tiny_skia::{FillRule, Paint, Pixmap, Rect, Stroke, Transform};
+use tiny_skia::{FillRule, Paint, Pixmap, Stroke, Transform};
 
 use super::text::Anchor;
 use super::{color, tint, FrameInput, Renderer};
@@ -184,18 +184,14 @@ fn dot(r: &mut Renderer, pixmap: &mut Pixmap, x: f32, y: f32, rad: f32, col: cra
     pixmap.stroke_path(&circle, &paint, &stroke, ts, None);
 }
 
-/// A rectangle snapped to whole pixels: crisp edges, and tiny-skia fills it without the
-/// anti-aliasing rasteriser.
+/// A rectangle snapped to whole pixels: crisp edges, filled directly (see
+/// [`super::fill::rect`]; tiny-skia's pipeline for these few translucent rows was a tenth
+/// of the frame).
 fn fill_rect(pixmap: &mut Pixmap, x: f32, y: f32, w: f32, h: f32, c: tiny_skia::Color) {
     let (l, t) = (x.round(), y.round());
     let (r, b) = ((x + w).round().max(l + 1.0), (y + h).round().max(t + 1.0));
-    if let Some(rect) = Rect::from_ltrb(l, t, r, b) {
-        let mut paint = Paint {
-            anti_alias: false,
-            ..Paint::default()
-        };
-        paint.set_color(c);
-        pixmap.fill_rect(rect, &paint, Transform::identity(), None);
+    if [l, t, r, b].iter().all(|v| v.is_finite()) {
+        super::fill::rect(pixmap, l as i32, t as i32, r as i32, b as i32, c);
     }
 }
 

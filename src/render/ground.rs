@@ -7,10 +7,7 @@
 //! keep a small height so they still read.
 
 use glam::DVec3;
-use tiny_skia::{
-    Color, FillRule, GradientStop, Paint, Pixmap, Point, RadialGradient, Rect, SpreadMode, Stroke,
-    Transform,
-};
+use tiny_skia::{Color, FillRule, Paint, Pixmap, Rect, Stroke, Transform};
 
 use super::{color, shaded, smoothstep, FrameInput, Renderer};
 use crate::camera::Camera;
@@ -281,39 +278,16 @@ fn ground_ellipse(cam: &Camera, c: DVec3, u: DVec3, ru: f64, rv: f64, min_h: f32
 }
 
 /// A soft ellipse: `alpha` at its centre, fading to nothing at its rim.
-fn soft_ellipse(
-    r: &mut Renderer,
-    pixmap: &mut Pixmap,
-    ts: Transform,
-    col: crate::scene::Rgba,
-    alpha: f32,
-) {
+fn soft_ellipse(pixmap: &mut Pixmap, ts: Transform, col: crate::scene::Rgba, alpha: f32) {
     if alpha <= 0.004 {
         return;
     }
-    let Some(circle) = r.unit_circle().cloned() else {
-        return;
-    };
-    let mut paint = paint_of(shaded(col, 1.0, alpha));
-    if let Some(sh) = RadialGradient::new(
-        Point::from_xy(0.0, 0.0),
-        Point::from_xy(0.0, 0.0),
-        1.0,
-        vec![
-            GradientStop::new(0.0, shaded(col, 1.0, alpha)),
-            GradientStop::new(1.0, shaded(col, 1.0, 0.0)),
-        ],
-        SpreadMode::Pad,
-        Transform::identity(),
-    ) {
-        paint.shader = sh;
-    }
-    pixmap.fill_path(&circle, &paint, FillRule::Winding, ts, None);
+    super::shapes::soft_ellipse(pixmap, &ts, shaded(col, 1.0, alpha));
 }
 
 /// Contact shadows: a broad one under the body and one under each foot whose opacity
 /// falls as the foot lifts (gone by a quarter of the figure's leg length).
-pub(crate) fn draw_shadows(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
+pub(crate) fn draw_shadows(pixmap: &mut Pixmap, f: &FrameInput<'_>) {
     let cam = f.camera;
     let h = f.skeleton.height();
     let ui = f.image.height as f32 / 480.0;
@@ -328,7 +302,7 @@ pub(crate) fn draw_shadows(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput
         0.13 * h,
         4.0 * ui,
     );
-    soft_ellipse(r, pixmap, ts, shadow, 0.6 * a0);
+    soft_ellipse(pixmap, ts, shadow, 0.6 * a0);
     for leg in f.clip.legs.iter().flatten() {
         let heel = f.skeleton.site_world(leg.heel, f.world);
         let toe = f.skeleton.site_world(leg.toe, f.world);
@@ -348,39 +322,18 @@ pub(crate) fn draw_shadows(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput
             0.035 * h * spread,
             3.0 * ui,
         );
-        soft_ellipse(r, pixmap, ts, shadow, a0 * fade as f32);
+        soft_ellipse(pixmap, ts, shadow, a0 * fade as f32);
     }
 }
 
-/// Appends the ellipse that `ts` makes of the unit circle to `pb` (four cubics).
-fn push_ellipse(pb: &mut tiny_skia::PathBuilder, ts: Transform) {
-    let k = super::KAPPA;
-    let p = |x: f32, y: f32| (ts.sx * x + ts.kx * y + ts.tx, ts.ky * x + ts.sy * y + ts.ty);
-    let (x0, y0) = p(1.0, 0.0);
-    pb.move_to(x0, y0);
-    for (c1, c2, e) in [
-        ((1.0, k), (k, 1.0), (0.0, 1.0)),
-        ((-k, 1.0), (-1.0, k), (-1.0, 0.0)),
-        ((-1.0, -k), (-k, -1.0), (0.0, -1.0)),
-        ((k, -1.0), (1.0, -k), (1.0, 0.0)),
-    ] {
-        let (a, b) = (p(c1.0, c1.1), p(c2.0, c2.1));
-        let c = p(e.0, e.1);
-        pb.cubic_to(a.0, a.1, b.0, b.1, c.0, c.1);
-    }
-    pb.close();
-}
-
-/// Prints of the planted feet up to now: a forefoot and a heel pad per step, all in one
-/// path (one fill however many prints are in view).
-pub(crate) fn draw_footprints(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
+/// Prints of the planted feet up to now: a forefoot and a heel pad per step.
+pub(crate) fn draw_footprints(pixmap: &mut Pixmap, f: &FrameInput<'_>) {
     let cam = f.camera;
     let ui = f.image.height as f32 / 480.0;
     let h = f.skeleton.height();
-    let paint = paint_of(color(f.look.footprint_color, 1.0));
+    let col = color(f.look.footprint_color, 1.0);
     let (w, ih) = (f.image.width as f32, f.image.height as f32);
     let n = f.clip.footprints.partition_point(|p| p.t <= f.t);
-    let mut pb = r.builder();
     for p in &f.clip.footprints[..n] {
         // Cull prints off screen.
         let c = cam.to_camera(p.heel);
@@ -403,17 +356,7 @@ pub(crate) fn draw_footprints(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameIn
             if cam.is_perspective() && cam.to_camera(c).z < Camera::NEAR {
                 continue;
             }
-            push_ellipse(&mut pb, ground_ellipse(cam, c, u, ru, rv, 1.5 * ui));
+            super::shapes::ellipse(pixmap, &ground_ellipse(cam, c, u, ru, rv, 1.5 * ui), col);
         }
-    }
-    if let Some(path) = pb.finish() {
-        pixmap.fill_path(
-            &path,
-            &paint,
-            FillRule::Winding,
-            Transform::identity(),
-            None,
-        );
-        r.recycle(path);
     }
 }

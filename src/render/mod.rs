@@ -17,13 +17,11 @@ pub(crate) mod capsule;
 pub(crate) mod fill;
 pub mod ground;
 pub mod overlay;
+pub(crate) mod shapes;
 pub mod text;
 
 use glam::DVec3;
-use tiny_skia::{
-    Color, FillRule, GradientStop, Paint, Path, PathBuilder, Pixmap, Point, RadialGradient,
-    SpreadMode, Stroke, Transform,
-};
+use tiny_skia::{Color, FillRule, Paint, Path, PathBuilder, Pixmap, Stroke, Transform};
 
 use crate::camera::{Camera, Projected};
 use crate::hanim::JointName;
@@ -165,8 +163,6 @@ pub struct Renderer {
     pub(crate) label: String,
     /// Text with the bundled font; its glyph cache lives as long as the renderer.
     pub(crate) text: text::TextRenderer,
-    /// A unit circle, for shadows, footprints, discs and markers.
-    unit_circle: Option<Path>,
     /// A recycled path builder (keeps its allocation between paths).
     builder: Option<PathBuilder>,
 }
@@ -201,9 +197,6 @@ fn smoothstep(x: f64) -> f64 {
 /// +y down).
 const LIGHT: (f32, f32) = (-0.6, -0.8);
 
-/// Cubic Bézier handle length for a quarter circle of radius 1.
-const KAPPA: f32 = 0.552_284_8;
-
 impl Renderer {
     /// A renderer with empty scratch buffers.
     pub fn new() -> Renderer {
@@ -220,23 +213,15 @@ impl Renderer {
         self.builder = Some(path.clear());
     }
 
-    /// The cached unit circle.
-    pub(crate) fn unit_circle(&mut self) -> Option<&Path> {
-        if self.unit_circle.is_none() {
-            self.unit_circle = PathBuilder::from_circle(0.0, 0.0, 1.0);
-        }
-        self.unit_circle.as_ref()
-    }
-
     /// Draws one frame into `pixmap` (which must have the image's size).
     pub fn draw(&mut self, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
         pixmap.fill(color(f.image.background, 1.0));
         ground::draw_ground(self, pixmap, f);
         if f.look.footprints {
-            ground::draw_footprints(self, pixmap, f);
+            ground::draw_footprints(pixmap, f);
         }
         if f.look.shadow {
-            ground::draw_shadows(self, pixmap, f);
+            ground::draw_shadows(pixmap, f);
         }
         self.collect(f);
         self.paint(pixmap, f);
@@ -508,51 +493,23 @@ impl Renderer {
 
     /// The head: a disc with a soft highlight towards the light.
     fn head(&mut self, pixmap: &mut Pixmap, look: &LookSpec, x: f32, y: f32, r: f32) {
-        let mut paint = Paint {
-            anti_alias: true,
-            ..Paint::default()
-        };
-        paint.set_color(color(look.body, 1.0));
         if look.shading {
-            let stops = vec![
-                GradientStop::new(0.0, tint_shaded(look.body, 1.0, 0.3)),
-                GradientStop::new(1.0, color(look.body, 0.7)),
-            ];
-            if let Some(sh) = RadialGradient::new(
-                Point::from_xy(0.45 * LIGHT.0, 0.45 * LIGHT.1),
-                Point::from_xy(0.0, 0.0),
-                1.0,
-                stops,
-                SpreadMode::Pad,
-                Transform::identity(),
-            ) {
-                paint.shader = sh;
-            }
-        }
-        let ts = Transform::from_row(r, 0.0, 0.0, r, x, y);
-        if let Some(circle) = self.unit_circle() {
-            pixmap.fill_path(circle, &paint, FillRule::Winding, ts, None);
+            shapes::shaded_disc(
+                pixmap,
+                (x, y, r),
+                (0.45 * LIGHT.0, 0.45 * LIGHT.1),
+                tint_shaded(look.body, 1.0, 0.3),
+                color(look.body, 0.7),
+            );
+        } else {
+            shapes::disc(pixmap, x, y, r, color(look.body, 1.0));
         }
     }
 
     /// A joint marker: a light dot with a dark rim.
     fn marker(&mut self, pixmap: &mut Pixmap, look: &LookSpec, x: f32, y: f32, r: f32, shade: f32) {
-        let mut paint = Paint {
-            anti_alias: true,
-            ..Paint::default()
-        };
-        let ts = Transform::from_row(r, 0.0, 0.0, r, x, y);
-        let Some(circle) = self.unit_circle().cloned() else {
-            return;
-        };
-        paint.set_color(color(look.joint_color, 1.0));
-        pixmap.fill_path(&circle, &paint, FillRule::Winding, ts, None);
-        paint.set_color(color(look.body, 0.55 * shade));
-        let stroke = Stroke {
-            width: 1.2 / r,
-            ..Stroke::default()
-        };
-        pixmap.stroke_path(&circle, &paint, &stroke, ts, None);
+        shapes::disc(pixmap, x, y, r, color(look.joint_color, 1.0));
+        shapes::ring(pixmap, x, y, r, 1.2, color(look.body, 0.55 * shade));
     }
 }
 

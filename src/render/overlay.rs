@@ -7,7 +7,7 @@
 use std::fmt::Write as _;
 
 use glam::DVec3;
-use tiny_skia::{FillRule, Paint, Pixmap, Stroke, Transform};
+use tiny_skia::Pixmap;
 
 use super::text::Anchor;
 use super::{color, tint, FrameInput, Renderer};
@@ -122,7 +122,7 @@ pub(crate) fn draw_overlays(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInpu
             let cur = f.camera.project(now(which));
             r.points.push((cur.x, cur.y));
             trail(r, pixmap, col, fade, 2.0 * ui);
-            dot(r, pixmap, cur.x, cur.y, 3.2 * ui, col);
+            dot(pixmap, cur.x, cur.y, 3.2 * ui, col);
         }
     }
     if o.phase_strip && !f.clip.samples.stance.is_empty() {
@@ -165,23 +165,9 @@ fn trail(r: &mut Renderer, pixmap: &mut Pixmap, col: crate::scene::Rgba, fade: b
 }
 
 /// A filled dot with a light rim, marking where a trajectory is now.
-fn dot(r: &mut Renderer, pixmap: &mut Pixmap, x: f32, y: f32, rad: f32, col: crate::scene::Rgba) {
-    let Some(circle) = r.unit_circle().cloned() else {
-        return;
-    };
-    let mut paint = Paint {
-        anti_alias: true,
-        ..Paint::default()
-    };
-    let ts = Transform::from_row(rad, 0.0, 0.0, rad, x, y);
-    paint.set_color(color(col, 1.0));
-    pixmap.fill_path(&circle, &paint, FillRule::Winding, ts, None);
-    paint.set_color(tint(col, 0.85, 1.0));
-    let stroke = Stroke {
-        width: 1.2 / rad,
-        ..Stroke::default()
-    };
-    pixmap.stroke_path(&circle, &paint, &stroke, ts, None);
+fn dot(pixmap: &mut Pixmap, x: f32, y: f32, rad: f32, col: crate::scene::Rgba) {
+    super::shapes::disc(pixmap, x, y, rad, color(col, 1.0));
+    super::shapes::ring(pixmap, x, y, rad, 1.2, tint(col, 0.85, 1.0));
 }
 
 /// A rectangle snapped to whole pixels: crisp edges, filled directly (see

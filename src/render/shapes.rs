@@ -1,0 +1,199 @@
+//! Discs, rings and ellipses rasterised straight from their distance fields, like the limbs
+//! in [`super::capsule`]: one pass over the shape's bounding box, no path building, edge
+//! scanning or pipeline per shape (tiny-skia's anti-aliased path fill cost more than the
+//! few hundred pixels of a dot, a head or a shadow).
+//!
+//! Edges get the same one-pixel coverage ramp as the limbs (`0.5 − signed distance`,
+//! pixels). Colours are blended the way tiny-skia's low-precision pipeline does — the
+//! colour premultiplied and rounded to 0–255, scaled by the coverage and composited with
+//! its `(v + 255) >> 8` division — so the inside of a shape has the bytes a tiny-skia fill
+//! gave it. Image space, pixels, +y down; an ellipse is the image of the unit circle under
+//! an affine [`Transform`] (`x' = sx·x + kx·y + tx`, `y' = ky·x + sy·y + ty`).
+
+use tiny_skia::{Color, Pixmap, Transform};
+
+use super::fill::{over, premultiplied};
+
+/// tiny-skia's division by 255 of a product of two 0–255 values.
+#[inline(always)]
+fn div255(v: u16) -> u16 {
+    (v + 255) >> 8
+}
+
+/// Source-over of the premultiplied `src` scaled by the coverage `cov` (0–1).
+#[inline(always)]
+fn over_cov(px: &mut [u8], src: [u16; 4], cov: f32) {
+    if cov >= 1.0 {
+        over(px, src);
+    } else if cov > 0.0 {
+        let c = (cov * 255.0 + 0.5) as u16;
+        over(px, src.map(|s| div255(s * c)));
+    }
+}
+
+/// Integer pixel rows and columns `[x0, x1) × [y0, y1)` whose centres may lie within the
+/// image of the unit circle under `ts` grown by `pad` pixels, clipped to the pixmap.
+fn bounds(pixmap: &Pixmap, ts: &Transform, pad: f32) -> Option<(usize, usize, usize, usize)> {
+    let hx = ts.sx.hypot(ts.kx) + pad;
+    let hy = ts.ky.hypot(ts.sy) + pad;
+    let (w, h) = (pixmap.width() as f32, pixmap.height() as f32);
+    let x0 = (ts.tx - hx).floor().clamp(0.0, w);
+    let x1 = (ts.tx + hx).ceil().clamp(0.0, w);
+    let y0 = (ts.ty - hy).floor().clamp(0.0, h);
+    let y1 = (ts.ty + hy).ceil().clamp(0.0, h);
+    // NaN fails the comparisons: nothing is drawn.
+    (x0 < x1 && y0 < y1).then_some((x0 as usize, x1 as usize, y0 as usize, y1 as usize))
+}
+
+/// The inverse of the linear part of `ts` (row-major `[a, b, c, d]`: `u = a·x + b·y`,
+/// `v = c·x + d·y`), or `None` when it is degenerate.
+fn inverse(ts: &Transform) -> Option<[f32; 4]> {
+    let det = ts.sx * ts.sy - ts.kx * ts.ky;
+    if !det.is_finite() || det.abs() < 1e-9 {
+        return None;
+    }
+    let k = 1.0 / det;
+    Some([ts.sy * k, -ts.kx * k, -ts.ky * k, ts.sx * k])
+}
+
+/// Calls `f(pixel, u, v, edge)` for every pixel of the box around the ellipse `ts`, with
+/// `(u, v)` the pixel centre in the unit circle's coordinates and `edge` its signed
+/// distance to the rim, pixels (negative inside; first-order: `(ρ − 1) / |∇ρ|`).
+fn each_pixel(pixmap: &mut Pixmap, ts: &Transform, mut f: impl FnMut(&mut [u8], f32, f32, f32)) {
+    let Some([a, b, c, d]) = inverse(ts) else {
+        return;
+    };
+    let Some((x0, x1, y0, y1)) = bounds(pixmap, ts, 1.0) else {
+        return;
+    };
+    let stride = pixmap.width() as usize * 4;
+    let data = pixmap.data_mut();
+    for y in y0..y1 {
+        let py = y as f32 + 0.5 - ts.ty;
+        let row = &mut data[y * stride..(y + 1) * stride];
+        for x in x0..x1 {
+            let px = x as f32 + 0.5 - ts.tx;
+            let (u, v) = (a * px + b * py, c * px + d * py);
+            let rho = (u * u + v * v).sqrt();
+            // ∇ρ = Mᵀ·(u, v)/ρ for the inverse M: its length scales unit-circle distance
+            // into pixels.
+            let (gx, gy) = (a * u + c * v, b * u + d * v);
+            let g = (gx * gx + gy * gy).sqrt();
+            let edge = if g > 1e-9 {
+                (rho - 1.0) * rho / g
+            } else {
+                -1.0
+            };
+            f(&mut row[x * 4..x * 4 + 4], u, v, edge);
+        }
+    }
+}
+
+/// A solid ellipse in `c` with an anti-aliased rim.
+pub(crate) fn ellipse(pixmap: &mut Pixmap, ts: &Transform, c: Color) {
+    let src = premultiplied(c);
+    each_pixel(pixmap, ts, |px, _, _, edge| {
+        over_cov(px, src, 0.5 - edge);
+    });
+}
+
+/// A soft ellipse: `c` with its alpha at the centre, fading linearly to nothing at the rim
+/// (tiny-skia's two-stop radial gradient, low precision). The rim has no visible edge, so it
+/// needs no coverage ramp.
+pub(crate) fn soft_ellipse(pixmap: &mut Pixmap, ts: &Transform, c: Color) {
+    let alpha = c.alpha();
+    let rgb = [c.red(), c.green(), c.blue()].map(|v| (v * 255.0 + 0.5) as u16);
+    each_pixel(pixmap, ts, |px, u, v, _| {
+        let t = (u * u + v * v).sqrt();
+        if t >= 1.0 {
+            return;
+        }
+        // The gradient's alpha at t, rounded as tiny-skia rounds it, then premultiplied.
+        let a = ((t * -alpha + alpha) * 255.0 + 0.5) as u16;
+        if a == 0 {
+            return;
+        }
+        let s = rgb.map(|s| div255(s * a));
+        over(px, [s[0], s[1], s[2], a]);
+    });
+}
+
+/// Calls `f(pixel, dx, dy, d)` for the pixels of the box around the disc of radius `r`
+/// (pixels) at `(x, y)`, grown by `pad`: `(dx, dy)` is the pixel centre relative to the
+/// disc's centre and `d` its distance from it.
+fn each_disc_pixel(
+    pixmap: &mut Pixmap,
+    (x, y, r): (f32, f32, f32),
+    pad: f32,
+    mut f: impl FnMut(&mut [u8], f32, f32, f32),
+) {
+    let ts = Transform::from_row(r, 0.0, 0.0, r, x, y);
+    let Some((x0, x1, y0, y1)) = bounds(pixmap, &ts, pad) else {
+        return;
+    };
+    let stride = pixmap.width() as usize * 4;
+    let data = pixmap.data_mut();
+    for py in y0..y1 {
+        let dy = py as f32 + 0.5 - y;
+        let row = &mut data[py * stride..(py + 1) * stride];
+        for px in x0..x1 {
+            let dx = px as f32 + 0.5 - x;
+            let d = (dx * dx + dy * dy).sqrt();
+            f(&mut row[px * 4..px * 4 + 4], dx, dy, d);
+        }
+    }
+}
+
+/// A solid disc of radius `r` (pixels) at `(x, y)` in `c`.
+pub(crate) fn disc(pixmap: &mut Pixmap, x: f32, y: f32, r: f32, c: Color) {
+    let src = premultiplied(c);
+    each_disc_pixel(pixmap, (x, y, r), 1.0, |px, _, _, d| {
+        over_cov(px, src, r + 0.5 - d);
+    });
+}
+
+/// A ring `width` pixels wide centred on the circle of radius `r` at `(x, y)`, in `c` (a
+/// stroked circle).
+pub(crate) fn ring(pixmap: &mut Pixmap, x: f32, y: f32, r: f32, width: f32, c: Color) {
+    let src = premultiplied(c);
+    let hw = 0.5 * width;
+    each_disc_pixel(pixmap, (x, y, r), hw + 1.0, |px, _, _, d| {
+        over_cov(px, src, hw + 0.5 - (d - r).abs());
+    });
+}
+
+/// A disc of radius `r` at `(x, y)` shaded by a radial gradient from `c0` at the focal
+/// point `focal` (in units of `r` from the centre, inside the disc) to `c1` on the rim:
+/// tiny-skia's two-point conical gradient from a point to the disc's circle. `c0` and `c1`
+/// are opaque.
+pub(crate) fn shaded_disc(
+    pixmap: &mut Pixmap,
+    (x, y, r): (f32, f32, f32),
+    focal: (f32, f32),
+    c0: Color,
+    c1: Color,
+) {
+    let to = |c: Color| [c.red(), c.green(), c.blue()];
+    let (c0, c1) = (to(c0), to(c1));
+    let factor = [c1[0] - c0[0], c1[1] - c0[1], c1[2] - c0[2]];
+    let (fx, fy) = focal;
+    // A point p lies on the circle of the gradient's parameter t: centre f·(1 − t), radius
+    // t, so |p − f + f·t|² = t², a quadratic with a = |f|² − 1 < 0 whose positive root is t.
+    let qa = 1.0 - (fx * fx + fy * fy);
+    if qa <= 0.0 {
+        return;
+    }
+    let inv_r = 1.0 / r.max(1e-6);
+    each_disc_pixel(pixmap, (x, y, r), 1.0, |px, dx, dy, d| {
+        let cov = r + 0.5 - d;
+        if cov <= 0.0 {
+            return;
+        }
+        let (ux, uy) = (dx * inv_r - fx, dy * inv_r - fy);
+        let hb = fx * ux + fy * uy;
+        let c = ux * ux + uy * uy;
+        let t = ((hb + (hb * hb + qa * c).sqrt()) / qa).clamp(0.0, 1.0);
+        let ch = |i: usize| ((t * factor[i] + c0[i]).clamp(0.0, 1.0) * 255.0 + 0.5) as u16;
+        over_cov(px, [ch(0), ch(1), ch(2), 255], cov);
+    });
+}

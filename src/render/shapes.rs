@@ -6,8 +6,8 @@
 //! Edges get the same one-pixel coverage ramp as the limbs (`0.5 − signed distance`,
 //! pixels). Colours are blended the way tiny-skia's low-precision pipeline does — the
 //! colour premultiplied and rounded to 0–255, scaled by the coverage and composited with
-//! its `(v + 255) >> 8` division — so the inside of a shape has the bytes a tiny-skia fill
-//! gave it. Image space, pixels, +y down; an ellipse is the image of the unit circle under
+//! its `(v + 255) >> 8` division — so the inside of a solid shape has the bytes a tiny-skia
+//! fill gave it (gradients agree up to the rounding of their parameter). Image space, pixels, +y down; an ellipse is the image of the unit circle under
 //! an affine [`Transform`] (`x' = sx·x + kx·y + tx`, `y' = ky·x + sy·y + ty`).
 
 use tiny_skia::{Color, Pixmap, Transform};

@@ -501,3 +501,40 @@ fn frames_are_identical_across_runs_and_thread_counts() {
     assert!(one == two, "frames differ between 1 and 2 threads");
     assert!(two == again, "frames differ between two runs");
 }
+
+/// The same clip encodes to the same bytes on every run and any thread count, in every
+/// format strider writes (MP4 where ffmpeg is installed: `.ci/run` installs it, so CI
+/// checks it).
+#[test]
+fn clips_are_byte_identical_across_runs_and_thread_counts() {
+    let dir = tmp_dir("clip-determinism");
+    let have_ffmpeg = Command::new("ffmpeg")
+        .arg("-version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    let mut formats = vec!["apng", "gif"];
+    if have_ffmpeg {
+        formats.push("mp4");
+    } else {
+        eprintln!("mp4 part skipped: ffmpeg not installed");
+    }
+    for ext in formats {
+        let run = |name: &str, threads: &str| -> Vec<u8> {
+            let out = dir.join(format!("{name}.{ext}"));
+            let o = strider()
+                .env("RAYON_NUM_THREADS", threads)
+                .args(["render", "--frames", "30..54", "--size", "160x120", "-o"])
+                .arg(&out)
+                .output()
+                .unwrap();
+            assert!(o.status.success(), "{ext}: {}", stderr(&o));
+            std::fs::read(&out).unwrap()
+        };
+        let one = run("one", "1");
+        let two = run("two", "2");
+        let again = run("two-again", "2");
+        assert!(!one.is_empty());
+        assert!(one == two, "{ext} differs between 1 and 2 threads");
+        assert!(two == again, "{ext} differs between two runs");
+    }
+}

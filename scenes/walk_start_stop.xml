@@ -5,7 +5,7 @@
   <figure height="1.75"/>
   <walk velocity="1.3" start="standing" start-at="0.5" stop-at="10"/>
   <camera view="side" follow="true"/>
-  <overlay trail="all" label="true" phase-strip="true"/>
+  <overlay trail="all" label="true" phase-strip="true" hud="knee" phase-window="4"/>
   <look footprints="true"/>
   <image width="480" height="270" background="#ffffff"/>
 </scene>

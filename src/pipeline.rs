@@ -28,9 +28,11 @@ use tiny_skia::Pixmap;
 use crate::camera::Camera;
 use crate::encode::{self, EncodeError, Frame, FrameOrder, FrameSink, OutputFormat, SinkOptions};
 use crate::gait::plan::Contact;
+use crate::gait::WalkPlan;
 use crate::motion::{Animator, MotionError};
+use crate::render::hud::HudCurves;
 use crate::render::{legs_of, ClipData, Footprint, FrameInput, Renderer, Samples};
-use crate::scene::{Scene, Trail};
+use crate::scene::{Hud, Scene, Trail};
 use crate::skeleton::{Pose, Side, WorldPose};
 
 /// Errors of a render run.
@@ -153,6 +155,78 @@ fn sample_step(fps: f64) -> f64 {
     (1.0 / fps).min(1.0 / 60.0)
 }
 
+/// Knee flexion of `side` at `t` from the plan's targets, degrees: the law of cosines on
+/// the hip–ankle distance (what the leg's IK solves exactly).
+fn knee_flexion(plan: &WalkPlan, side: Side, t: f64) -> f64 {
+    let hip = plan.hip(side, &plan.pelvis(t));
+    let d = hip.distance(plan.foot(side, t).ankle);
+    let rig = plan.rig(side);
+    let (a, b) = (rig.upper_length(), rig.lower_length());
+    let inner = ((a * a + b * b - d * d) / (2.0 * a * b))
+        .clamp(-1.0, 1.0)
+        .acos();
+    180.0 - inner.to_degrees()
+}
+
+/// The curve HUD's values at the sample times, and an axis that fits one cycle of the
+/// walk's steady stretch (its fastest and most flexed part), so it does not depend on the
+/// frames rendered.
+fn hud_curves(plan: &WalkPlan, s: &Samples, hud: Hud) -> HudCurves {
+    let n = s.pelvis.len();
+    let speed = |pts: &[DVec3], k: usize| -> f64 {
+        let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+        if b == a {
+            return 0.0;
+        }
+        pts[a].distance(pts[b]) / ((b - a) as f64 * s.dt)
+    };
+    let values: Vec<[f64; 2]> = match hud {
+        Hud::None => return HudCurves::default(),
+        Hud::AnkleSpeed => (0..n)
+            .map(|k| [speed(&s.left, k), speed(&s.right, k)])
+            .collect(),
+        Hud::Knee => (0..n)
+            .map(|k| {
+                let t = s.time(k);
+                [
+                    knee_flexion(plan, Side::Left, t),
+                    knee_flexion(plan, Side::Right, t),
+                ]
+            })
+            .collect(),
+    };
+    let p = plan.params();
+    let (s0, _) = plan.steady_span();
+    let t0 = if s0.is_finite() { s0 } else { plan.origin() };
+    let steps = 200;
+    let dt = p.t_cycle / steps as f64;
+    let peak = (0..=steps)
+        .map(|i| {
+            let t = t0 + i as f64 * dt;
+            match hud {
+                Hud::AnkleSpeed => Side::BOTH
+                    .iter()
+                    .map(|&side| {
+                        let a = plan.foot(side, t - 0.5 * s.dt).ankle;
+                        let b = plan.foot(side, t + 0.5 * s.dt).ankle;
+                        a.distance(b) / s.dt
+                    })
+                    .fold(0.0f64, f64::max),
+                _ => Side::BOTH
+                    .iter()
+                    .map(|&side| knee_flexion(plan, side, t))
+                    .fold(0.0f64, f64::max),
+            }
+        })
+        .fold(0.0f64, f64::max);
+    let (axis_max, grid_step) = HudCurves::axis_for(peak);
+    HudCurves {
+        values,
+        axis_max,
+        grid_step,
+    }
+}
+
 /// Builds the per-clip render data for frames `range` of `scene`.
 fn clip_data(scene: &Scene, animator: &Animator, range: &Range<usize>) -> ClipData {
     let sk = &scene.skeleton;
@@ -188,7 +262,7 @@ fn clip_data(scene: &Scene, animator: &Animator, range: &Range<usize>) -> ClipDa
             want = true;
         }
     }
-    if o.phase_strip {
+    if o.phase_strip || o.hud != Hud::None {
         back = back.max(0.5 * o.phase_window);
         fwd = fwd.max(0.5 * o.phase_window);
         want = true;
@@ -216,6 +290,7 @@ fn clip_data(scene: &Scene, animator: &Animator, range: &Range<usize>) -> ClipDa
             s.stance
                 .push([l.contact != Contact::Swing, r.contact != Contact::Swing]);
         }
+        clip.hud = hud_curves(plan, &s, o.hud);
         clip.samples = s;
     }
     if scene.look.footprints {

@@ -922,11 +922,22 @@ impl WalkPlan {
         let pelvis = self.pelvis(t);
         let hip = self.hip(side, &pelvis);
         let want = self.knee_distance(side, self.knee_target(side, k, f, t));
+        let nominal_roll_f = nominal_roll(f);
+        // The distance falls monotonically as the foot rolls: bisect for the roll, further
+        // than nominal when the hip has moved away …
+        let (mut lo, mut hi) = (nominal_roll_f, MAX_ROLL.max(nominal_roll_f));
         if hip.distance(nominal.ankle) <= want {
-            return nominal;
+            if !self.is_standing(side, k) {
+                return nominal;
+            }
+            // … or, for the first step from standing (the hip still nearly over the foot),
+            // less: only as far as the knee needs to flex towards toe off, not the full
+            // roll of a trailing leg, which would fold the knee past 60° on the spot.
+            if hip.distance(self.rolled_foot(side, k, 0.0).ankle) <= want {
+                return self.rolled_foot(side, k, 0.0);
+            }
+            (lo, hi) = (0.0, nominal_roll_f);
         }
-        // The distance falls monotonically as the foot rolls: bisect for the roll.
-        let (mut lo, mut hi) = (nominal_roll(f), MAX_ROLL.max(nominal_roll(f)));
         for _ in 0..40 {
             let mid = 0.5 * (lo + hi);
             if hip.distance(self.rolled_foot(side, k, mid).ankle) > want {

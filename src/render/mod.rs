@@ -16,6 +16,7 @@
 pub(crate) mod capsule;
 pub(crate) mod fill;
 pub mod ground;
+pub mod hud;
 pub mod overlay;
 pub(crate) mod shapes;
 pub mod text;
@@ -590,6 +591,12 @@ mod tests {
         let mut s = base.clone();
         s.look.joints = true;
         variants.push(("joints", s));
+        let mut s = base.clone();
+        s.overlay.hud = scene::Hud::AnkleSpeed;
+        variants.push(("speed HUD", s));
+        let mut s = base.clone();
+        s.overlay.hud = scene::Hud::Knee;
+        variants.push(("knee HUD", s));
         for (name, v) in &variants {
             let px = render(v);
             assert!(differing(&reference, &px) > 10, "{name} changes nothing");

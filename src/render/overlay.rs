@@ -1,4 +1,5 @@
-//! Overlays: ankle and pelvis trajectories, the frame/time label and the gait-phase strip.
+//! Overlays: ankle and pelvis trajectories, the frame/time label, the gait-phase strip and
+//! the curve HUD ([`super::hud`]).
 //!
 //! Trajectories are sampled once per clip on a fixed time grid (`k · dt`, the same for
 //! every frame, so a trail never shimmers as frames advance) and drawn in world space
@@ -73,6 +74,8 @@ pub struct ClipData {
     pub samples: Samples,
     /// Footprints in heel-strike order.
     pub footprints: Vec<Footprint>,
+    /// The curve HUD's values (left, right) at the sample times, and its axis.
+    pub hud: super::hud::HudCurves,
 }
 
 /// Draws all overlays the scene asks for.
@@ -128,6 +131,9 @@ pub(crate) fn draw_overlays(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInpu
     if o.phase_strip && !f.clip.samples.stance.is_empty() {
         phase_strip(r, pixmap, f);
     }
+    if o.hud != crate::scene::Hud::None && !f.clip.hud.values.is_empty() {
+        super::hud::draw_hud(r, pixmap, f);
+    }
     if o.label {
         label(r, pixmap, f);
     }
@@ -137,7 +143,13 @@ pub(crate) fn draw_overlays(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInpu
 /// oldest point when `fade` (rasterised from its distance field, see
 /// [`super::capsule::polyline`]: a tiny-skia stroke of these thin anti-aliased lines was a
 /// fifth of the frame).
-fn trail(r: &mut Renderer, pixmap: &mut Pixmap, col: crate::scene::Rgba, fade: bool, width: f32) {
+pub(super) fn trail(
+    r: &mut Renderer,
+    pixmap: &mut Pixmap,
+    col: crate::scene::Rgba,
+    fade: bool,
+    width: f32,
+) {
     // Drop steps under ~2 px: they cost edges and add nothing visible.
     let mut n = 0;
     for i in 0..r.points.len() {
@@ -165,7 +177,7 @@ fn trail(r: &mut Renderer, pixmap: &mut Pixmap, col: crate::scene::Rgba, fade: b
 }
 
 /// A filled dot with a light rim, marking where a trajectory is now.
-fn dot(pixmap: &mut Pixmap, x: f32, y: f32, rad: f32, col: crate::scene::Rgba) {
+pub(super) fn dot(pixmap: &mut Pixmap, x: f32, y: f32, rad: f32, col: crate::scene::Rgba) {
     super::shapes::disc(pixmap, x, y, rad, color(col, 1.0));
     super::shapes::ring(pixmap, x, y, rad, 1.2, tint(col, 0.85, 1.0));
 }
@@ -173,7 +185,7 @@ fn dot(pixmap: &mut Pixmap, x: f32, y: f32, rad: f32, col: crate::scene::Rgba) {
 /// A rectangle snapped to whole pixels: crisp edges, filled directly (see
 /// [`super::fill::rect`]; tiny-skia's pipeline for these few translucent rows was a tenth
 /// of the frame).
-fn fill_rect(pixmap: &mut Pixmap, x: f32, y: f32, w: f32, h: f32, c: tiny_skia::Color) {
+pub(super) fn fill_rect(pixmap: &mut Pixmap, x: f32, y: f32, w: f32, h: f32, c: tiny_skia::Color) {
     let (l, t) = (x.round(), y.round());
     let (r, b) = ((x + w).round().max(l + 1.0), (y + h).round().max(t + 1.0));
     if [l, t, r, b].iter().all(|v| v.is_finite()) {
@@ -281,7 +293,7 @@ fn phase_strip(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
     );
 }
 
-fn rgba_u8(c: crate::scene::Rgba) -> tiny_skia::ColorU8 {
+pub(super) fn rgba_u8(c: crate::scene::Rgba) -> tiny_skia::ColorU8 {
     tiny_skia::ColorU8::from_rgba(c.r, c.g, c.b, c.a)
 }
 

@@ -87,6 +87,17 @@ pub enum Trail {
     All,
 }
 
+/// What the curve HUD plots.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Hud {
+    /// No HUD.
+    None,
+    /// The speed of both ankles, m/s: the paper's velocity curves (Fig. 1).
+    AnkleSpeed,
+    /// The flexion of both knees, degrees.
+    Knee,
+}
+
 /// Overlays drawn over the figure, resolved.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OverlaySpec {
@@ -110,6 +121,9 @@ pub struct OverlaySpec {
     pub phase_window: f64,
     /// Text and strip colour.
     pub text_color: Rgba,
+    /// The curve HUD in the top-right corner: a curve of both legs over the phase window,
+    /// with now marked.
+    pub hud: Hud,
 }
 
 impl OverlaySpec {
@@ -126,12 +140,13 @@ impl OverlaySpec {
             phase_strip: false,
             phase_window: 3.0,
             text_color: Rgba::rgb(0x33, 0x30, 0x2c),
+            hud: Hud::None,
         }
     }
 
     /// True if anything is drawn.
     pub fn any(&self) -> bool {
-        self.trail != Trail::None || self.label || self.phase_strip
+        self.trail != Trail::None || self.label || self.phase_strip || self.hud != Hud::None
     }
 }
 
@@ -220,6 +235,7 @@ pub fn parse_overlay(el: Option<&Element>) -> Result<OverlaySpec, XmlError> {
         "phase-strip",
         "phase-window",
         "text-color",
+        "hud",
     ])?;
     el.check_children(&[])?;
     o.trail = match el.attr("trail") {
@@ -250,6 +266,11 @@ pub fn parse_overlay(el: Option<&Element>) -> Result<OverlaySpec, XmlError> {
     o.pelvis_color = colour(el, "pelvis-color", false)?.unwrap_or(o.pelvis_color);
     o.label = el.bool("label")?.unwrap_or(true);
     o.phase_strip = el.bool("phase-strip")?.unwrap_or(true);
+    o.hud = match el.choice("hud", &["none", "ankle-speed", "knee"])? {
+        Some("ankle-speed") => Hud::AnkleSpeed,
+        Some("knee") => Hud::Knee,
+        _ => Hud::None,
+    };
     o.phase_window = el
         .f64_in("phase-window", 0.5, 30.0, "s")?
         .unwrap_or(o.phase_window);

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use glam::DVec3;
 
 pub mod look;
-pub use look::{GroundStyle, LookSpec, OverlaySpec, Trail};
+pub use look::{GroundStyle, Hud, LookSpec, OverlaySpec, Trail};
 
 use crate::figure::{self, FigureError};
 use crate::skeleton::Skeleton;

@@ -1,0 +1,193 @@
+//! The curve HUD: a small chart in the top-right corner plotting a curve of both legs —
+//! the ankles' speed (the paper's velocity curves, its Fig. 1) or the knees' flexion —
+//! over the phase window centred on now, with now marked and the current values dotted.
+//!
+//! The values come from the clip's samples (the same time grid as the trajectories), and
+//! the axis from the whole walk, not from the frames being rendered: a frame looks the same
+//! whatever range it is rendered in.
+
+use std::fmt::Write as _;
+
+use tiny_skia::Pixmap;
+
+use super::overlay::{dot, fill_rect, rgba_u8, trail};
+use super::text::{Anchor, HAlign, VAlign};
+use super::{color, tint, FrameInput, Renderer};
+use crate::scene::Hud;
+
+/// The HUD's curves, computed once per clip.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct HudCurves {
+    /// Value of the left and right leg at each sample time (m/s or degrees).
+    pub values: Vec<[f64; 2]>,
+    /// Top of the value axis (the bottom is 0), in the values' unit.
+    pub axis_max: f64,
+    /// Spacing of the axis's grid lines, in the values' unit.
+    pub grid_step: f64,
+}
+
+impl HudCurves {
+    /// A value axis from 0 that holds `peak` with a little headroom, on a 1–2–5 grid of
+    /// about four lines.
+    pub fn axis_for(peak: f64) -> (f64, f64) {
+        let peak = if peak.is_finite() && peak > 0.0 {
+            peak * 1.08
+        } else {
+            1.0
+        };
+        let raw = peak / 4.0;
+        let mag = 10f64.powf(raw.log10().floor());
+        let step = [1.0, 2.0, 5.0, 10.0]
+            .iter()
+            .map(|m| m * mag)
+            .find(|&s| s >= raw)
+            .unwrap_or(10.0 * mag);
+        ((peak / step).ceil() * step, step)
+    }
+}
+
+/// Draws the HUD (only called when the scene asks for one and the clip has its values).
+pub(crate) fn draw_hud(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
+    let o = f.overlay;
+    let s = &f.clip.samples;
+    let hud = &f.clip.hud;
+    let (w, h) = (f.image.width as f32, f.image.height as f32);
+    let ui = h / 480.0;
+    let font = (10.0 * ui).round().max(8.0);
+    let margin = (10.0 * ui).round().max(5.0);
+    let gap = (4.0 * ui).round().max(3.0);
+    // The card: a third of the width, at least 120 px if the frame has them.
+    let card_w = (0.34 * w).max(120.0_f32.min(w - 2.0 * margin));
+    let card_h = (0.2 * h).max(60.0_f32.min(h - 2.0 * margin));
+    let (cx0, cy0) = (w - margin - card_w, margin);
+    if card_w < 60.0 || card_h < 40.0 {
+        return;
+    }
+    fill_rect(
+        pixmap,
+        cx0,
+        cy0,
+        card_w,
+        card_h,
+        tint(f.image.background, 0.5, 0.85),
+    );
+    let (title, unit) = match o.hud {
+        Hud::AnkleSpeed => ("ankle speed", "m/s"),
+        Hud::Knee => ("knee flexion", "°"),
+        Hud::None => return,
+    };
+    let ink = rgba_u8(o.text_color);
+    r.text.draw(
+        pixmap,
+        title,
+        cx0 + gap,
+        cy0 + gap,
+        font,
+        ink,
+        Anchor::TOP_LEFT,
+    );
+    // The plot area, right of the axis labels and under the title.
+    let label_w = r.text.measure("0.00", font).0 as f32 + gap;
+    let px0 = cx0 + gap + label_w;
+    let px1 = cx0 + card_w - gap;
+    // Under the title, with room for the top grid value's half height.
+    let py0 = cy0 + gap + 1.6 * font + gap;
+    let py1 = cy0 + card_h - gap;
+    if px1 - px0 < 20.0 || py1 - py0 < 15.0 {
+        return;
+    }
+    let half = 0.5 * o.phase_window;
+    let (ta, tb) = (f.t - half, f.t + half);
+    let to_x = |t: f64| px0 + ((t - ta) / (tb - ta)) as f32 * (px1 - px0);
+    let to_y = |v: f64| py1 - (v / hud.axis_max).clamp(0.0, 1.0) as f32 * (py1 - py0);
+    // Grid lines with their values.
+    let grid = tint(o.text_color, 0.8, 0.5);
+    let mut v = 0.0;
+    while v <= hud.axis_max + 1e-9 {
+        let y = to_y(v);
+        fill_rect(pixmap, px0, y - 0.5, px1 - px0, 1.0, grid);
+        r.label.clear();
+        if hud.grid_step < 1.0 - 1e-9 {
+            let _ = write!(r.label, "{v:.1}");
+        } else {
+            let _ = write!(r.label, "{v:.0}");
+        }
+        let text = std::mem::take(&mut r.label);
+        r.text.draw(
+            pixmap,
+            &text,
+            px0 - gap,
+            y,
+            font,
+            ink,
+            Anchor {
+                h: HAlign::Right,
+                v: VAlign::Middle,
+            },
+        );
+        r.label = text;
+        v += hud.grid_step;
+    }
+    r.text.draw(
+        pixmap,
+        unit,
+        cx0 + card_w - gap,
+        cy0 + gap,
+        font,
+        ink,
+        Anchor::TOP_RIGHT,
+    );
+    // Both legs' curves over the window, and where they are now.
+    let range = s.range(ta, tb);
+    let now = s.range(f.t, f.t);
+    let cols = [o.left_color, o.right_color];
+    for (side, &col) in cols.iter().enumerate() {
+        r.points.clear();
+        for k in range.clone() {
+            let value = hud.values[k][side];
+            r.points.push((to_x(s.time(k)), to_y(value)));
+        }
+        trail(r, pixmap, col, false, 1.6 * ui);
+        if let Some(k) = now.clone().next() {
+            dot(
+                pixmap,
+                to_x(s.time(k)),
+                to_y(hud.values[k][side]),
+                2.6 * ui,
+                col,
+            );
+        }
+    }
+    // Now.
+    let xn = to_x(f.t);
+    fill_rect(
+        pixmap,
+        xn - 0.5 * ui,
+        py0,
+        ui.max(1.0),
+        py1 - py0,
+        color(o.text_color, 0.8),
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn axes_hold_the_peak_on_a_round_grid() {
+        for (peak, max, step) in [
+            (2.3, 3.0, 1.0),
+            (1.0, 1.5, 0.5),
+            (63.0, 80.0, 20.0),
+            (0.0, 1.0, 0.5),
+            (f64::NAN, 1.0, 0.5),
+        ] {
+            let (m, s) = HudCurves::axis_for(peak);
+            assert!(
+                (m - max).abs() < 1e-9 && (s - step).abs() < 1e-9,
+                "{peak}: {m} {s}"
+            );
+        }
+    }
+}

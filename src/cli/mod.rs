@@ -381,6 +381,23 @@ pub fn error_chain(e: &anyhow::Error) -> String {
 
 /// Runs the command line; returns the process exit code.
 pub fn main() -> i32 {
+    // A panic is a bug, not bad input: say so on one `error:` line (outputs are written to
+    // temporary names and renamed when complete, so none is left half-written in place).
+    std::panic::set_hook(Box::new(|info| {
+        let payload = info.payload();
+        let msg = payload
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".to_string());
+        let at = info
+            .location()
+            .map(|l| format!(" ({}:{})", l.file(), l.line()))
+            .unwrap_or_default();
+        eprintln!(
+            "error: internal error, a bug in strider (please report it with the scene): {msg}{at}"
+        );
+    }));
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {

@@ -61,10 +61,12 @@ pub struct FootReport {
     pub max_slide_mm: f64,
     /// Mean stance duration as a percentage of the cycle.
     pub stance_pct: f64,
-    /// Highest toe point during swing minus its height at rest on the ground, m.
-    pub toe_rise: f64,
-    /// Lowest point of the foot in the middle half of the swing, m above the ground.
-    pub min_swing_clearance: f64,
+    /// Highest toe point during swing minus its height at rest on the ground, m; `None`
+    /// when the clip holds no whole swing of this foot (a figure standing still).
+    pub toe_rise: Option<f64>,
+    /// Lowest point of the foot in the middle half of the swing, m above the ground;
+    /// `None` without a whole swing.
+    pub min_swing_clearance: Option<f64>,
 }
 
 /// Everything `strider analyze` reports.
@@ -285,8 +287,8 @@ pub fn analyze(scene: &Scene, samples_per_frame: usize) -> Result<GaitReport, An
                 }
             }
         }
-        foot.toe_rise = toe_max;
-        foot.min_swing_clearance = clear;
+        foot.toe_rise = toe_max.is_finite().then_some(toe_max);
+        foot.min_swing_clearance = clear.is_finite().then_some(clear);
         lowest = lowest.min(low[s].iter().copied().fold(f64::INFINITY, f64::min));
     }
     rep.lowest_foot_mm = lowest * 1000.0;
@@ -417,6 +419,14 @@ pub fn analyze(scene: &Scene, samples_per_frame: usize) -> Result<GaitReport, An
     Ok(rep)
 }
 
+/// A measurement that may be missing, as JSON (`null` when missing).
+fn json_opt(v: Option<f64>) -> String {
+    match v {
+        Some(v) if v.is_finite() => format!("{v:.4}"),
+        _ => "null".to_string(),
+    }
+}
+
 fn json_list(v: &[f64]) -> String {
     let items: Vec<String> = v.iter().map(|x| format!("{x:.3}")).collect();
     format!("[{}]", items.join(","))
@@ -434,11 +444,11 @@ impl GaitReport {
         for (name, f) in [("left", &self.feet[0]), ("right", &self.feet[1])] {
             let _ = write!(
                 s,
-                "\"{name}\":{{\"slide_mm_per_step\":{:.4},\"stance_pct\":{:.3},\"toe_rise_m\":{:.4},\"min_swing_clearance_m\":{:.4},\"heel_strikes_s\":{}}},",
+                "\"{name}\":{{\"slide_mm_per_step\":{:.4},\"stance_pct\":{:.3},\"toe_rise_m\":{},\"min_swing_clearance_m\":{},\"heel_strikes_s\":{}}},",
                 f.max_slide_mm,
                 f.stance_pct,
-                f.toe_rise,
-                f.min_swing_clearance,
+                json_opt(f.toe_rise),
+                json_opt(f.min_swing_clearance),
                 json_list(&f.heel_strikes)
             );
         }
@@ -481,12 +491,16 @@ impl GaitReport {
             self.double_support_pct, self.double_support_s
         );
         for (name, f) in [("left ", &self.feet[0]), ("right", &self.feet[1])] {
+            let cm = |v: Option<f64>| match v {
+                Some(v) => format!("{:.1} cm", 100.0 * v),
+                None => "n/a (no whole swing)".to_string(),
+            };
             let _ = writeln!(
                 s,
-                "{name} foot         slide {:.4} mm/step, toe rise {:.1} cm, mid-swing clearance {:.1} cm",
+                "{name} foot         slide {:.4} mm/step, toe rise {}, mid-swing clearance {}",
                 f.max_slide_mm,
-                100.0 * f.toe_rise,
-                100.0 * f.min_swing_clearance
+                cm(f.toe_rise),
+                cm(f.min_swing_clearance)
             );
         }
         let _ = writeln!(s, "lowest foot point  {:8.3} mm", self.lowest_foot_mm);

@@ -66,8 +66,8 @@ fn feet_stay_on_and_above_the_ground() {
         );
         for f in &r.feet {
             assert!(
-                f.toe_rise >= 0.01,
-                "{name}: toe rises only {} m",
+                f.toe_rise.is_some_and(|r| r >= 0.01),
+                "{name}: toe rises only {:?} m",
                 f.toe_rise
             );
             // The target: a planted foot never slides (0.1 mm per step).
@@ -155,6 +155,7 @@ fn a_standing_start_and_a_stop_are_still_then_walk_then_still() {
     );
     // The steady stretch between still measures like the laws.
     assert!(r.steady_span.1 - r.steady_span.0 > 2.0 * p.t_cycle);
+    assert!(r.feet.iter().all(|f| f.toe_rise.is_some()));
     assert!(
         (r.cadence / p.step_frequency - 1.0).abs() < 0.005,
         "{}",
@@ -243,4 +244,19 @@ fn between_the_transitions_the_walk_is_the_steady_walk() {
         assert!((d.z - dz0).abs() < 1e-6, "t {t}: {} vs {dz0}", d.z);
         t += 0.01;
     }
+}
+
+#[test]
+fn a_figure_that_never_starts_is_measured_without_infinities() {
+    let mut sc = load("walk_start_stop.xml");
+    if let Some(w) = sc.walk.as_mut() {
+        w.start_at = Some(3000.0);
+        w.stop_at = None;
+    }
+    let r = analyze(&sc, 1).expect("analysis");
+    assert!(r.feet.iter().all(|f| f.toe_rise.is_none()));
+    assert!(r.still_at_start >= sc.duration - 2.0 / sc.fps);
+    let json = r.to_json();
+    assert!(!json.contains("inf") && !json.contains("NaN"), "{json}");
+    assert!(json.contains("\"toe_rise_m\":null"), "{json}");
 }

@@ -111,10 +111,17 @@ pub(crate) fn fill(pixmap: &mut Pixmap, a: (f32, f32, f32), b: (f32, f32, f32), 
     let dr = b.2 - a.2;
     let stride = pixmap.width() as usize * 4;
     let data = pixmap.data_mut();
-    // The stops with the alpha channel (255: the pixmap stays opaque), so the blend treats
-    // all four bytes of a pixel alike.
-    let lit = [s.lit[0], s.lit[1], s.lit[2], 255.0];
-    let dark = [s.dark[0], s.dark[1], s.dark[2], 255.0];
+    // The gradient from the lit to the dark edge as bytes, one colour per 1/255 of the
+    // shade: a pixel looks its colour up instead of interpolating four channels (the step
+    // is at most 0.4 of a level for the figure's stops). Alpha 255: the pixmap stays
+    // opaque, and the blend treats all four bytes of a pixel alike.
+    let mut ramp = [[255u8; 4]; 256];
+    for (i, c) in ramp.iter_mut().enumerate() {
+        let k = i as f32 / 255.0;
+        for ((c, lit), dark) in c.iter_mut().zip(s.lit).zip(s.dark) {
+            *c = byte(lit + (dark - lit) * k) as u8;
+        }
+    }
     // Coverage and shade of the pixel whose centre is `px` right of a (pixels), on the row
     // `py` below a: the distance to the axis gives a one-pixel ramp across the edge, the
     // offset from the axis towards the light the shade (−1 dark edge … 1 lit edge).
@@ -127,11 +134,13 @@ pub(crate) fn fill(pixmap: &mut Pixmap, a: (f32, f32, f32), b: (f32, f32, f32), 
         let u = ((qx * s.light.0 + qy * s.light.1) / r.max(0.5)).clamp(-1.0, 1.0);
         (cov, 0.5 - 0.5 * u)
     };
+    // Coverage rounded to a byte, then blended in integers: 16-bit lanes vectorise twice
+    // as wide as `f32` ones. With the ramp's rounding the result is within a level of the
+    // exact `f32` blend inside the limb, and within two on a few rim pixels.
     let blend = |px: &mut [u8], cov: f32, k: f32| {
-        for ((d, lit), dark) in px.iter_mut().zip(lit).zip(dark) {
-            let src = lit + (dark - lit) * k;
-            let dst = f32::from(*d);
-            *d = (dst + (src - dst) * cov + 0.5) as u8;
+        let (c, src) = (unit_byte(cov), ramp[usize::from(unit_byte(k))]);
+        for (d, src) in px.iter_mut().zip(src) {
+            *d = mix(*d, u16::from(src), c);
         }
     };
     for y in y0..y1 {
@@ -159,36 +168,52 @@ pub(crate) fn fill(pixmap: &mut Pixmap, a: (f32, f32, f32), b: (f32, f32, f32), 
             for j in 0..LANES {
                 (cov[j], k[j]) = field((x + j) as f32 + 0.5 - a.0, py);
             }
-            // The blend as flat byte-wide arrays (all four channels alike), so it
-            // vectorises too.
-            let mut src = [0f32; LANES * 4];
-            let mut cv = [0f32; LANES * 4];
+            let mut cb = [0u16; LANES];
+            let mut src = [0u8; LANES * 4];
             for j in 0..LANES {
-                for c in 0..4 {
-                    src[j * 4 + c] = lit[c] + (dark[c] - lit[c]) * k[j];
-                    cv[j * 4 + c] = cov[j];
-                }
+                cb[j] = unit_byte(cov[j]);
+                src[j * 4..j * 4 + 4].copy_from_slice(&ramp[usize::from(unit_byte(k[j]))]);
             }
-            for ((d, src), cov) in chunk.iter_mut().zip(src).zip(cv) {
-                let dst = f32::from(*d);
-                *d = floor_byte(dst + (src - dst) * cov + 0.5);
+            if cb == [255; LANES] {
+                // Inside the limb (most of its pixels): the colour replaces what was there.
+                *chunk = src;
+            } else {
+                // The blend as flat byte-wide arrays (all four channels alike), so it
+                // vectorises too.
+                let mut cv = [0u16; LANES * 4];
+                for (c, cb) in cv.chunks_exact_mut(4).zip(cb) {
+                    c.fill(cb);
+                }
+                for ((d, src), c) in chunk.iter_mut().zip(src).zip(cv) {
+                    *d = mix(*d, u16::from(src), c);
+                }
             }
             x += LANES;
         }
     }
 }
 
-/// `v as u8` (⌊v⌋ saturated to 0–255) for finite `v`, with float operations only: the
-/// compiler vectorises these, not the saturating cast. Adding 2²³ rounds a float in
-/// 0 ≤ v < 2²³ to an integer (to nearest); one step down where that rounded up gives ⌊v⌋,
-/// whose low mantissa bits are then the integer itself.
+/// `v` (0–255) rounded to the nearest integer, with float operations only (the compiler
+/// vectorises these, not a saturating cast): adding 2²³ rounds a float in 0 ≤ v < 2²³ to
+/// an integer, whose low mantissa bits are then the integer itself. Halves round to even.
 #[inline(always)]
-fn floor_byte(v: f32) -> u8 {
+fn byte(v: f32) -> u16 {
     const MAGIC: f32 = 8_388_608.0;
-    let v = v.clamp(0.0, 255.0);
-    let r = (v + MAGIC) - MAGIC;
-    let f = if r > v { r - 1.0 } else { r };
-    ((f + MAGIC).to_bits() & 0xff) as u8
+    ((v.clamp(0.0, 255.0) + MAGIC).to_bits() & 0xff) as u16
+}
+
+/// A coverage or weight 0–1 as 0–255.
+#[inline(always)]
+fn unit_byte(c: f32) -> u16 {
+    byte(c * 255.0)
+}
+
+/// `dst` moved towards `src` by `c`/255, rounded to nearest: `(x + 128) / 255` by the
+/// exact shift identity for 0 ≤ x ≤ 255², so in `u16` lanes.
+#[inline(always)]
+fn mix(dst: u8, src: u16, c: u16) -> u8 {
+    let x = u16::from(dst) * (255 - c) + src * c + 128;
+    ((x + (x >> 8)) >> 8) as u8
 }
 
 /// Distance² from `p` to segment `a + t·(b − a)`, and `t`.

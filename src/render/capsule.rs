@@ -216,30 +216,32 @@ fn mix(dst: u8, src: u16, c: u16) -> u8 {
     ((x + (x >> 8)) >> 8) as u8
 }
 
-/// Distance² from `p` to segment `a + t·(b − a)`, and `t`.
-#[inline]
-fn seg_dist2(px: f32, py: f32, a: (f32, f32), b: (f32, f32)) -> (f32, f32) {
-    let (bx, by) = (b.0 - a.0, b.1 - a.1);
-    let (qx, qy) = (px - a.0, py - a.1);
-    let bb = bx * bx + by * by;
-    let t = if bb > 1e-9 {
-        ((qx * bx + qy * by) / bb).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let (dx, dy) = (qx - bx * t, qy - by * t);
-    (dx * dx + dy * dy, t)
+/// Reusable buffers for [`polyline`]; all empty (every `slot` 0) between calls.
+#[derive(Debug, Default)]
+pub(crate) struct LineScratch {
+    /// Arc length at each point of the line, pixels.
+    lengths: Vec<f32>,
+    /// Per image pixel (row-major): 1 + the index in `hits` of its nearest segment so far,
+    /// 0 when no segment has reached it. Entries are reset as `hits` is drained, so the
+    /// buffer is cleared in time proportional to the line, not to the image.
+    slot: Vec<u32>,
+    /// The pixels the line covers: pixel index, distance² (pixels²) to the nearest
+    /// segment, and the arc length (pixels) of the nearest point on it.
+    hits: Vec<(u32, f32, f32)>,
 }
 
-/// Paints the polyline `pts` as a line `width` pixels wide in `rgb` with opacity `alpha`,
-/// fading in from transparent at its first point when `fade` (by arc length).
+/// Paints the polyline `pts` as a line `width` pixels wide in `rgb` (0–255 per channel)
+/// with opacity `alpha`, fading in from transparent at its first point when `fade` (by arc
+/// length), onto an opaque pixmap.
 ///
-/// Each pixel is painted once, by the nearest of the segment and its two neighbours, so a
-/// translucent line has no darker beads at its joints. `lengths` is scratch.
+/// Each pixel is painted once, by its nearest segment (the earlier one on a tie), so a
+/// translucent line has no darker beads at its joints or where it crosses itself — as a
+/// stroke fills its outline once. Every segment records its distance to the pixels in
+/// its own tight span; the blend then visits each covered pixel once.
 pub(crate) fn polyline(
     pixmap: &mut Pixmap,
     pts: &[(f32, f32)],
-    lengths: &mut Vec<f32>,
+    scratch: &mut LineScratch,
     width: f32,
     rgb: [f32; 3],
     alpha: f32,
@@ -249,6 +251,11 @@ pub(crate) fn polyline(
     if n < 2 {
         return;
     }
+    let LineScratch {
+        lengths,
+        slot,
+        hits,
+    } = scratch;
     lengths.clear();
     let mut acc = 0.0f32;
     lengths.push(0.0);
@@ -259,51 +266,81 @@ pub(crate) fn polyline(
     let total = acc.max(1e-3);
     let hw = 0.5 * width;
     let reach = hw + 0.5;
+    let reach2 = reach * reach;
     let (w, h) = (pixmap.width() as i32, pixmap.height() as i32);
-    let stride = pixmap.width() as usize * 4;
-    let data = pixmap.data_mut();
+    slot.resize(w as usize * h as usize, 0);
+    hits.clear();
+    // Pixel centres x + 0.5 within `reach` of the interval lo–hi: columns or rows
+    // [first, end), clipped to [0, size).
+    let centres = |lo: f32, hi: f32, size: i32| {
+        let first = ((lo - reach - 0.5).ceil() as i32).max(0);
+        let end = ((hi + reach - 0.5).floor() as i32 + 1).min(size);
+        (first, end)
+    };
     for i in 0..n - 1 {
         let (a, b) = (pts[i], pts[i + 1]);
-        let x0 = ((a.0.min(b.0) - reach - 1.0).floor() as i32).max(0);
-        let x1 = ((a.0.max(b.0) + reach + 1.0).ceil() as i32).min(w);
-        let y0 = ((a.1.min(b.1) - reach - 1.0).floor() as i32).max(0);
-        let y1 = ((a.1.max(b.1) + reach + 1.0).ceil() as i32).min(h);
-        let seg_len = lengths[i + 1] - lengths[i];
+        let (y0, y1) = centres(a.1.min(b.1), a.1.max(b.1), h);
+        let (x0, x1) = centres(a.0.min(b.0), a.0.max(b.0), w);
+        let (bx, by) = (b.0 - a.0, b.1 - a.1);
+        let bb = bx * bx + by * by;
+        let inv_bb = if bb > 1e-9 { 1.0 / bb } else { 0.0 };
+        // Most steps are a few pixels long, so their bounding box is about as tight as
+        // the rows' exact spans and much cheaper to find; long diagonal ones use the spans.
+        let long = bx.abs().min(by.abs()) > 4.0 * reach;
+        let (arc0, seg_len) = (lengths[i], lengths[i + 1] - lengths[i]);
         for y in y0..y1 {
-            let py = y as f32 + 0.5;
-            // Only the part of the row near the segment (a diagonal step fills a small
-            // part of its bounding box).
-            let Some((xs, xe)) = row_columns(py, a, b, reach, w) else {
-                continue;
+            let yc = y as f32 + 0.5;
+            let (xs, xe) = if long {
+                // Only the part of the row near the segment.
+                match row_columns(yc, a, b, reach, w) {
+                    Some(span) => span,
+                    None => continue,
+                }
+            } else {
+                (x0, x1)
             };
-            for x in xs.max(x0)..xe.min(x1) {
-                let px = x as f32 + 0.5;
-                let (d2, t) = seg_dist2(px, py, a, b);
-                if d2 >= reach * reach {
+            let qy = yc - a.1;
+            let row = y as usize * w as usize;
+            for x in xs..xe {
+                let qx = x as f32 + 0.5 - a.0;
+                let t = ((qx * bx + qy * by) * inv_bb).clamp(0.0, 1.0);
+                let (dx, dy) = (qx - bx * t, qy - by * t);
+                let d2 = dx * dx + dy * dy;
+                if d2 >= reach2 {
                     continue;
                 }
-                // The previous segment owns ties; the next one owns pixels nearer to it.
-                if i > 0 && seg_dist2(px, py, pts[i - 1], a).0 <= d2 {
-                    continue;
-                }
-                if i + 2 < n && seg_dist2(px, py, b, pts[i + 2]).0 < d2 {
-                    continue;
-                }
-                let cov = (reach - d2.sqrt()).min(1.0);
-                if cov <= 0.0 {
-                    continue;
-                }
-                let mut k = alpha * cov;
-                if fade {
-                    k *= (lengths[i] + seg_len * t) / total;
-                }
-                let j = y as usize * stride + x as usize * 4;
-                let p = &mut data[j..j + 4];
-                for (d, src) in p.iter_mut().zip(rgb) {
-                    let dst = f32::from(*d);
-                    *d = (dst + (src - dst) * k + 0.5) as u8;
+                let p = row + x as usize;
+                let arc = arc0 + seg_len * t;
+                match slot[p] {
+                    0 => {
+                        hits.push((p as u32, d2, arc));
+                        slot[p] = hits.len() as u32;
+                    }
+                    k => {
+                        let hit = &mut hits[k as usize - 1];
+                        if d2 < hit.1 {
+                            (hit.1, hit.2) = (d2, arc);
+                        }
+                    }
                 }
             }
+        }
+    }
+    let data = pixmap.data_mut();
+    for &(p, d2, arc) in hits.iter() {
+        slot[p as usize] = 0;
+        let cov = (reach - d2.sqrt()).min(1.0);
+        if cov <= 0.0 {
+            continue;
+        }
+        let mut k = alpha * cov;
+        if fade {
+            k *= arc / total;
+        }
+        let j = p as usize * 4;
+        for (d, src) in data[j..j + 4].iter_mut().zip(rgb) {
+            let dst = f32::from(*d);
+            *d = (dst + (src - dst) * k + 0.5) as u8;
         }
     }
 }

@@ -157,8 +157,8 @@ pub struct Renderer {
     order: Vec<usize>,
     /// Scratch for overlay polylines (projected points).
     pub(crate) points: Vec<(f32, f32)>,
-    /// Scratch for polyline arc lengths.
-    pub(crate) lengths: Vec<f32>,
+    /// Scratch for overlay polylines (arc lengths, nearest segments).
+    pub(crate) line: capsule::LineScratch,
     /// Scratch for the label text.
     pub(crate) label: String,
     /// Text with the bundled font; its glyph cache lives as long as the renderer.

@@ -161,7 +161,7 @@ fn trail(r: &mut Renderer, pixmap: &mut Pixmap, col: crate::scene::Rgba, fade: b
         (b.0 - a.0).hypot(b.1 - a.1) > 2.0
     };
     let alpha = if fade { 0.9 } else { 0.85 };
-    super::capsule::polyline(pixmap, &r.points, &mut r.lengths, width, rgb, alpha, fade);
+    super::capsule::polyline(pixmap, &r.points, &mut r.line, width, rgb, alpha, fade);
 }
 
 /// A filled dot with a light rim, marking where a trajectory is now.

@@ -50,3 +50,70 @@ pub(crate) fn rect(pixmap: &mut Pixmap, l: i32, t: i32, r: i32, b: i32, c: Color
         }
     }
 }
+
+/// Fills the rectangle `[l, r) × [t, b)` (pixels, fractional) with `c`, source-over and
+/// anti-aliased by exact area coverage: a pixel gets the fraction of its square inside
+/// the rectangle (the product of its overlaps across and down), so an axis-aligned bar
+/// costs one blend per pixel instead of tiny-skia's supersampled path fill. Edge pixels
+/// differ from tiny-skia's 4× vertical, 1/256-horizontal supersampling by a few levels.
+pub(crate) fn rect_aa(pixmap: &mut Pixmap, l: f32, t: f32, r: f32, b: f32, c: Color) {
+    let (w, h) = (pixmap.width() as i32, pixmap.height() as i32);
+    if !(l < r && t < b) {
+        return;
+    }
+    // Pixels [first, end) that overlap [lo, hi), clipped to [0, size).
+    let span = |lo: f32, hi: f32, size: i32| {
+        let first = (lo.floor() as i32).max(0);
+        let end = (hi.ceil() as i32).min(size);
+        (first, end)
+    };
+    // The part of pixel `i` (the square [i, i + 1)) inside [lo, hi).
+    let overlap =
+        |i: i32, lo: f32, hi: f32| (hi.min(i as f32 + 1.0) - lo.max(i as f32)).clamp(0.0, 1.0);
+    let (x0, x1) = span(l, r, w);
+    let (y0, y1) = span(t, b, h);
+    if x0 >= x1 || y0 >= y1 {
+        return;
+    }
+    let src = premultiplied(c);
+    // Columns wholly inside [l, r): their coverage is the row's.
+    let (xi0, xi1) = (
+        (l.ceil() as i32).clamp(x0, x1),
+        (r.floor() as i32).clamp(x0, x1),
+    );
+    let (xi0, xi1) = (xi0, xi1.max(xi0));
+    let blend = |px: &mut [u8], cov: f32| {
+        if cov >= 1.0 {
+            over(px, src);
+        } else if cov > 0.0 {
+            // Coverage as a byte scales the premultiplied colour, as tiny-skia's
+            // low-precision pipeline does.
+            let k = (cov * 255.0 + 0.5) as u16;
+            over(px, src.map(|s| (s * k + 255) >> 8));
+        }
+    };
+    let opaque = src.map(|v| v as u8);
+    let stride = w as usize * 4;
+    let data = pixmap.data_mut();
+    for y in y0..y1 {
+        let cy = overlap(y, t, b);
+        let row = &mut data[y as usize * stride..(y as usize + 1) * stride];
+        for x in (x0..xi0).chain(xi1..x1) {
+            blend(
+                &mut row[x as usize * 4..x as usize * 4 + 4],
+                cy * overlap(x, l, r),
+            );
+        }
+        let inside = &mut row[xi0 as usize * 4..xi1 as usize * 4];
+        if cy >= 1.0 && src[3] == 255 {
+            // Most of a band: a plain copy.
+            for px in inside.chunks_exact_mut(4) {
+                px.copy_from_slice(&opaque);
+            }
+        } else {
+            for px in inside.chunks_exact_mut(4) {
+                blend(px, cy);
+            }
+        }
+    }
+}

@@ -7,9 +7,9 @@
 //! keep a small height so they still read.
 
 use glam::DVec3;
-use tiny_skia::{Color, FillRule, Paint, Pixmap, Rect, Stroke, Transform};
+use tiny_skia::{Color, FillRule, Paint, Pixmap, Stroke, Transform};
 
-use super::{color, shaded, smoothstep, FrameInput, Renderer};
+use super::{color, fill, shaded, smoothstep, FrameInput, Renderer};
 use crate::camera::Camera;
 use crate::scene::GroundStyle;
 
@@ -44,14 +44,7 @@ pub(crate) fn draw_ground(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<
             return;
         }
         let top = horizon.max(0.0);
-        if let Some(rect) = Rect::from_xywh(0.0, top, w, h - top) {
-            pixmap.fill_rect(
-                rect,
-                &paint_of(color(look.ground_color, 1.0)),
-                Transform::identity(),
-                None,
-            );
-        }
+        fill::rect_aa(pixmap, 0.0, top, w, h, color(look.ground_color, 1.0));
         // The ground axis that runs across the image, and the visible span along it.
         let across = cam.project(target + DVec3::Z).x - cam.project(target).x;
         let axis = if across.abs() > 1e-3 {
@@ -73,17 +66,23 @@ pub(crate) fn draw_ground(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<
             };
             cam.project(p).x
         };
-        let mut pb = r.builder();
+        // Axis-aligned bars with exact area coverage (see [`fill::rect_aa`]): cheaper than
+        // one anti-aliased path of them all. Opaque, so where a tick meets the horizon
+        // line the overlap looks the same as their union.
+        let grid = color(look.grid_color, 1.0);
         match look.ground {
             GroundStyle::Checker => {
                 for k in first..=last {
                     if k.rem_euclid(2) == 0 {
                         let (xa, xb) = (point(k as f64 * g), point((k + 1) as f64 * g));
-                        if let Some(rect) =
-                            Rect::from_ltrb(xa.min(xb), horizon, xa.max(xb), horizon + band)
-                        {
-                            pb.push_rect(rect);
-                        }
+                        fill::rect_aa(
+                            pixmap,
+                            xa.min(xb),
+                            horizon,
+                            xa.max(xb),
+                            horizon + band,
+                            grid,
+                        );
                     }
                 }
             }
@@ -94,25 +93,18 @@ pub(crate) fn draw_ground(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<
                     let x = point(s);
                     let whole = (s - s.round()).abs() < 1e-9;
                     let len = if whole { 2.0 * band } else { band };
-                    if let Some(rect) = Rect::from_xywh(x - 0.5 * ui, horizon, ui, len) {
-                        pb.push_rect(rect);
-                    }
+                    fill::rect_aa(
+                        pixmap,
+                        x - 0.5 * ui,
+                        horizon,
+                        x + 0.5 * ui,
+                        horizon + len,
+                        grid,
+                    );
                 }
             }
         }
-        if let Some(rect) = Rect::from_xywh(0.0, horizon - 0.5 * ui, w, 1.5 * ui) {
-            pb.push_rect(rect);
-        }
-        if let Some(path) = pb.finish() {
-            pixmap.fill_path(
-                &path,
-                &paint_of(color(look.grid_color, 1.0)),
-                FillRule::Winding,
-                Transform::identity(),
-                None,
-            );
-            r.recycle(path);
-        }
+        fill::rect_aa(pixmap, 0.0, horizon - 0.5 * ui, w, horizon + ui, grid);
         return;
     }
     // A real plane: the top view sees ground everywhere; the perspective view a disc of

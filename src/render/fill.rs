@@ -44,7 +44,17 @@ pub(crate) fn rect(pixmap: &mut Pixmap, l: i32, t: i32, r: i32, b: i32, c: Color
                 p.copy_from_slice(&px);
             }
         } else {
-            for p in row.chunks_exact_mut(4) {
+            // Four pixels at a time as one flat 16-lane blend, which vectorises (a pixel
+            // at a time does not); the same arithmetic as [`over`], so the same bytes.
+            let src16: [u16; 16] = std::array::from_fn(|i| src[i % 4]);
+            let inv = 255 - src[3];
+            let mut quads = row.chunks_exact_mut(16);
+            for q in &mut quads {
+                for (d, s) in q.iter_mut().zip(src16) {
+                    *d = (s + ((u16::from(*d) * inv + 255) >> 8)) as u8;
+                }
+            }
+            for p in quads.into_remainder().chunks_exact_mut(4) {
                 over(p, src);
             }
         }

@@ -301,28 +301,38 @@ pub(crate) fn polyline(
             };
             let qy = yc - a.1;
             let row = y as usize * w as usize;
-            for x in xs..xe {
-                let qx = x as f32 + 0.5 - a.0;
-                let t = ((qx * bx + qy * by) * inv_bb).clamp(0.0, 1.0);
-                let (dx, dy) = (qx - bx * t, qy - by * t);
-                let d2 = dx * dx + dy * dy;
-                if d2 >= reach2 {
-                    continue;
+            // Distances of LANES pixels at a time, branch-free so they vectorise; then
+            // only the pixels within reach are looked at one by one.
+            let mut x = xs;
+            while x < xe {
+                let mut d2 = [0f32; LANES];
+                let mut t = [0f32; LANES];
+                for j in 0..LANES {
+                    let qx = (x + j as i32) as f32 + 0.5 - a.0;
+                    t[j] = ((qx * bx + qy * by) * inv_bb).clamp(0.0, 1.0);
+                    let (dx, dy) = (qx - bx * t[j], qy - by * t[j]);
+                    d2[j] = dx * dx + dy * dy;
                 }
-                let p = row + x as usize;
-                let arc = arc0 + seg_len * t;
-                match slot[p] {
-                    0 => {
-                        hits.push((p as u32, d2, arc));
-                        slot[p] = hits.len() as u32;
+                for j in 0..LANES.min((xe - x) as usize) {
+                    if d2[j] >= reach2 {
+                        continue;
                     }
-                    k => {
-                        let hit = &mut hits[k as usize - 1];
-                        if d2 < hit.1 {
-                            (hit.1, hit.2) = (d2, arc);
+                    let p = row + x as usize + j;
+                    let arc = arc0 + seg_len * t[j];
+                    match slot[p] {
+                        0 => {
+                            hits.push((p as u32, d2[j], arc));
+                            slot[p] = hits.len() as u32;
+                        }
+                        k => {
+                            let hit = &mut hits[k as usize - 1];
+                            if d2[j] < hit.1 {
+                                (hit.1, hit.2) = (d2[j], arc);
+                            }
                         }
                     }
                 }
+                x += LANES as i32;
             }
         }
     }

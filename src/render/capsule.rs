@@ -31,6 +31,19 @@ pub(crate) struct Shade {
 /// chunk may run past the shape's edge.
 const LANES: usize = 8;
 
+/// 0, 1, … as `f32`: lane j's column is `x as f32 + LANE_OFFSETS[j]`, exactly
+/// `(x + j) as f32` for columns below 2²⁴, but one conversion per chunk instead of one per
+/// lane (the baseline x86-64 target has no vector conversion from 64-bit integers).
+const LANE_OFFSETS: [f32; LANES] = {
+    let mut o = [0f32; LANES];
+    let mut j = 0;
+    while j < LANES {
+        o[j] = j as f32;
+        j += 1;
+    }
+    o
+};
+
 /// The part of the image row whose pixel centres lie at height `yc` (pixels) and within
 /// `reach` of the segment a–b: an interval `(lo, hi)` of x (pixels), as the row crosses a
 /// convex stadium — the hull of the two end discs and the straight part. `None` when the
@@ -77,6 +90,30 @@ pub(crate) fn row_span(yc: f32, a: (f32, f32), b: (f32, f32), reach: f32) -> Opt
     (lo < hi).then_some((lo, hi))
 }
 
+/// `v.floor() as i32` without the library call (the baseline x86-64 target has no
+/// rounding instruction, and these run once per row): truncation, one step down for a
+/// negative non-integer. Saturates like the cast; NaN gives 0.
+#[inline]
+fn floor_i32(v: f32) -> i32 {
+    let t = v as i32;
+    if (t as f32) > v {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
+}
+
+/// `v.ceil() as i32` without the library call, as [`floor_i32`].
+#[inline]
+fn ceil_i32(v: f32) -> i32 {
+    let t = v as i32;
+    if (t as f32) < v {
+        t.saturating_add(1)
+    } else {
+        t
+    }
+}
+
 /// Pixel columns `[xs, xe)` of the row at `yc` whose centres may be within `reach` of a–b,
 /// clipped to `[0, w)`. The margin of 0.01 px covers rounding in [`row_span`]: the
 /// distance field changes by at most the distance moved, so a centre the span misses by
@@ -91,8 +128,8 @@ pub(crate) fn row_columns(
     let (lo, hi) = row_span(yc, a, b, reach)?;
     // Pixel x has its centre at x + 0.5: columns with lo < x + 0.5 < hi.
     const MARGIN: f32 = 0.01;
-    let xs = ((lo - 0.5 - MARGIN).ceil() as i32).max(0);
-    let xe = ((hi - 0.5 + MARGIN).floor() as i32 + 1).min(w);
+    let xs = ceil_i32(lo - 0.5 - MARGIN).max(0);
+    let xe = floor_i32(hi - 0.5 + MARGIN).saturating_add(1).min(w);
     (xs < xe).then_some((xs, xe))
 }
 
@@ -165,8 +202,9 @@ pub(crate) fn fill(pixmap: &mut Pixmap, a: (f32, f32, f32), b: (f32, f32, f32), 
             };
             let mut cov = [0f32; LANES];
             let mut k = [0f32; LANES];
+            let xf = x as f32;
             for j in 0..LANES {
-                (cov[j], k[j]) = field((x + j) as f32 + 0.5 - a.0, py);
+                (cov[j], k[j]) = field(xf + LANE_OFFSETS[j] + 0.5 - a.0, py);
             }
             let mut cb = [0u16; LANES];
             let mut src = [0u8; LANES * 4];
@@ -273,8 +311,8 @@ pub(crate) fn polyline(
     // Pixel centres x + 0.5 within `reach` of the interval lo–hi: columns or rows
     // [first, end), clipped to [0, size).
     let centres = |lo: f32, hi: f32, size: i32| {
-        let first = ((lo - reach - 0.5).ceil() as i32).max(0);
-        let end = ((hi + reach - 0.5).floor() as i32 + 1).min(size);
+        let first = ceil_i32(lo - reach - 0.5).max(0);
+        let end = floor_i32(hi + reach - 0.5).saturating_add(1).min(size);
         (first, end)
     };
     for i in 0..n - 1 {
@@ -308,7 +346,7 @@ pub(crate) fn polyline(
                 let mut d2 = [0f32; LANES];
                 let mut t = [0f32; LANES];
                 for j in 0..LANES {
-                    let qx = (x + j as i32) as f32 + 0.5 - a.0;
+                    let qx = x as f32 + LANE_OFFSETS[j] + 0.5 - a.0;
                     t[j] = ((qx * bx + qy * by) * inv_bb).clamp(0.0, 1.0);
                     let (dx, dy) = (qx - bx * t[j], qy - by * t[j]);
                     d2[j] = dx * dx + dy * dy;

@@ -151,14 +151,15 @@ pub(crate) fn fill(pixmap: &mut Pixmap, a: (f32, f32, f32), b: (f32, f32, f32), 
     // The gradient from the lit to the dark edge as bytes, one colour per 1/255 of the
     // shade: a pixel looks its colour up instead of interpolating four channels (the step
     // is at most 0.4 of a level for the figure's stops). Alpha 255: the pixmap stays
-    // opaque, and the blend treats all four bytes of a pixel alike.
-    let mut ramp = [[255u8; 4]; 256];
-    for (i, c) in ramp.iter_mut().enumerate() {
+    // opaque, and the blend treats all four bytes of a pixel alike. Built as packed
+    // little-endian `u32`s, which vectorises across entries (byte-wise stores do not).
+    let mut packed = [0u32; 256];
+    for (i, c) in packed.iter_mut().enumerate() {
         let k = i as f32 / 255.0;
-        for ((c, lit), dark) in c.iter_mut().zip(s.lit).zip(s.dark) {
-            *c = byte(lit + (dark - lit) * k) as u8;
-        }
+        let ch = |ch: usize| u32::from(byte(s.lit[ch] + (s.dark[ch] - s.lit[ch]) * k));
+        *c = ch(0) | ch(1) << 8 | ch(2) << 16 | 0xff << 24;
     }
+    let ramp = packed.map(u32::to_le_bytes);
     // Coverage and shade of the pixel whose centre is `px` right of a (pixels), on the row
     // `py` below a: the distance to the axis gives a one-pixel ramp across the edge, the
     // offset from the axis towards the light the shade (−1 dark edge … 1 lit edge).

@@ -241,10 +241,13 @@ fn byte(v: f32) -> u16 {
     ((v.clamp(0.0, 255.0) + MAGIC).to_bits() & 0xff) as u16
 }
 
-/// A coverage or weight 0–1 as 0–255.
+/// A coverage or weight 0–1 as 0–255 (rounded to nearest, halves to even). Callers pass
+/// values already clamped to 0–1 (the fields clamp them), so unlike [`byte`] it does not
+/// clamp again; the mask keeps any value in a byte regardless.
 #[inline(always)]
 fn unit_byte(c: f32) -> u16 {
-    byte(c * 255.0)
+    const MAGIC: f32 = 8_388_608.0;
+    ((c * 255.0 + MAGIC).to_bits() & 0xff) as u16
 }
 
 /// `dst` moved towards `src` by `c`/255, rounded to nearest: `(x + 128) / 255` by the

@@ -24,6 +24,23 @@ pub(crate) fn over(px: &mut [u8], src: [u16; 4]) {
     }
 }
 
+/// Sets the rows `[0, end)` (clipped to the pixmap) to `c`, replacing what was there, with
+/// the bytes [`Pixmap::fill`] writes (the premultiplied colour rounded to 0–255); sixteen
+/// pixels per store loop step.
+pub(crate) fn clear_rows(pixmap: &mut Pixmap, end: u32, c: Color) {
+    let px = premultiplied(c).map(|v| v as u8);
+    let pattern: [u8; 64] = std::array::from_fn(|i| px[i % 4]);
+    let rows = end.min(pixmap.height()) as usize;
+    let len = rows * pixmap.width() as usize * 4;
+    let mut chunks = pixmap.data_mut()[..len].chunks_exact_mut(64);
+    for chunk in &mut chunks {
+        chunk.copy_from_slice(&pattern);
+    }
+    for p in chunks.into_remainder().chunks_exact_mut(4) {
+        p.copy_from_slice(&px);
+    }
+}
+
 /// Fills the pixels `[l, r) × [t, b)` (clipped to the pixmap) with `c`, source-over.
 pub(crate) fn rect(pixmap: &mut Pixmap, l: i32, t: i32, r: i32, b: i32, c: Color) {
     let (w, h) = (pixmap.width() as i32, pixmap.height() as i32);

@@ -27,6 +27,27 @@ fn paint_of(c: Color) -> Paint<'static> {
     p
 }
 
+/// The first image row from which the ground paints every pixel with an opaque colour, or
+/// the image height: the background need not be filled below it. Only the edge-on band
+/// (its rows wholly below the horizon) covers whole rows.
+pub(crate) fn opaque_from(f: &FrameInput<'_>) -> u32 {
+    let look = f.look;
+    let cam = f.camera;
+    let h = f.image.height;
+    if look.ground == GroundStyle::None || look.ground_color.a != 255 || !edge_on(cam) {
+        return h;
+    }
+    let target = cam.target();
+    let horizon = cam.project(DVec3::new(target.x, 0.0, target.z)).y;
+    // The band is `[top, h)`: rows from ⌈top⌉ on are wholly inside it.
+    let top = horizon.max(0.0).ceil();
+    if horizon.is_finite() && top < h as f32 {
+        top as u32
+    } else {
+        h
+    }
+}
+
 /// Draws the ground plane and its lines.
 pub(crate) fn draw_ground(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
     let look = f.look;

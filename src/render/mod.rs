@@ -215,7 +215,12 @@ impl Renderer {
 
     /// Draws one frame into `pixmap` (which must have the image's size).
     pub fn draw(&mut self, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
-        pixmap.fill(color(f.image.background, 1.0));
+        // The background only where the ground will not paint over it.
+        fill::clear_rows(
+            pixmap,
+            ground::opaque_from(f),
+            color(f.image.background, 1.0),
+        );
         ground::draw_ground(self, pixmap, f);
         if f.look.footprints {
             ground::draw_footprints(pixmap, f);

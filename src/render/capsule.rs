@@ -31,6 +31,19 @@ pub(crate) struct Shade {
 /// chunk may run past the shape's edge.
 const LANES: usize = 8;
 
+/// 0, 1, … as `f32`: lane j's column is `x as f32 + LANE_OFFSETS[j]`, exactly
+/// `(x + j) as f32` for columns below 2²⁴, but one conversion per chunk instead of one per
+/// lane (the baseline x86-64 target has no vector conversion from 64-bit integers).
+const LANE_OFFSETS: [f32; LANES] = {
+    let mut o = [0f32; LANES];
+    let mut j = 0;
+    while j < LANES {
+        o[j] = j as f32;
+        j += 1;
+    }
+    o
+};
+
 /// The part of the image row whose pixel centres lie at height `yc` (pixels) and within
 /// `reach` of the segment a–b: an interval `(lo, hi)` of x (pixels), as the row crosses a
 /// convex stadium — the hull of the two end discs and the straight part. `None` when the
@@ -77,6 +90,30 @@ pub(crate) fn row_span(yc: f32, a: (f32, f32), b: (f32, f32), reach: f32) -> Opt
     (lo < hi).then_some((lo, hi))
 }
 
+/// `v.floor() as i32` without the library call (the baseline x86-64 target has no
+/// rounding instruction, and these run once per row): truncation, one step down for a
+/// negative non-integer. Saturates like the cast; NaN gives 0.
+#[inline]
+fn floor_i32(v: f32) -> i32 {
+    let t = v as i32;
+    if (t as f32) > v {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
+}
+
+/// `v.ceil() as i32` without the library call, as [`floor_i32`].
+#[inline]
+fn ceil_i32(v: f32) -> i32 {
+    let t = v as i32;
+    if (t as f32) < v {
+        t.saturating_add(1)
+    } else {
+        t
+    }
+}
+
 /// Pixel columns `[xs, xe)` of the row at `yc` whose centres may be within `reach` of a–b,
 /// clipped to `[0, w)`. The margin of 0.01 px covers rounding in [`row_span`]: the
 /// distance field changes by at most the distance moved, so a centre the span misses by
@@ -91,8 +128,8 @@ pub(crate) fn row_columns(
     let (lo, hi) = row_span(yc, a, b, reach)?;
     // Pixel x has its centre at x + 0.5: columns with lo < x + 0.5 < hi.
     const MARGIN: f32 = 0.01;
-    let xs = ((lo - 0.5 - MARGIN).ceil() as i32).max(0);
-    let xe = ((hi - 0.5 + MARGIN).floor() as i32 + 1).min(w);
+    let xs = ceil_i32(lo - 0.5 - MARGIN).max(0);
+    let xe = floor_i32(hi - 0.5 + MARGIN).saturating_add(1).min(w);
     (xs < xe).then_some((xs, xe))
 }
 
@@ -111,10 +148,18 @@ pub(crate) fn fill(pixmap: &mut Pixmap, a: (f32, f32, f32), b: (f32, f32, f32), 
     let dr = b.2 - a.2;
     let stride = pixmap.width() as usize * 4;
     let data = pixmap.data_mut();
-    // The stops with the alpha channel (255: the pixmap stays opaque), so the blend treats
-    // all four bytes of a pixel alike.
-    let lit = [s.lit[0], s.lit[1], s.lit[2], 255.0];
-    let dark = [s.dark[0], s.dark[1], s.dark[2], 255.0];
+    // The gradient from the lit to the dark edge as bytes, one colour per 1/255 of the
+    // shade: a pixel looks its colour up instead of interpolating four channels (the step
+    // is at most 0.4 of a level for the figure's stops). Alpha 255: the pixmap stays
+    // opaque, and the blend treats all four bytes of a pixel alike. Built as packed
+    // little-endian `u32`s, which vectorises across entries (byte-wise stores do not).
+    let mut packed = [0u32; 256];
+    for (i, c) in packed.iter_mut().enumerate() {
+        let k = i as f32 / 255.0;
+        let ch = |ch: usize| u32::from(byte(s.lit[ch] + (s.dark[ch] - s.lit[ch]) * k));
+        *c = ch(0) | ch(1) << 8 | ch(2) << 16 | 0xff << 24;
+    }
+    let ramp = packed.map(u32::to_le_bytes);
     // Coverage and shade of the pixel whose centre is `px` right of a (pixels), on the row
     // `py` below a: the distance to the axis gives a one-pixel ramp across the edge, the
     // offset from the axis towards the light the shade (−1 dark edge … 1 lit edge).
@@ -127,11 +172,13 @@ pub(crate) fn fill(pixmap: &mut Pixmap, a: (f32, f32, f32), b: (f32, f32, f32), 
         let u = ((qx * s.light.0 + qy * s.light.1) / r.max(0.5)).clamp(-1.0, 1.0);
         (cov, 0.5 - 0.5 * u)
     };
+    // Coverage rounded to a byte, then blended in integers: 16-bit lanes vectorise twice
+    // as wide as `f32` ones. With the ramp's rounding the result is within a level of the
+    // exact `f32` blend inside the limb, and within two on a few rim pixels.
     let blend = |px: &mut [u8], cov: f32, k: f32| {
-        for ((d, lit), dark) in px.iter_mut().zip(lit).zip(dark) {
-            let src = lit + (dark - lit) * k;
-            let dst = f32::from(*d);
-            *d = (dst + (src - dst) * cov + 0.5) as u8;
+        let (c, src) = (unit_byte(cov), ramp[usize::from(unit_byte(k))]);
+        for (d, src) in px.iter_mut().zip(src) {
+            *d = mix(*d, u16::from(src), c);
         }
     };
     for y in y0..y1 {
@@ -156,65 +203,87 @@ pub(crate) fn fill(pixmap: &mut Pixmap, a: (f32, f32, f32), b: (f32, f32, f32), 
             };
             let mut cov = [0f32; LANES];
             let mut k = [0f32; LANES];
+            let xf = x as f32;
             for j in 0..LANES {
-                (cov[j], k[j]) = field((x + j) as f32 + 0.5 - a.0, py);
+                (cov[j], k[j]) = field(xf + LANE_OFFSETS[j] + 0.5 - a.0, py);
             }
-            // The blend as flat byte-wide arrays (all four channels alike), so it
-            // vectorises too.
-            let mut src = [0f32; LANES * 4];
-            let mut cv = [0f32; LANES * 4];
+            let mut cb = [0u16; LANES];
+            let mut src = [0u8; LANES * 4];
             for j in 0..LANES {
-                for c in 0..4 {
-                    src[j * 4 + c] = lit[c] + (dark[c] - lit[c]) * k[j];
-                    cv[j * 4 + c] = cov[j];
+                cb[j] = unit_byte(cov[j]);
+                src[j * 4..j * 4 + 4].copy_from_slice(&ramp[usize::from(unit_byte(k[j]))]);
+            }
+            if cb == [255; LANES] {
+                // Inside the limb (most of its pixels): the colour replaces what was there.
+                *chunk = src;
+            } else {
+                // The blend as flat byte-wide arrays (all four channels alike), so it
+                // vectorises too.
+                let mut cv = [0u16; LANES * 4];
+                for (c, cb) in cv.chunks_exact_mut(4).zip(cb) {
+                    c.fill(cb);
                 }
-            }
-            for ((d, src), cov) in chunk.iter_mut().zip(src).zip(cv) {
-                let dst = f32::from(*d);
-                *d = floor_byte(dst + (src - dst) * cov + 0.5);
+                for ((d, src), c) in chunk.iter_mut().zip(src).zip(cv) {
+                    *d = mix(*d, u16::from(src), c);
+                }
             }
             x += LANES;
         }
     }
 }
 
-/// `v as u8` (⌊v⌋ saturated to 0–255) for finite `v`, with float operations only: the
-/// compiler vectorises these, not the saturating cast. Adding 2²³ rounds a float in
-/// 0 ≤ v < 2²³ to an integer (to nearest); one step down where that rounded up gives ⌊v⌋,
-/// whose low mantissa bits are then the integer itself.
+/// `v` (0–255) rounded to the nearest integer, with float operations only (the compiler
+/// vectorises these, not a saturating cast): adding 2²³ rounds a float in 0 ≤ v < 2²³ to
+/// an integer, whose low mantissa bits are then the integer itself. Halves round to even.
 #[inline(always)]
-fn floor_byte(v: f32) -> u8 {
+fn byte(v: f32) -> u16 {
     const MAGIC: f32 = 8_388_608.0;
-    let v = v.clamp(0.0, 255.0);
-    let r = (v + MAGIC) - MAGIC;
-    let f = if r > v { r - 1.0 } else { r };
-    ((f + MAGIC).to_bits() & 0xff) as u8
+    ((v.clamp(0.0, 255.0) + MAGIC).to_bits() & 0xff) as u16
 }
 
-/// Distance² from `p` to segment `a + t·(b − a)`, and `t`.
-#[inline]
-fn seg_dist2(px: f32, py: f32, a: (f32, f32), b: (f32, f32)) -> (f32, f32) {
-    let (bx, by) = (b.0 - a.0, b.1 - a.1);
-    let (qx, qy) = (px - a.0, py - a.1);
-    let bb = bx * bx + by * by;
-    let t = if bb > 1e-9 {
-        ((qx * bx + qy * by) / bb).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let (dx, dy) = (qx - bx * t, qy - by * t);
-    (dx * dx + dy * dy, t)
+/// A coverage or weight 0–1 as 0–255 (rounded to nearest, halves to even). Callers pass
+/// values already clamped to 0–1 (the fields clamp them), so unlike [`byte`] it does not
+/// clamp again; the mask keeps any value in a byte regardless.
+#[inline(always)]
+fn unit_byte(c: f32) -> u16 {
+    const MAGIC: f32 = 8_388_608.0;
+    ((c * 255.0 + MAGIC).to_bits() & 0xff) as u16
 }
 
-/// Paints the polyline `pts` as a line `width` pixels wide in `rgb` with opacity `alpha`,
-/// fading in from transparent at its first point when `fade` (by arc length).
+/// `dst` moved towards `src` by `c`/255, rounded to nearest: `(x + 128) / 255` by the
+/// exact shift identity for 0 ≤ x ≤ 255², so in `u16` lanes.
+#[inline(always)]
+fn mix(dst: u8, src: u16, c: u16) -> u8 {
+    let x = u16::from(dst) * (255 - c) + src * c + 128;
+    ((x + (x >> 8)) >> 8) as u8
+}
+
+/// Reusable buffers for [`polyline`]; all empty (every `slot` 0) between calls.
+#[derive(Debug, Default)]
+pub(crate) struct LineScratch {
+    /// Arc length at each point of the line, pixels.
+    lengths: Vec<f32>,
+    /// Per image pixel (row-major): 1 + the index in `hits` of its nearest segment so far,
+    /// 0 when no segment has reached it. Entries are reset as `hits` is drained, so the
+    /// buffer is cleared in time proportional to the line, not to the image.
+    slot: Vec<u32>,
+    /// The pixels the line covers: pixel index, distance² (pixels²) to the nearest
+    /// segment, and the arc length (pixels) of the nearest point on it.
+    hits: Vec<(u32, f32, f32)>,
+}
+
+/// Paints the polyline `pts` as a line `width` pixels wide in `rgb` (0–255 per channel)
+/// with opacity `alpha`, fading in from transparent at its first point when `fade` (by arc
+/// length), onto an opaque pixmap.
 ///
-/// Each pixel is painted once, by the nearest of the segment and its two neighbours, so a
-/// translucent line has no darker beads at its joints. `lengths` is scratch.
+/// Each pixel is painted once, by its nearest segment (the earlier one on a tie), so a
+/// translucent line has no darker beads at its joints or where it crosses itself — as a
+/// stroke fills its outline once. Every segment records its distance to the pixels in
+/// its own tight span; the blend then visits each covered pixel once.
 pub(crate) fn polyline(
     pixmap: &mut Pixmap,
     pts: &[(f32, f32)],
-    lengths: &mut Vec<f32>,
+    scratch: &mut LineScratch,
     width: f32,
     rgb: [f32; 3],
     alpha: f32,
@@ -224,6 +293,11 @@ pub(crate) fn polyline(
     if n < 2 {
         return;
     }
+    let LineScratch {
+        lengths,
+        slot,
+        hits,
+    } = scratch;
     lengths.clear();
     let mut acc = 0.0f32;
     lengths.push(0.0);
@@ -234,51 +308,91 @@ pub(crate) fn polyline(
     let total = acc.max(1e-3);
     let hw = 0.5 * width;
     let reach = hw + 0.5;
+    let reach2 = reach * reach;
     let (w, h) = (pixmap.width() as i32, pixmap.height() as i32);
-    let stride = pixmap.width() as usize * 4;
-    let data = pixmap.data_mut();
+    slot.resize(w as usize * h as usize, 0);
+    hits.clear();
+    // Pixel centres x + 0.5 within `reach` of the interval lo–hi: columns or rows
+    // [first, end), clipped to [0, size).
+    let centres = |lo: f32, hi: f32, size: i32| {
+        let first = ceil_i32(lo - reach - 0.5).max(0);
+        let end = floor_i32(hi + reach - 0.5).saturating_add(1).min(size);
+        (first, end)
+    };
     for i in 0..n - 1 {
         let (a, b) = (pts[i], pts[i + 1]);
-        let x0 = ((a.0.min(b.0) - reach - 1.0).floor() as i32).max(0);
-        let x1 = ((a.0.max(b.0) + reach + 1.0).ceil() as i32).min(w);
-        let y0 = ((a.1.min(b.1) - reach - 1.0).floor() as i32).max(0);
-        let y1 = ((a.1.max(b.1) + reach + 1.0).ceil() as i32).min(h);
-        let seg_len = lengths[i + 1] - lengths[i];
+        let (y0, y1) = centres(a.1.min(b.1), a.1.max(b.1), h);
+        let (x0, x1) = centres(a.0.min(b.0), a.0.max(b.0), w);
+        let (bx, by) = (b.0 - a.0, b.1 - a.1);
+        let bb = bx * bx + by * by;
+        let inv_bb = if bb > 1e-9 { 1.0 / bb } else { 0.0 };
+        // Most steps are a few pixels long, so their bounding box is about as tight as
+        // the rows' exact spans and much cheaper to find; long diagonal ones use the spans.
+        let long = bx.abs().min(by.abs()) > 4.0 * reach;
+        let (arc0, seg_len) = (lengths[i], lengths[i + 1] - lengths[i]);
         for y in y0..y1 {
-            let py = y as f32 + 0.5;
-            // Only the part of the row near the segment (a diagonal step fills a small
-            // part of its bounding box).
-            let Some((xs, xe)) = row_columns(py, a, b, reach, w) else {
-                continue;
+            let yc = y as f32 + 0.5;
+            let (xs, xe) = if long {
+                // Only the part of the row near the segment.
+                match row_columns(yc, a, b, reach, w) {
+                    Some(span) => span,
+                    None => continue,
+                }
+            } else {
+                (x0, x1)
             };
-            for x in xs.max(x0)..xe.min(x1) {
-                let px = x as f32 + 0.5;
-                let (d2, t) = seg_dist2(px, py, a, b);
-                if d2 >= reach * reach {
-                    continue;
+            let qy = yc - a.1;
+            let row = y as usize * w as usize;
+            // Distances of LANES pixels at a time, branch-free so they vectorise; then
+            // only the pixels within reach are looked at one by one.
+            let mut x = xs;
+            while x < xe {
+                let mut d2 = [0f32; LANES];
+                let mut t = [0f32; LANES];
+                for j in 0..LANES {
+                    let qx = x as f32 + LANE_OFFSETS[j] + 0.5 - a.0;
+                    t[j] = ((qx * bx + qy * by) * inv_bb).clamp(0.0, 1.0);
+                    let (dx, dy) = (qx - bx * t[j], qy - by * t[j]);
+                    d2[j] = dx * dx + dy * dy;
                 }
-                // The previous segment owns ties; the next one owns pixels nearer to it.
-                if i > 0 && seg_dist2(px, py, pts[i - 1], a).0 <= d2 {
-                    continue;
+                for j in 0..LANES.min((xe - x) as usize) {
+                    if d2[j] >= reach2 {
+                        continue;
+                    }
+                    let p = row + x as usize + j;
+                    let arc = arc0 + seg_len * t[j];
+                    match slot[p] {
+                        0 => {
+                            hits.push((p as u32, d2[j], arc));
+                            slot[p] = hits.len() as u32;
+                        }
+                        k => {
+                            let hit = &mut hits[k as usize - 1];
+                            if d2[j] < hit.1 {
+                                (hit.1, hit.2) = (d2[j], arc);
+                            }
+                        }
+                    }
                 }
-                if i + 2 < n && seg_dist2(px, py, b, pts[i + 2]).0 < d2 {
-                    continue;
-                }
-                let cov = (reach - d2.sqrt()).min(1.0);
-                if cov <= 0.0 {
-                    continue;
-                }
-                let mut k = alpha * cov;
-                if fade {
-                    k *= (lengths[i] + seg_len * t) / total;
-                }
-                let j = y as usize * stride + x as usize * 4;
-                let p = &mut data[j..j + 4];
-                for (d, src) in p.iter_mut().zip(rgb) {
-                    let dst = f32::from(*d);
-                    *d = (dst + (src - dst) * k + 0.5) as u8;
-                }
+                x += LANES as i32;
             }
+        }
+    }
+    let data = pixmap.data_mut();
+    for &(p, d2, arc) in hits.iter() {
+        slot[p as usize] = 0;
+        let cov = (reach - d2.sqrt()).min(1.0);
+        if cov <= 0.0 {
+            continue;
+        }
+        let mut k = alpha * cov;
+        if fade {
+            k *= arc / total;
+        }
+        let j = p as usize * 4;
+        for (d, src) in data[j..j + 4].iter_mut().zip(rgb) {
+            let dst = f32::from(*d);
+            *d = (dst + (src - dst) * k + 0.5) as u8;
         }
     }
 }

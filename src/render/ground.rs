@@ -7,9 +7,9 @@
 //! keep a small height so they still read.
 
 use glam::DVec3;
-use tiny_skia::{Color, FillRule, Paint, Pixmap, Rect, Stroke, Transform};
+use tiny_skia::{Color, FillRule, Paint, Pixmap, Stroke, Transform};
 
-use super::{color, shaded, smoothstep, FrameInput, Renderer};
+use super::{color, fill, shaded, smoothstep, FrameInput, Renderer};
 use crate::camera::Camera;
 use crate::scene::GroundStyle;
 
@@ -25,6 +25,27 @@ fn paint_of(c: Color) -> Paint<'static> {
     };
     p.set_color(c);
     p
+}
+
+/// The first image row from which the ground paints every pixel with an opaque colour, or
+/// the image height: the background need not be filled below it. Only the edge-on band
+/// (its rows wholly below the horizon) covers whole rows.
+pub(crate) fn opaque_from(f: &FrameInput<'_>) -> u32 {
+    let look = f.look;
+    let cam = f.camera;
+    let h = f.image.height;
+    if look.ground == GroundStyle::None || look.ground_color.a != 255 || !edge_on(cam) {
+        return h;
+    }
+    let target = cam.target();
+    let horizon = cam.project(DVec3::new(target.x, 0.0, target.z)).y;
+    // The band is `[top, h)`: rows from ⌈top⌉ on are wholly inside it.
+    let top = horizon.max(0.0).ceil();
+    if horizon.is_finite() && top < h as f32 {
+        top as u32
+    } else {
+        h
+    }
 }
 
 /// Draws the ground plane and its lines.
@@ -44,14 +65,7 @@ pub(crate) fn draw_ground(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<
             return;
         }
         let top = horizon.max(0.0);
-        if let Some(rect) = Rect::from_xywh(0.0, top, w, h - top) {
-            pixmap.fill_rect(
-                rect,
-                &paint_of(color(look.ground_color, 1.0)),
-                Transform::identity(),
-                None,
-            );
-        }
+        fill::rect_aa(pixmap, 0.0, top, w, h, color(look.ground_color, 1.0));
         // The ground axis that runs across the image, and the visible span along it.
         let across = cam.project(target + DVec3::Z).x - cam.project(target).x;
         let axis = if across.abs() > 1e-3 {
@@ -73,17 +87,23 @@ pub(crate) fn draw_ground(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<
             };
             cam.project(p).x
         };
-        let mut pb = r.builder();
+        // Axis-aligned bars with exact area coverage (see [`fill::rect_aa`]): cheaper than
+        // one anti-aliased path of them all. Opaque, so where a tick meets the horizon
+        // line the overlap looks the same as their union.
+        let grid = color(look.grid_color, 1.0);
         match look.ground {
             GroundStyle::Checker => {
                 for k in first..=last {
                     if k.rem_euclid(2) == 0 {
                         let (xa, xb) = (point(k as f64 * g), point((k + 1) as f64 * g));
-                        if let Some(rect) =
-                            Rect::from_ltrb(xa.min(xb), horizon, xa.max(xb), horizon + band)
-                        {
-                            pb.push_rect(rect);
-                        }
+                        fill::rect_aa(
+                            pixmap,
+                            xa.min(xb),
+                            horizon,
+                            xa.max(xb),
+                            horizon + band,
+                            grid,
+                        );
                     }
                 }
             }
@@ -94,25 +114,18 @@ pub(crate) fn draw_ground(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<
                     let x = point(s);
                     let whole = (s - s.round()).abs() < 1e-9;
                     let len = if whole { 2.0 * band } else { band };
-                    if let Some(rect) = Rect::from_xywh(x - 0.5 * ui, horizon, ui, len) {
-                        pb.push_rect(rect);
-                    }
+                    fill::rect_aa(
+                        pixmap,
+                        x - 0.5 * ui,
+                        horizon,
+                        x + 0.5 * ui,
+                        horizon + len,
+                        grid,
+                    );
                 }
             }
         }
-        if let Some(rect) = Rect::from_xywh(0.0, horizon - 0.5 * ui, w, 1.5 * ui) {
-            pb.push_rect(rect);
-        }
-        if let Some(path) = pb.finish() {
-            pixmap.fill_path(
-                &path,
-                &paint_of(color(look.grid_color, 1.0)),
-                FillRule::Winding,
-                Transform::identity(),
-                None,
-            );
-            r.recycle(path);
-        }
+        fill::rect_aa(pixmap, 0.0, horizon - 0.5 * ui, w, horizon + ui, grid);
         return;
     }
     // A real plane: the top view sees ground everywhere; the perspective view a disc of

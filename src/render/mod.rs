@@ -158,8 +158,8 @@ pub struct Renderer {
     order: Vec<usize>,
     /// Scratch for overlay polylines (projected points).
     pub(crate) points: Vec<(f32, f32)>,
-    /// Scratch for polyline arc lengths.
-    pub(crate) lengths: Vec<f32>,
+    /// Scratch for overlay polylines (arc lengths, nearest segments).
+    pub(crate) line: capsule::LineScratch,
     /// Scratch for the label text.
     pub(crate) label: String,
     /// Text with the bundled font; its glyph cache lives as long as the renderer.
@@ -216,7 +216,12 @@ impl Renderer {
 
     /// Draws one frame into `pixmap` (which must have the image's size).
     pub fn draw(&mut self, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
-        pixmap.fill(color(f.image.background, 1.0));
+        // The background only where the ground will not paint over it.
+        fill::clear_rows(
+            pixmap,
+            ground::opaque_from(f),
+            color(f.image.background, 1.0),
+        );
         ground::draw_ground(self, pixmap, f);
         if f.look.footprints {
             ground::draw_footprints(pixmap, f);

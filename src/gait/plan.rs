@@ -29,7 +29,7 @@
 
 use glam::{DQuat, DVec3};
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 use super::params::GaitParams;
 use super::transition::{Timeline, SETTLE, START_STEPS};
@@ -253,6 +253,9 @@ struct Transient {
     heights: Vec<HeightTable>,
     /// Swings built for the steps of the transitions, by side and cycle.
     swings: [BTreeMap<i64, SwingPath>; 2],
+    /// The cycles whose swings are built for the transitions, by side (known before they
+    /// are built, so the stance before each is the same while building and after).
+    custom: [BTreeSet<i64>; 2],
     /// The steady walking between the transitions, s: outside every window and every
     /// swing built for one.
     steady: (f64, f64),
@@ -539,6 +542,7 @@ impl WalkPlan {
             travel: Vec::new(),
             heights: Vec::new(),
             swings: [BTreeMap::new(), BTreeMap::new()],
+            custom: [BTreeSet::new(), BTreeSet::new()],
             steady: (f64::NEG_INFINITY, f64::INFINITY),
         });
         let start_keys = |plan: &WalkPlan, s: f64, to_step: i64| -> Vec<(f64, f64)> {
@@ -636,6 +640,8 @@ impl WalkPlan {
                 }
             }
         }
+        // The swings whose time or end points fall in a window: listed first, then built.
+        let mut to_build: Vec<(Side, i64, f64, f64, Window)> = Vec::new();
         for side in Side::BOTH {
             let first = self.first_heel_strike(side);
             for w in &windows {
@@ -652,19 +658,35 @@ impl WalkPlan {
                     let t_hs = first + (k + 1) as f64 * tc;
                     let touches =
                         (w.hold_before || t_hs >= w.from) && (w.hold_after || t_to <= w.to);
-                    if !touches || self.is_standing(side, k + 1) {
-                        continue;
+                    if touches && !self.is_standing(side, k + 1) {
+                        to_build.push((side, k, t_to, t_hs, *w));
                     }
-                    let sw = self.build_swing(side, k)?;
-                    if let Some(tr) = self.transient.as_mut() {
-                        tr.swings[side.index()].insert(k, sw);
-                        if w.hold_before {
-                            tr.steady.0 = tr.steady.0.max(t_hs);
-                        }
-                        if w.hold_after {
-                            tr.steady.1 = tr.steady.1.min(t_to);
-                        }
-                    }
+                }
+            }
+        }
+        if let Some(tr) = self.transient.as_mut() {
+            for &(side, k, ..) in &to_build {
+                tr.custom[side.index()].insert(k);
+            }
+        }
+        for (side, k, t_to, t_hs, w) in to_build {
+            if self
+                .transient
+                .as_ref()
+                .is_some_and(|tr| tr.swings[side.index()].contains_key(&k))
+            {
+                continue;
+            }
+            let sw = self.build_swing(side, k)?;
+            if let Some(tr) = self.transient.as_mut() {
+                tr.swings[side.index()].insert(k, sw);
+                if w.hold_before {
+                    tr.steady.0 = tr.steady.0.max(t_hs);
+                }
+                if w.hold_after {
+                    // From the stance before the swing on: its pre-swing roll is a
+                    // transition's too.
+                    tr.steady.1 = tr.steady.1.min(t_to - p.t_stance);
                 }
             }
         }
@@ -927,12 +949,18 @@ impl WalkPlan {
         // than nominal when the hip has moved away …
         let (mut lo, mut hi) = (nominal_roll_f, MAX_ROLL.max(nominal_roll_f));
         if hip.distance(nominal.ankle) <= want {
-            if !self.is_standing(side, k) {
+            let transition = self.is_standing(side, k)
+                || self
+                    .transient
+                    .as_ref()
+                    .is_some_and(|tr| tr.custom[side.index()].contains(&k));
+            if !transition {
                 return nominal;
             }
-            // … or, for the first step from standing (the hip still nearly over the foot),
-            // less: only as far as the knee needs to flex towards toe off, not the full
-            // roll of a trailing leg, which would fold the knee past 60° on the spot.
+            // … or, in the steps of a start or a stop (the hip still, or again, nearly over
+            // the foot), less: only as far as the knee needs to flex towards toe off, not
+            // the full roll of a trailing leg, which would fold the knee past 60° on the
+            // spot.
             if hip.distance(self.rolled_foot(side, k, 0.0).ankle) <= want {
                 return self.rolled_foot(side, k, 0.0);
             }

@@ -148,18 +148,17 @@ pub(crate) fn fill(pixmap: &mut Pixmap, a: (f32, f32, f32), b: (f32, f32, f32), 
     let dr = b.2 - a.2;
     let stride = pixmap.width() as usize * 4;
     let data = pixmap.data_mut();
-    // The gradient from the lit to the dark edge as bytes, one colour per 1/255 of the
-    // shade: a pixel looks its colour up instead of interpolating four channels (the step
-    // is at most 0.4 of a level for the figure's stops). Alpha 255: the pixmap stays
-    // opaque, and the blend treats all four bytes of a pixel alike. Built as packed
-    // little-endian `u32`s, which vectorises across entries (byte-wise stores do not).
-    let mut packed = [0u32; 256];
-    for (i, c) in packed.iter_mut().enumerate() {
-        let k = i as f32 / 255.0;
+    // The gradient from the lit to the dark edge quantised to 1/255 of the shade (the
+    // step is at most 0.4 of a level for the figure's stops), as a packed little-endian
+    // pixel. Alpha 255: the pixmap stays opaque, and the blend treats all four bytes of a
+    // pixel alike. Computed per lane rather than looked up in a 256-entry table: the
+    // arithmetic vectorises, while a table lookup is eight scalar loads and lane
+    // extractions per chunk; it is the same expression, so the same bytes as the table.
+    let shade = |i: u16| -> u32 {
+        let k = f32::from(i) / 255.0;
         let ch = |ch: usize| u32::from(byte(s.lit[ch] + (s.dark[ch] - s.lit[ch]) * k));
-        *c = ch(0) | ch(1) << 8 | ch(2) << 16 | 0xff << 24;
-    }
-    let ramp = packed.map(u32::to_le_bytes);
+        ch(0) | ch(1) << 8 | ch(2) << 16 | 0xff << 24
+    };
     // Coverage and shade of the pixel whose centre is `px` right of a (pixels), on the row
     // `py` below a: the distance to the axis gives a one-pixel ramp across the edge, the
     // offset from the axis towards the light the shade (−1 dark edge … 1 lit edge).
@@ -173,10 +172,10 @@ pub(crate) fn fill(pixmap: &mut Pixmap, a: (f32, f32, f32), b: (f32, f32, f32), 
         (cov, 0.5 - 0.5 * u)
     };
     // Coverage rounded to a byte, then blended in integers: 16-bit lanes vectorise twice
-    // as wide as `f32` ones. With the ramp's rounding the result is within a level of the
+    // as wide as `f32` ones. With the shade's quantisation the result is within a level of the
     // exact `f32` blend inside the limb, and within two on a few rim pixels.
     let blend = |px: &mut [u8], cov: f32, k: f32| {
-        let (c, src) = (unit_byte(cov), ramp[usize::from(unit_byte(k))]);
+        let (c, src) = (unit_byte(cov), shade(unit_byte(k)).to_le_bytes());
         for (d, src) in px.iter_mut().zip(src) {
             *d = mix(*d, u16::from(src), c);
         }
@@ -208,10 +207,14 @@ pub(crate) fn fill(pixmap: &mut Pixmap, a: (f32, f32, f32), b: (f32, f32, f32), 
                 (cov[j], k[j]) = field(xf + LANE_OFFSETS[j] + 0.5 - a.0, py);
             }
             let mut cb = [0u16; LANES];
-            let mut src = [0u8; LANES * 4];
+            let mut packed = [0u32; LANES];
             for j in 0..LANES {
                 cb[j] = unit_byte(cov[j]);
-                src[j * 4..j * 4 + 4].copy_from_slice(&ramp[usize::from(unit_byte(k[j]))]);
+                packed[j] = shade(unit_byte(k[j]));
+            }
+            let mut src = [0u8; LANES * 4];
+            for (s, p) in src.chunks_exact_mut(4).zip(packed) {
+                s.copy_from_slice(&p.to_le_bytes());
             }
             if cb == [255; LANES] {
                 // Inside the limb (most of its pixels): the colour replaces what was there.

@@ -206,28 +206,23 @@ pub(crate) fn fill(pixmap: &mut Pixmap, a: (f32, f32, f32), b: (f32, f32, f32), 
             for j in 0..LANES {
                 (cov[j], k[j]) = field(xf + LANE_OFFSETS[j] + 0.5 - a.0, py);
             }
-            let mut cb = [0u16; LANES];
-            let mut packed = [0u32; LANES];
+            let mut cb = [0u32; LANES];
+            let mut src = [0u32; LANES];
             for j in 0..LANES {
-                cb[j] = unit_byte(cov[j]);
-                packed[j] = shade(unit_byte(k[j]));
-            }
-            let mut src = [0u8; LANES * 4];
-            for (s, p) in src.chunks_exact_mut(4).zip(packed) {
-                s.copy_from_slice(&p.to_le_bytes());
+                cb[j] = u32::from(unit_byte(cov[j]));
+                src[j] = shade(unit_byte(k[j]));
             }
             if cb == [255; LANES] {
                 // Inside the limb (most of its pixels): the colour replaces what was there.
-                *chunk = src;
-            } else {
-                // The blend as flat byte-wide arrays (all four channels alike), so it
-                // vectorises too.
-                let mut cv = [0u16; LANES * 4];
-                for (c, cb) in cv.chunks_exact_mut(4).zip(cb) {
-                    c.fill(cb);
+                for (d, s) in chunk.chunks_exact_mut(4).zip(src) {
+                    d.copy_from_slice(&s.to_le_bytes());
                 }
-                for ((d, src), c) in chunk.iter_mut().zip(src).zip(cv) {
-                    *d = mix(*d, u16::from(src), c);
+            } else {
+                // Whole pixels as `u32` lanes: the coverage needs no spreading over the
+                // four channels, which the byte-wise blend did through the stack.
+                for (d, (s, c)) in chunk.chunks_exact_mut(4).zip(src.into_iter().zip(cb)) {
+                    let dst = u32::from_le_bytes([d[0], d[1], d[2], d[3]]);
+                    d.copy_from_slice(&mix_px(dst, s, c).to_le_bytes());
                 }
             }
             x += LANES;
@@ -259,6 +254,20 @@ fn unit_byte(c: f32) -> u16 {
 fn mix(dst: u8, src: u16, c: u16) -> u8 {
     let x = u16::from(dst) * (255 - c) + src * c + 128;
     ((x + (x >> 8)) >> 8) as u8
+}
+
+/// [`mix`] on the four channels of a packed pixel at once, two per `u32` in 16-bit halves
+/// (`c` is 0–255): each half's `dst · (255 − c) + src · c + 128` is at most 255² + 128 and
+/// its `x + (x >> 8)` at most 65 407, so nothing carries into the other half and every
+/// channel gets exactly [`mix`]'s byte.
+#[inline(always)]
+fn mix_px(dst: u32, src: u32, c: u32) -> u32 {
+    const LOW: u32 = 0x00ff_00ff;
+    let half = |d: u32, s: u32| {
+        let x = d * (255 - c) + s * c + 0x0080_0080;
+        ((x + ((x >> 8) & LOW)) >> 8) & LOW
+    };
+    half(dst & LOW, src & LOW) | half((dst >> 8) & LOW, (src >> 8) & LOW) << 8
 }
 
 /// Reusable buffers for [`polyline`]; all empty (every `slot` 0) between calls.

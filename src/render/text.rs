@@ -120,8 +120,23 @@ struct Layout {
 /// Draws and measures single-line text. Cheap to clone (the parsed font is shared).
 #[derive(Clone)]
 pub struct TextRenderer {
-    font: Arc<fontdue::Font>,
     cache: HashMap<(char, u32), Arc<Glyph>>,
+}
+
+/// The embedded font, parsed on first use and shared by every renderer for the rest of
+/// the process. Parsing takes ~30 ms (~170 M instructions: fontdue builds every glyph's
+/// outline up front), as long as dozens of frames, so a process that draws no text (a
+/// scene without label or phase strip) should not pay it: renderers are created with
+/// every frame source, text or not.
+fn font() -> &'static fontdue::Font {
+    static FONT: std::sync::OnceLock<fontdue::Font> = std::sync::OnceLock::new();
+    FONT.get_or_init(|| {
+        // The font is a fixed asset checked by the tests; failing to parse it is a build
+        // defect, not a user error.
+        #[allow(clippy::expect_used)]
+        fontdue::Font::from_bytes(DEJAVU_SANS, fontdue::FontSettings::default())
+            .expect("the embedded DejaVu Sans parses")
+    })
 }
 
 impl std::fmt::Debug for TextRenderer {
@@ -139,20 +154,10 @@ impl Default for TextRenderer {
 }
 
 impl TextRenderer {
-    /// A renderer with an empty glyph cache. The embedded font is parsed once per process
-    /// (it takes ~30 ms, as long as dozens of frames) and shared by every renderer.
+    /// A renderer with an empty glyph cache. The embedded font is parsed when text is first
+    /// measured or drawn, once per process (see [`font`]).
     pub fn new() -> Self {
-        static FONT: std::sync::OnceLock<Arc<fontdue::Font>> = std::sync::OnceLock::new();
-        let font = FONT.get_or_init(|| {
-            // The font is a fixed asset checked by the tests; failing to parse it is a build
-            // defect, not a user error.
-            #[allow(clippy::expect_used)]
-            let font = fontdue::Font::from_bytes(DEJAVU_SANS, fontdue::FontSettings::default())
-                .expect("the embedded DejaVu Sans parses");
-            Arc::new(font)
-        });
         TextRenderer {
-            font: Arc::clone(font),
             cache: HashMap::new(),
         }
     }
@@ -167,7 +172,7 @@ impl TextRenderer {
         if let Some(g) = self.cache.get(&key) {
             return Arc::clone(g);
         }
-        let (m, coverage) = self.font.rasterize(c, px);
+        let (m, coverage) = font().rasterize(c, px);
         let glyph = Arc::new(Glyph {
             left: m.xmin,
             top: -(m.ymin + m.height as i32),
@@ -186,7 +191,7 @@ impl TextRenderer {
         } else {
             12.0
         };
-        let (ascent, descent) = match self.font.horizontal_line_metrics(px) {
+        let (ascent, descent) = match font().horizontal_line_metrics(px) {
             Some(lm) => (lm.ascent, lm.descent),
             None => (px * 0.8, -px * 0.2),
         };
@@ -201,7 +206,7 @@ impl TextRenderer {
         let mut prev: Option<char> = None;
         for c in text.chars().filter(|c| !c.is_control()) {
             if let Some(p) = prev {
-                pen += self.font.horizontal_kern(p, c, px).unwrap_or(0.0);
+                pen += font().horizontal_kern(p, c, px).unwrap_or(0.0);
             }
             let g = self.glyph(c, px);
             let x = pen.round() as i32 + g.left;

@@ -1,7 +1,7 @@
 //! The headless pipeline: for each frame index, pose → camera → raster → encode → write.
 //!
 //! Each frame is a pure function of (scene, index): time is `index / fps`, never an
-//! accumulated step. Output goes through an [`encode`](crate::encode) sink:
+//! accumulated step. Output goes through an [`crate::encode`] sink:
 //!
 //! * sinks that take frames in any order (PNG sequence, contact sheet) get them straight
 //!   from the rayon workers, one pixmap per worker;

@@ -486,7 +486,8 @@ impl WalkPlan {
     }
 
     /// The span of steady walking, s: the walk is the periodic pattern between the
-    /// transitions (`−∞` / `+∞` where there is none). Empty when a start runs into a stop.
+    /// transitions (`−∞` / `+∞` where there is none), outside their windows and outside
+    /// every step built for them. Empty (start ≥ end) when a start runs into a stop.
     pub fn steady_span(&self) -> (f64, f64) {
         match &self.transient {
             Some(tr) => tr.steady,
@@ -849,8 +850,9 @@ impl WalkPlan {
         }
     }
 
-    /// Cycle index and time since that cycle's heel strike for `side` at time `t`.
-    pub fn cycle_of(&self, side: Side, t: f64) -> (i64, f64) {
+    /// Cycle index and time since that cycle's heel strike for `side` at time `t`, in the
+    /// steady pattern (see [`WalkPlan::phase`] for the transitions' standing positions).
+    fn cycle_of(&self, side: Side, t: f64) -> (i64, f64) {
         let t_rel = t - self.first_heel_strike(side);
         let k = (t_rel / self.params.t_cycle).floor();
         (k as i64, t_rel - k * self.params.t_cycle)
@@ -1098,11 +1100,12 @@ impl WalkPlan {
         pelvis
     }
 
-    /// The pelvis at time `t`. Its height is the constraint height of
-    /// [`WalkPlan::pelvis_raw`] low-passed over the cycle (a Fourier series of
-    /// [`HEIGHT_HARMONICS`] harmonics fitted at load time), lowered by the largest amount
-    /// the smoothing rose above a leg's reach: smooth to every derivative, and every leg
-    /// target stays reachable.
+    /// The pelvis at time `t` (world, m and rad). Its height is the legs' constraint
+    /// height (compass gait with stance-knee flexion and reach caps) low-passed over the
+    /// cycle (a Fourier series of [`HEIGHT_HARMONICS`] harmonics fitted at load time),
+    /// lowered by the largest amount the smoothing rose above a leg's reach: smooth to
+    /// every derivative, and every leg target stays reachable. Around a start or a stop the
+    /// same constraint height smoothed in time takes over, cross-faded over a cycle.
     pub fn pelvis(&self, t: f64) -> PelvisTarget {
         let mut pelvis = self.pelvis_flat(t);
         let w = std::f64::consts::TAU / self.params.t_cycle;

@@ -155,7 +155,7 @@ impl Default for TextRenderer {
 
 impl TextRenderer {
     /// A renderer with an empty glyph cache. The embedded font is parsed when text is first
-    /// measured or drawn, once per process (see [`font`]).
+    /// measured or drawn, once per process.
     pub fn new() -> Self {
         TextRenderer {
             cache: HashMap::new(),

@@ -8,7 +8,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use super::util::{
-    check_size, create_file, prepare_file_output, remove_quietly, rename, temp_path_for,
+    check_size, commit_temp, create_file, prepare_file_output, remove_quietly, temp_path_for,
     OwnedFrame, Reorder,
 };
 use super::{add_nanos, check_fps, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
@@ -232,20 +232,11 @@ impl FrameSink for ApngSink {
             }),
         };
         drop(st);
-        let result = result.and_then(|()| {
-            let t = Instant::now();
-            let r = rename(&self.tmp, &self.path);
-            add_nanos(&self.write_nanos, t.elapsed());
-            r
-        });
+        let t = Instant::now();
+        let result = commit_temp(&self.tmp, &self.path, result);
+        add_nanos(&self.write_nanos, t.elapsed());
         add_nanos(&self.total_nanos, t0.elapsed());
-        match result {
-            Ok(()) => Ok(self.stats()),
-            Err(e) => {
-                remove_quietly(&self.tmp);
-                Err(e)
-            }
-        }
+        result.map(|()| self.stats())
     }
 
     fn abort(&self) {

@@ -18,8 +18,8 @@ use std::time::Instant;
 
 use super::apng::TimedWriter;
 use super::util::{
-    check_size, create_file, io_err, prepare_file_output, remove_quietly, rename, temp_path_for,
-    Reorder,
+    check_size, commit_temp, create_file, io_err, prepare_file_output, remove_quietly,
+    temp_path_for, Reorder,
 };
 use super::{add_nanos, check_fps, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
 
@@ -605,19 +605,13 @@ impl FrameSink for GifSink {
         };
         drop(st);
         let t = Instant::now();
-        let result = enc
+        let written = enc
             .into_inner()
             .and_then(|mut w| w.flush())
-            .map_err(|e| io_err(&self.tmp, e))
-            .and_then(|()| rename(&self.tmp, &self.path));
+            .map_err(|e| io_err(&self.tmp, e));
+        let result = commit_temp(&self.tmp, &self.path, written);
         add_nanos(&self.write_nanos, t.elapsed());
-        match result {
-            Ok(()) => Ok(self.stats()),
-            Err(e) => {
-                remove_quietly(&self.tmp);
-                Err(e)
-            }
-        }
+        result.map(|()| self.stats())
     }
 
     fn abort(&self) {

@@ -9,7 +9,8 @@ use std::thread::JoinHandle;
 use std::time::Instant;
 
 use super::util::{
-    check_size, prepare_file_output, remove_quietly, rename, temp_path_for, OwnedFrame, Reorder,
+    check_size, commit_temp, prepare_file_output, remove_quietly, temp_path_for, OwnedFrame,
+    Reorder,
 };
 use super::{add_nanos, check_fps, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
 
@@ -370,17 +371,9 @@ impl FrameSink for Mp4Sink {
         };
         drop(st);
         let t = Instant::now();
-        let result = self
-            .wait(running, false)
-            .and_then(|()| rename(&self.tmp, &self.path));
+        let result = commit_temp(&self.tmp, &self.path, self.wait(running, false));
         add_nanos(&self.write_nanos, t.elapsed());
-        match result {
-            Ok(()) => Ok(self.stats()),
-            Err(e) => {
-                remove_quietly(&self.tmp);
-                Err(e)
-            }
-        }
+        result.map(|()| self.stats())
     }
 
     fn abort(&self) {

@@ -9,8 +9,8 @@ use std::time::Instant;
 
 use super::png::{encode_png_with, PngFilter};
 use super::util::{
-    check_size, create_file, io_err, prepare_file_output, remove_quietly, rename, temp_path_for,
-    OwnedFrame,
+    check_size, commit_temp, create_file, io_err, prepare_file_output, remove_quietly,
+    temp_path_for, OwnedFrame,
 };
 use super::{add_nanos, EncodeError, Frame, FrameOrder, FrameSink, SinkStats, MAX_DIMENSION};
 
@@ -228,20 +228,13 @@ impl FrameSink for SheetSink {
         encode_png_with(&frame, PngFilter::Adaptive, &mut png)?;
         add_nanos(&self.encode_nanos, t.elapsed());
         let t = Instant::now();
-        let result = create_file(&self.tmp)
-            .and_then(|mut f| f.write_all(&png).map_err(|e| io_err(&self.tmp, e)))
-            .and_then(|()| rename(&self.tmp, &self.path));
+        let written = create_file(&self.tmp)
+            .and_then(|mut f| f.write_all(&png).map_err(|e| io_err(&self.tmp, e)));
+        let result = commit_temp(&self.tmp, &self.path, written);
         add_nanos(&self.write_nanos, t.elapsed());
-        match result {
-            Ok(()) => {
-                self.bytes.fetch_add(png.len() as u64, Ordering::Relaxed);
-                Ok(self.stats())
-            }
-            Err(e) => {
-                remove_quietly(&self.tmp);
-                Err(e)
-            }
-        }
+        result?;
+        self.bytes.fetch_add(png.len() as u64, Ordering::Relaxed);
+        Ok(self.stats())
     }
 
     fn abort(&self) {

@@ -95,6 +95,21 @@ pub(crate) fn rename(from: &Path, to: &Path) -> Result<(), EncodeError> {
     fs::rename(from, to).map_err(|e| io_err(to, e))
 }
 
+/// Ends a file output: when `written` (everything up to the temporary being complete) is
+/// `Ok`, renames the temporary `tmp` to `path`; on any error, from either, removes the
+/// temporary, so nothing half-written is left behind.
+pub(crate) fn commit_temp(
+    tmp: &Path,
+    path: &Path,
+    written: Result<(), EncodeError>,
+) -> Result<(), EncodeError> {
+    let result = written.and_then(|()| rename(tmp, path));
+    if result.is_err() {
+        remove_quietly(tmp);
+    }
+    result
+}
+
 /// Removes a file, ignoring "not found" and every other error (used on error paths).
 pub(crate) fn remove_quietly(path: &Path) {
     let _ = fs::remove_file(path);

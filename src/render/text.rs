@@ -10,7 +10,8 @@ use std::sync::Arc;
 
 use tiny_skia::{ColorU8, Pixmap};
 
-/// DejaVu Sans (Bitstream Vera licence, see `assets/fonts/LICENSE-DejaVu.txt`).
+/// DejaVu Sans, subset to ASCII, Latin-1 and a few signs (Bitstream Vera licence, see
+/// `assets/fonts/LICENSE-DejaVu.txt`; how the subset was made: `assets/fonts/README.md`).
 static DEJAVU_SANS: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 
 /// Horizontal alignment of the text box relative to the anchor point.
@@ -124,10 +125,9 @@ pub struct TextRenderer {
 }
 
 /// The embedded font, parsed on first use and shared by every renderer for the rest of
-/// the process. Parsing takes ~30 ms (~170 M instructions: fontdue builds every glyph's
-/// outline up front), as long as dozens of frames, so a process that draws no text (a
-/// scene without label or phase strip) should not pay it: renderers are created with
-/// every frame source, text or not.
+/// the process. fontdue builds every glyph's outline when it loads a font: for the full
+/// DejaVu Sans (6253 glyphs) that was ~30 ms and ~20 MB, as long as dozens of frames,
+/// which is why the embedded font is a 249-glyph subset (well under a millisecond).
 fn font() -> &'static fontdue::Font {
     static FONT: std::sync::OnceLock<fontdue::Font> = std::sync::OnceLock::new();
     FONT.get_or_init(|| {
@@ -356,6 +356,29 @@ mod tests {
             }
             assert!(inside > 50, "expected visible text, got {inside} pixels");
         }
+    }
+
+    #[test]
+    fn the_subset_font_has_every_character_strider_draws() {
+        // Labels, strip and HUD text are ASCII plus the degree sign; Latin-1 and the
+        // typographic signs are kept for text a scene may carry later.
+        let wanted = (' '..='~')
+            .chain('\u{a0}'..='\u{ff}')
+            .chain("°×·–—‘’“”•…′″←↑→↓−≈≤≥".chars());
+        for c in wanted {
+            assert_ne!(
+                font().lookup_glyph_index(c),
+                0,
+                "no glyph for {c:?} (U+{:04X})",
+                c as u32
+            );
+        }
+        // And it is the subset, not the 6253-glyph font.
+        assert!(
+            font().glyph_count() < 300,
+            "{} glyphs",
+            font().glyph_count()
+        );
     }
 
     #[test]

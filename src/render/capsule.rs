@@ -44,50 +44,127 @@ const LANE_OFFSETS: [f32; LANES] = {
     o
 };
 
-/// The part of the image row whose pixel centres lie at height `yc` (pixels) and within
-/// `reach` of the segment a–b: an interval `(lo, hi)` of x (pixels), as the row crosses a
-/// convex stadium — the hull of the two end discs and the straight part. `None` when the
-/// row misses it. Exact up to rounding; callers widen it by a pixel.
-pub(crate) fn row_span(yc: f32, a: (f32, f32), b: (f32, f32), reach: f32) -> Option<(f32, f32)> {
-    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-    for c in [a, b] {
-        let dy = yc - c.1;
-        let h2 = reach * reach - dy * dy;
-        if h2 > 0.0 {
-            let h = h2.sqrt();
-            lo = lo.min(c.0 - h);
-            hi = hi.max(c.0 + h);
+/// Where the rows of the image cross a stadium: the points within `reach` of the segment
+/// a–b (pixels), the hull of the two end discs and the straight part. Everything that does
+/// not change from row to row (the reciprocals of the segment's slopes, the straight
+/// part's half width) is worked out once per shape, so a row costs two square roots and a
+/// few multiplications — it is done for every row of every limb.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Stadium {
+    a: (f32, f32),
+    b: (f32, f32),
+    reach2: f32,
+    straight: Straight,
+}
+
+/// The straight part of a [`Stadium`], by the segment's direction.
+#[derive(Debug, Clone, Copy)]
+enum Straight {
+    /// A point (a = b): only the end discs.
+    None,
+    /// Horizontal: the straight part spans the row between the end points where the row
+    /// is within `reach` of the line.
+    Horizontal { reach: f32 },
+    /// Vertical: the straight part is `xc ± half` on the rows the segment spans.
+    Vertical { half: f32, bb: f32, by: f32 },
+    /// Slanted: the row is within reach of the line over `xc ± half` around its crossing
+    /// `xc = a.x + dxdy · (y − a.y)`, and projects inside the segment between
+    /// `a.x − dydx · (y − a.y)` and that plus `bb_bx`.
+    Slanted {
+        dxdy: f32,
+        half: f32,
+        dydx: f32,
+        bb_bx: f32,
+    },
+}
+
+impl Stadium {
+    /// The stadium of the segment a–b grown by `reach` (pixels).
+    pub(crate) fn new(a: (f32, f32), b: (f32, f32), reach: f32) -> Stadium {
+        let (bx, by) = (b.0 - a.0, b.1 - a.1);
+        let bb = bx * bx + by * by;
+        let len = bb.sqrt();
+        let straight = if len <= 1e-6 {
+            Straight::None
+        } else if by.abs() <= 1e-6 * len {
+            Straight::Horizontal { reach }
+        } else {
+            let half = reach * len / by.abs();
+            if bx.abs() > 1e-6 * len {
+                Straight::Slanted {
+                    dxdy: bx / by,
+                    half,
+                    dydx: by / bx,
+                    bb_bx: bb / bx,
+                }
+            } else {
+                Straight::Vertical { half, bb, by }
+            }
+        };
+        Stadium {
+            a,
+            b,
+            reach2: reach * reach,
+            straight,
         }
     }
-    let (bx, by) = (b.0 - a.0, b.1 - a.1);
-    let bb = bx * bx + by * by;
-    let len = bb.sqrt();
-    let py = yc - a.1;
-    if len > 1e-6 && by.abs() > 1e-6 * len {
-        // The straight part: the row is within `reach` of the bone's line over
-        // `xc ± reach · len / |by|` around the crossing `xc`, and projects inside the
-        // segment (0 ≤ t ≤ 1) between the x of t = 0 and of t = 1.
-        let xc = a.0 + bx / by * py;
-        let half = reach * len / by.abs();
-        let (mut s0, mut s1) = (xc - half, xc + half);
-        if bx.abs() > 1e-6 * len {
-            let xt0 = a.0 - py * by / bx;
-            let xt1 = a.0 + (bb - py * by) / bx;
-            s0 = s0.max(xt0.min(xt1));
-            s1 = s1.min(xt0.max(xt1));
-        } else if !(0.0..=bb).contains(&(py * by)) {
-            s1 = s0;
+
+    /// The part of the row at height `yc` (pixels) inside the stadium: an interval
+    /// `(lo, hi)` of x (pixels), or `None` when the row misses it. Exact up to rounding;
+    /// [`Stadium::columns`] widens it.
+    pub(crate) fn span(&self, yc: f32) -> Option<(f32, f32)> {
+        let (a, b) = (self.a, self.b);
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for c in [a, b] {
+            let dy = yc - c.1;
+            let h2 = self.reach2 - dy * dy;
+            if h2 > 0.0 {
+                let h = h2.sqrt();
+                lo = lo.min(c.0 - h);
+                hi = hi.max(c.0 + h);
+            }
         }
-        if s0 < s1 {
+        let py = yc - a.1;
+        let part = match self.straight {
+            Straight::None => None,
+            Straight::Horizontal { reach } => {
+                (py.abs() < reach).then_some((a.0.min(b.0), a.0.max(b.0)))
+            }
+            Straight::Vertical { half, bb, by } => (0.0..=bb)
+                .contains(&(py * by))
+                .then_some((a.0 - half, a.0 + half)),
+            Straight::Slanted {
+                dxdy,
+                half,
+                dydx,
+                bb_bx,
+            } => {
+                let xc = a.0 + dxdy * py;
+                let xt0 = a.0 - py * dydx;
+                let xt1 = xt0 + bb_bx;
+                Some(((xc - half).max(xt0.min(xt1)), (xc + half).min(xt0.max(xt1))))
+            }
+        };
+        if let Some((s0, s1)) = part.filter(|(s0, s1)| s0 < s1) {
             lo = lo.min(s0);
             hi = hi.max(s1);
         }
-    } else if len > 1e-6 && py.abs() < reach {
-        // A horizontal bone: its straight part spans the row between the end points.
-        lo = lo.min(a.0.min(b.0));
-        hi = hi.max(a.0.max(b.0));
+        (lo < hi).then_some((lo, hi))
     }
-    (lo < hi).then_some((lo, hi))
+
+    /// Pixel columns `[xs, xe)` of the row at `yc` whose centres may be inside the
+    /// stadium, clipped to `[0, w)`. The margin of 0.01 px covers rounding in
+    /// [`Stadium::span`]: a distance field changes by at most the distance moved, so a
+    /// centre the span misses by rounding is within 10⁻⁴ px of the edge and gets no
+    /// visible coverage.
+    pub(crate) fn columns(&self, yc: f32, w: i32) -> Option<(i32, i32)> {
+        let (lo, hi) = self.span(yc)?;
+        // Pixel x has its centre at x + 0.5: columns with lo < x + 0.5 < hi.
+        const MARGIN: f32 = 0.01;
+        let xs = ceil_i32(lo - 0.5 - MARGIN).max(0);
+        let xe = floor_i32(hi - 0.5 + MARGIN).saturating_add(1).min(w);
+        (xs < xe).then_some((xs, xe))
+    }
 }
 
 /// `v.floor() as i32` without the library call (the baseline x86-64 target has no
@@ -114,27 +191,25 @@ fn ceil_i32(v: f32) -> i32 {
     }
 }
 
-/// Pixel columns `[xs, xe)` of the row at `yc` whose centres may be within `reach` of a–b,
-/// clipped to `[0, w)`. The margin of 0.01 px covers rounding in [`row_span`]: the
-/// distance field changes by at most the distance moved, so a centre the span misses by
-/// rounding is within 10⁻⁴ px of the edge and gets no visible coverage.
-pub(crate) fn row_columns(
-    yc: f32,
-    a: (f32, f32),
-    b: (f32, f32),
-    reach: f32,
-    w: i32,
-) -> Option<(i32, i32)> {
-    let (lo, hi) = row_span(yc, a, b, reach)?;
-    // Pixel x has its centre at x + 0.5: columns with lo < x + 0.5 < hi.
-    const MARGIN: f32 = 0.01;
-    let xs = ceil_i32(lo - 0.5 - MARGIN).max(0);
-    let xe = floor_i32(hi - 0.5 + MARGIN).saturating_add(1).min(w);
-    (xs < xe).then_some((xs, xe))
-}
-
 /// Paints the capsule a–b (x, y, radius; pixels) source-over onto an opaque pixmap.
 pub(crate) fn fill(pixmap: &mut Pixmap, a: (f32, f32, f32), b: (f32, f32, f32), s: &Shade) {
+    // Orthographic views give every limb one radius: its field divides by a constant, and a
+    // multiplication by the reciprocal is several times cheaper per lane than a division
+    // (the field is most of a frame's raster time).
+    if a.2 == b.2 {
+        fill_impl::<false>(pixmap, a, b, s)
+    } else {
+        fill_impl::<true>(pixmap, a, b, s)
+    }
+}
+
+/// [`fill`], for a tapered capsule (`TAPER`: the radii at a and b differ) or not.
+fn fill_impl<const TAPER: bool>(
+    pixmap: &mut Pixmap,
+    a: (f32, f32, f32),
+    b: (f32, f32, f32),
+    s: &Shade,
+) {
     let (w, h) = (pixmap.width() as i32, pixmap.height() as i32);
     let rmax = a.2.max(b.2);
     let y0 = ((a.1.min(b.1) - rmax - 1.0).floor() as i32).max(0);
@@ -146,17 +221,17 @@ pub(crate) fn fill(pixmap: &mut Pixmap, a: (f32, f32, f32), b: (f32, f32, f32), 
     let bb = bx * bx + by * by;
     let inv_bb = if bb > 1e-9 { 1.0 / bb } else { 0.0 };
     let dr = b.2 - a.2;
+    let inv_r = 1.0 / a.2.max(0.5);
     let stride = pixmap.width() as usize * 4;
     let data = pixmap.data_mut();
-    // The gradient from the lit to the dark edge quantised to 1/255 of the shade (the
-    // step is at most 0.4 of a level for the figure's stops), as a packed little-endian
+    // The gradient from the lit (k = 0) to the dark edge (k = 1) as a packed little-endian
     // pixel. Alpha 255: the pixmap stays opaque, and the blend treats all four bytes of a
-    // pixel alike. Computed per lane rather than looked up in a 256-entry table: the
-    // arithmetic vectorises, while a table lookup is eight scalar loads and lane
-    // extractions per chunk; it is the same expression, so the same bytes as the table.
-    let shade = |i: u16| -> u32 {
-        let k = f32::from(i) / 255.0;
-        let ch = |ch: usize| u32::from(byte(s.lit[ch] + (s.dark[ch] - s.lit[ch]) * k));
+    // pixel alike. Computed per lane rather than looked up in a table: the arithmetic
+    // vectorises (one multiply-add and a rounding per channel), while a table lookup is
+    // eight scalar loads and lane extractions per chunk.
+    let step = [0, 1, 2].map(|ch| s.dark[ch] - s.lit[ch]);
+    let shade = |k: f32| -> u32 {
+        let ch = |ch: usize| u32::from(byte(s.lit[ch] + step[ch] * k));
         ch(0) | ch(1) << 8 | ch(2) << 16 | 0xff << 24
     };
     // Coverage and shade of the pixel whose centre is `px` right of a (pixels), on the row
@@ -165,24 +240,30 @@ pub(crate) fn fill(pixmap: &mut Pixmap, a: (f32, f32, f32), b: (f32, f32, f32), 
     let field = |px: f32, py: f32| -> (f32, f32) {
         let t = ((px * bx + py * by) * inv_bb).clamp(0.0, 1.0);
         let (qx, qy) = (px - bx * t, py - by * t);
-        let r = a.2 + dr * t;
         let d = (qx * qx + qy * qy).sqrt();
-        let cov = (r + 0.5 - d).clamp(0.0, 1.0);
-        let u = ((qx * s.light.0 + qy * s.light.1) / r.max(0.5)).clamp(-1.0, 1.0);
+        let ql = qx * s.light.0 + qy * s.light.1;
+        let (cov, u) = if TAPER {
+            let r = a.2 + dr * t;
+            ((r + 0.5 - d).clamp(0.0, 1.0), ql / r.max(0.5))
+        } else {
+            ((a.2 + 0.5 - d).clamp(0.0, 1.0), ql * inv_r)
+        };
+        let u = u.clamp(-1.0, 1.0);
         (cov, 0.5 - 0.5 * u)
     };
     // Coverage rounded to a byte, then blended in integers: 16-bit lanes vectorise twice
-    // as wide as `f32` ones. With the shade's quantisation the result is within a level of the
-    // exact `f32` blend inside the limb, and within two on a few rim pixels.
+    // as wide as `f32` ones. The result is the exact `f32` blend inside the limb, and within
+    // a level of it on the rim.
     let blend = |px: &mut [u8], cov: f32, k: f32| {
-        let (c, src) = (unit_byte(cov), shade(unit_byte(k)).to_le_bytes());
+        let (c, src) = (unit_byte(cov), shade(k).to_le_bytes());
         for (d, src) in px.iter_mut().zip(src) {
             *d = mix(*d, u16::from(src), c);
         }
     };
+    let stadium = Stadium::new((a.0, a.1), (b.0, b.1), rmax + 0.5);
     for y in y0..y1 {
         let yc = y as f32 + 0.5;
-        let Some((xs, xe)) = row_columns(yc, (a.0, a.1), (b.0, b.1), rmax + 0.5, w) else {
+        let Some((xs, xe)) = stadium.columns(yc, w) else {
             continue;
         };
         let py = yc - a.1;
@@ -210,7 +291,7 @@ pub(crate) fn fill(pixmap: &mut Pixmap, a: (f32, f32, f32), b: (f32, f32, f32), 
             let mut src = [0u32; LANES];
             for j in 0..LANES {
                 cb[j] = u32::from(unit_byte(cov[j]));
-                src[j] = shade(unit_byte(k[j]));
+                src[j] = shade(k[j]);
             }
             if cb == [255; LANES] {
                 // Inside the limb (most of its pixels): the colour replaces what was there.
@@ -341,17 +422,17 @@ pub(crate) fn polyline(
         // Most steps are a few pixels long, so their bounding box is about as tight as
         // the rows' exact spans and much cheaper to find; long diagonal ones use the spans.
         let long = bx.abs().min(by.abs()) > 4.0 * reach;
+        let stadium = long.then(|| Stadium::new(a, b, reach));
         let (arc0, seg_len) = (lengths[i], lengths[i + 1] - lengths[i]);
         for y in y0..y1 {
             let yc = y as f32 + 0.5;
-            let (xs, xe) = if long {
+            let (xs, xe) = match &stadium {
                 // Only the part of the row near the segment.
-                match row_columns(yc, a, b, reach, w) {
+                Some(st) => match st.columns(yc, w) {
                     Some(span) => span,
                     None => continue,
-                }
-            } else {
-                (x0, x1)
+                },
+                None => (x0, x1),
             };
             let qy = yc - a.1;
             let row = y as usize * w as usize;
@@ -405,6 +486,68 @@ pub(crate) fn polyline(
         for (d, src) in data[j..j + 4].iter_mut().zip(rgb) {
             let dst = f32::from(*d);
             *d = (dst + (src - dst) * k + 0.5) as u8;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small deterministic generator (xorshift), so the test needs no dependency.
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f32 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 40) as f32 / (1u64 << 24) as f32
+        }
+    }
+
+    fn dist(p: (f32, f32), a: (f32, f32), b: (f32, f32)) -> f32 {
+        let (bx, by) = (b.0 - a.0, b.1 - a.1);
+        let bb = bx * bx + by * by;
+        let t = if bb > 0.0 {
+            (((p.0 - a.0) * bx + (p.1 - a.1) * by) / bb).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (p.0 - a.0 - bx * t).hypot(p.1 - a.1 - by * t)
+    }
+
+    #[test]
+    fn stadium_columns_hold_every_pixel_within_reach_and_little_else() {
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let w = 64;
+        for case in 0..4000 {
+            let mut pt = || (rng.next() * 80.0 - 8.0, rng.next() * 80.0 - 8.0);
+            let a = pt();
+            // Horizontal, vertical, degenerate and slanted segments.
+            let b = match case % 4 {
+                0 => (pt().0, a.1),
+                1 => (a.0, pt().1),
+                2 => a,
+                _ => pt(),
+            };
+            let reach = 0.5 + rng.next() * 12.0;
+            let st = Stadium::new(a, b, reach);
+            for y in 0..w {
+                let yc = y as f32 + 0.5;
+                let cols = st.columns(yc, w);
+                for x in 0..w {
+                    let d = dist((x as f32 + 0.5, yc), a, b);
+                    let inside = cols.is_some_and(|(xs, xe)| (xs..xe).contains(&x));
+                    assert!(
+                        inside || d >= reach - 1e-3,
+                        "case {case}: pixel ({x}, {y}) at {d} of a {reach} reach is outside {cols:?}"
+                    );
+                    assert!(
+                        !inside || d <= reach + 0.05,
+                        "case {case}: pixel ({x}, {y}) at {d} of a {reach} reach is in {cols:?}"
+                    );
+                }
+            }
         }
     }
 }

@@ -333,7 +333,7 @@ fn ankle_figure(s: &AnkleSeries, q: Quantity, text: &mut TextRenderer) -> Pixmap
         }
         c.line(&panel, &s.time, &data[k], colour, 2.0, false);
         c.axes(&panel, k == 1);
-        c.text.draw(
+        c.text.draw_on(
             &mut c.pixmap,
             tags[k],
             panel.left,
@@ -349,7 +349,7 @@ fn ankle_figure(s: &AnkleSeries, q: Quantity, text: &mut TextRenderer) -> Pixmap
             let label = format!("walking speed {:.2} m/s", s.velocity);
             // Over the first stance, where the ankle is slow.
             let yy = panel.py(s.velocity) - 3.0;
-            c.text.draw(
+            c.text.draw_on(
                 &mut c.pixmap,
                 &label,
                 panel.left + 6.0,
@@ -366,7 +366,7 @@ fn ankle_figure(s: &AnkleSeries, q: Quantity, text: &mut TextRenderer) -> Pixmap
     }
     let (p0, p1) = (&panels[0], &panels[1]);
     c.vtext(ylabel, 22.0, 0.5 * (p0.top + p1.bottom), LABEL_PX);
-    c.text.draw(
+    c.text.draw_on(
         &mut c.pixmap,
         "Time (s)",
         0.5 * (p1.left + p1.right),
@@ -437,7 +437,7 @@ fn joint_figure(f: &JointFigure<'_>, text: &mut TextRenderer) -> Pixmap {
         h: HAlign::Center,
         v: VAlign::Top,
     };
-    c.text.draw(
+    c.text.draw_on(
         &mut c.pixmap,
         "stance",
         panel.px(0.5 * f.toe_off),
@@ -446,7 +446,7 @@ fn joint_figure(f: &JointFigure<'_>, text: &mut TextRenderer) -> Pixmap {
         MUTED,
         top_anchor,
     );
-    c.text.draw(
+    c.text.draw_on(
         &mut c.pixmap,
         "swing",
         panel.px(0.5 * (f.toe_off + 100.0)),
@@ -455,7 +455,7 @@ fn joint_figure(f: &JointFigure<'_>, text: &mut TextRenderer) -> Pixmap {
         MUTED,
         top_anchor,
     );
-    c.text.draw(
+    c.text.draw_on(
         &mut c.pixmap,
         &format!("toe-off {:.0} %", f.toe_off),
         panel.px(f.toe_off) + 5.0,
@@ -473,7 +473,7 @@ fn joint_figure(f: &JointFigure<'_>, text: &mut TextRenderer) -> Pixmap {
         0.5 * (panel.top + panel.bottom),
         LABEL_PX,
     );
-    c.text.draw(
+    c.text.draw_on(
         &mut c.pixmap,
         "Gait cycle (% from heel strike)",
         0.5 * (panel.left + panel.right),
@@ -653,7 +653,7 @@ impl<'t> Canvas<'t> {
     }
 
     fn title(&mut self, s: &str) {
-        self.text.draw(
+        self.text.draw_on(
             &mut self.pixmap,
             s,
             WIDTH as f32 / 2.0,
@@ -702,7 +702,7 @@ impl<'t> Canvas<'t> {
                     }
                 }
             }
-            self.text.draw(
+            self.text.draw_on(
                 &mut self.pixmap,
                 label,
                 x + key_w + pad,
@@ -769,7 +769,7 @@ impl<'t> Canvas<'t> {
         }
         let yd = p.y.decimals();
         for v in p.y.ticks() {
-            self.text.draw(
+            self.text.draw_on(
                 &mut self.pixmap,
                 &tick_label(v, yd),
                 l - tick - 4.0,
@@ -785,7 +785,7 @@ impl<'t> Canvas<'t> {
         if x_labels {
             let xd = p.x.decimals();
             for v in p.x.ticks() {
-                self.text.draw(
+                self.text.draw_on(
                     &mut self.pixmap,
                     &tick_label(v, xd),
                     p.px(v),
@@ -885,7 +885,7 @@ impl<'t> Canvas<'t> {
             return;
         };
         self.text
-            .draw(&mut tmp, s, 1.0, 1.0, px, INK, Anchor::TOP_LEFT);
+            .draw_on(&mut tmp, s, 1.0, 1.0, px, INK, Anchor::TOP_LEFT);
         let (w, h) = (tmp.width() as f32, tmp.height() as f32);
         let transform = Transform::from_translate((cx - h / 2.0).round(), (cy + w / 2.0).round())
             .pre_rotate(-90.0);

@@ -12,7 +12,7 @@
 //! Plain `f32` arithmetic in a fixed order (no fused multiply-add), so pixels are the same
 //! on every machine and thread count.
 
-use tiny_skia::Pixmap;
+use super::canvas::Band;
 
 /// Linear colour stops for one capsule, 0–255 per channel.
 #[derive(Debug, Clone, Copy)]
@@ -192,28 +192,29 @@ fn ceil_i32(v: f32) -> i32 {
 }
 
 /// Paints the capsule a–b (x, y, radius; pixels) source-over onto an opaque pixmap.
-pub(crate) fn fill(pixmap: &mut Pixmap, a: (f32, f32, f32), b: (f32, f32, f32), s: &Shade) {
+pub(crate) fn fill(band: &mut Band<'_>, a: (f32, f32, f32), b: (f32, f32, f32), s: &Shade) {
     // Orthographic views give every limb one radius: its field divides by a constant, and a
     // multiplication by the reciprocal is several times cheaper per lane than a division
     // (the field is most of a frame's raster time).
     if a.2 == b.2 {
-        fill_impl::<false>(pixmap, a, b, s)
+        fill_impl::<false>(band, a, b, s)
     } else {
-        fill_impl::<true>(pixmap, a, b, s)
+        fill_impl::<true>(band, a, b, s)
     }
 }
 
 /// [`fill`], for a tapered capsule (`TAPER`: the radii at a and b differ) or not.
 fn fill_impl<const TAPER: bool>(
-    pixmap: &mut Pixmap,
+    band: &mut Band<'_>,
     a: (f32, f32, f32),
     b: (f32, f32, f32),
     s: &Shade,
 ) {
-    let (w, h) = (pixmap.width() as i32, pixmap.height() as i32);
+    let (w, h) = (band.width() as i32, band.height() as i32);
     let rmax = a.2.max(b.2);
     let y0 = ((a.1.min(b.1) - rmax - 1.0).floor() as i32).max(0);
     let y1 = ((a.1.max(b.1) + rmax + 1.0).ceil() as i32).min(h);
+    let (y0, y1) = band.clip_rows(y0, y1);
     if y0 >= y1 || a.0.max(b.0) + rmax + 1.0 < 0.0 || a.0.min(b.0) - rmax - 1.0 > w as f32 {
         return;
     }
@@ -222,8 +223,6 @@ fn fill_impl<const TAPER: bool>(
     let inv_bb = if bb > 1e-9 { 1.0 / bb } else { 0.0 };
     let dr = b.2 - a.2;
     let inv_r = 1.0 / a.2.max(0.5);
-    let stride = pixmap.width() as usize * 4;
-    let data = pixmap.data_mut();
     // The gradient from the lit (k = 0) to the dark edge (k = 1) as a packed little-endian
     // pixel. Alpha 255: the pixmap stays opaque, and the blend treats all four bytes of a
     // pixel alike. Computed per lane rather than looked up in a table: the arithmetic
@@ -267,7 +266,7 @@ fn fill_impl<const TAPER: bool>(
             continue;
         };
         let py = yc - a.1;
-        let row = &mut data[y as usize * stride..(y as usize + 1) * stride];
+        let row = band.row_mut(y as usize);
         let mut x = xs as usize;
         while x < xe as usize {
             let Some(chunk) = row
@@ -374,7 +373,7 @@ pub(crate) struct LineScratch {
 /// stroke fills its outline once. Every segment records its distance to the pixels in
 /// its own tight span; the blend then visits each covered pixel once.
 pub(crate) fn polyline(
-    pixmap: &mut Pixmap,
+    band: &mut Band<'_>,
     pts: &[(f32, f32)],
     scratch: &mut LineScratch,
     width: f32,
@@ -402,8 +401,10 @@ pub(crate) fn polyline(
     let hw = 0.5 * width;
     let reach = hw + 0.5;
     let reach2 = reach * reach;
-    let (w, h) = (pixmap.width() as i32, pixmap.height() as i32);
-    slot.resize(w as usize * h as usize, 0);
+    let (w, h) = (band.width() as i32, band.height() as i32);
+    let (band_top, band_end) = band.rows();
+    // Pixel indices are relative to the band's first row.
+    slot.resize(w as usize * (band_end - band_top) as usize, 0);
     hits.clear();
     // Pixel centres x + 0.5 within `reach` of the interval lo–hi: columns or rows
     // [first, end), clipped to [0, size).
@@ -415,6 +416,10 @@ pub(crate) fn polyline(
     for i in 0..n - 1 {
         let (a, b) = (pts[i], pts[i + 1]);
         let (y0, y1) = centres(a.1.min(b.1), a.1.max(b.1), h);
+        let (y0, y1) = band.clip_rows(y0, y1);
+        if y0 >= y1 {
+            continue;
+        }
         let (x0, x1) = centres(a.0.min(b.0), a.0.max(b.0), w);
         let (bx, by) = (b.0 - a.0, b.1 - a.1);
         let bb = bx * bx + by * by;
@@ -435,7 +440,7 @@ pub(crate) fn polyline(
                 None => (x0, x1),
             };
             let qy = yc - a.1;
-            let row = y as usize * w as usize;
+            let row = (y as usize - band_top as usize) * w as usize;
             // Distances of LANES pixels at a time, branch-free so they vectorise; then
             // only the pixels within reach are looked at one by one.
             let mut x = xs;
@@ -471,7 +476,7 @@ pub(crate) fn polyline(
             }
         }
     }
-    let data = pixmap.data_mut();
+    let data = band.data_mut();
     for &(p, d2, arc) in hits.iter() {
         slot[p as usize] = 0;
         let cov = (reach - d2.sqrt()).min(1.0);

@@ -6,7 +6,9 @@
 //! source-over with its `(v + 255) >> 8` division by 255. Coordinates are whole pixels,
 //! image space (+y down).
 
-use tiny_skia::{Color, Pixmap};
+use tiny_skia::Color;
+
+use super::canvas::Band;
 
 /// `c` premultiplied by its alpha, 0–255 per channel, as tiny-skia's pipeline holds it.
 pub(crate) fn premultiplied(c: Color) -> [u16; 4] {
@@ -27,12 +29,13 @@ pub(crate) fn over(px: &mut [u8], src: [u16; 4]) {
 /// Sets the rows `[0, end)` (clipped to the pixmap) to `c`, replacing what was there, with
 /// the bytes [`Pixmap::fill`] writes (the premultiplied colour rounded to 0–255); sixteen
 /// pixels per store loop step.
-pub(crate) fn clear_rows(pixmap: &mut Pixmap, end: u32, c: Color) {
+pub(crate) fn clear_rows(band: &mut Band<'_>, end: u32, c: Color) {
     let px = premultiplied(c).map(|v| v as u8);
     let pattern: [u8; 64] = std::array::from_fn(|i| px[i % 4]);
-    let rows = end.min(pixmap.height()) as usize;
-    let len = rows * pixmap.width() as usize * 4;
-    let mut chunks = pixmap.data_mut()[..len].chunks_exact_mut(64);
+    let (top, band_end) = band.rows();
+    let rows = end.min(band_end).saturating_sub(top) as usize;
+    let len = rows * band.width() as usize * 4;
+    let mut chunks = band.data_mut()[..len].chunks_exact_mut(64);
     for chunk in &mut chunks {
         chunk.copy_from_slice(&pattern);
     }
@@ -42,18 +45,17 @@ pub(crate) fn clear_rows(pixmap: &mut Pixmap, end: u32, c: Color) {
 }
 
 /// Fills the pixels `[l, r) × [t, b)` (clipped to the pixmap) with `c`, source-over.
-pub(crate) fn rect(pixmap: &mut Pixmap, l: i32, t: i32, r: i32, b: i32, c: Color) {
-    let (w, h) = (pixmap.width() as i32, pixmap.height() as i32);
+pub(crate) fn rect(band: &mut Band<'_>, l: i32, t: i32, r: i32, b: i32, c: Color) {
+    let w = band.width() as i32;
     let (l, r) = (l.clamp(0, w) as usize, r.clamp(0, w) as usize);
-    let (t, b) = (t.clamp(0, h) as usize, b.clamp(0, h) as usize);
+    let (t, b) = band.clip_rows(t, b);
+    let (t, b) = (t as usize, b as usize);
     if l >= r || t >= b {
         return;
     }
     let src = premultiplied(c);
-    let stride = w as usize * 4;
-    let data = pixmap.data_mut();
     for y in t..b {
-        let row = &mut data[y * stride + l * 4..y * stride + r * 4];
+        let row = &mut band.row_mut(y)[l * 4..r * 4];
         if src[3] == 255 {
             // Opaque: a plain copy (tiny-skia's memset).
             let px = src.map(|v| v as u8);
@@ -83,8 +85,8 @@ pub(crate) fn rect(pixmap: &mut Pixmap, l: i32, t: i32, r: i32, b: i32, c: Color
 /// the rectangle (the product of its overlaps across and down), so an axis-aligned bar
 /// costs one blend per pixel instead of tiny-skia's supersampled path fill. Edge pixels
 /// differ from tiny-skia's 4× vertical, 1/256-horizontal supersampling by a few levels.
-pub(crate) fn rect_aa(pixmap: &mut Pixmap, l: f32, t: f32, r: f32, b: f32, c: Color) {
-    let (w, h) = (pixmap.width() as i32, pixmap.height() as i32);
+pub(crate) fn rect_aa(band: &mut Band<'_>, l: f32, t: f32, r: f32, b: f32, c: Color) {
+    let (w, h) = (band.width() as i32, band.height() as i32);
     if !(l < r && t < b) {
         return;
     }
@@ -99,6 +101,7 @@ pub(crate) fn rect_aa(pixmap: &mut Pixmap, l: f32, t: f32, r: f32, b: f32, c: Co
         |i: i32, lo: f32, hi: f32| (hi.min(i as f32 + 1.0) - lo.max(i as f32)).clamp(0.0, 1.0);
     let (x0, x1) = span(l, r, w);
     let (y0, y1) = span(t, b, h);
+    let (y0, y1) = band.clip_rows(y0, y1);
     if x0 >= x1 || y0 >= y1 {
         return;
     }
@@ -120,11 +123,9 @@ pub(crate) fn rect_aa(pixmap: &mut Pixmap, l: f32, t: f32, r: f32, b: f32, c: Co
         }
     };
     let opaque = src.map(|v| v as u8);
-    let stride = w as usize * 4;
-    let data = pixmap.data_mut();
     for y in y0..y1 {
         let cy = overlap(y, t, b);
-        let row = &mut data[y as usize * stride..(y as usize + 1) * stride];
+        let row = band.row_mut(y as usize);
         for x in (x0..xi0).chain(xi1..x1) {
             blend(
                 &mut row[x as usize * 4..x as usize * 4 + 4],

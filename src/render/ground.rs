@@ -7,24 +7,16 @@
 //! keep a small height so they still read.
 
 use glam::DVec3;
-use tiny_skia::{Color, FillRule, Paint, Pixmap, Stroke, Transform};
+use tiny_skia::Transform;
 
-use super::{color, fill, shaded, smoothstep, FrameInput, Renderer};
+use super::canvas::DisplayList;
+use super::{color, shaded, smoothstep, FrameInput, Renderer};
 use crate::camera::Camera;
 use crate::scene::GroundStyle;
 
 /// True when the camera looks along the ground (orthographic side and front views).
 fn edge_on(camera: &Camera) -> bool {
     !camera.is_perspective() && camera.forward().y.abs() < 1e-6
-}
-
-fn paint_of(c: Color) -> Paint<'static> {
-    let mut p = Paint {
-        anti_alias: true,
-        ..Paint::default()
-    };
-    p.set_color(c);
-    p
 }
 
 /// The first image row from which the ground paints every pixel with an opaque colour, or
@@ -49,7 +41,7 @@ pub(crate) fn opaque_from(f: &FrameInput<'_>) -> u32 {
 }
 
 /// Draws the ground plane and its lines.
-pub(crate) fn draw_ground(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
+pub(crate) fn draw_ground(r: &mut Renderer, list: &mut DisplayList, f: &FrameInput<'_>) {
     let look = f.look;
     if look.ground == GroundStyle::None {
         return;
@@ -65,7 +57,7 @@ pub(crate) fn draw_ground(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<
             return;
         }
         let top = horizon.max(0.0);
-        fill::rect_aa(pixmap, 0.0, top, w, h, color(look.ground_color, 1.0));
+        list.rect_aa(0.0, top, w, h, color(look.ground_color, 1.0));
         // The ground axis that runs across the image, and the visible span along it.
         let across = cam.project(target + DVec3::Z).x - cam.project(target).x;
         let axis = if across.abs() > 1e-3 {
@@ -96,14 +88,7 @@ pub(crate) fn draw_ground(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<
                 for k in first..=last {
                     if k.rem_euclid(2) == 0 {
                         let (xa, xb) = (point(k as f64 * g), point((k + 1) as f64 * g));
-                        fill::rect_aa(
-                            pixmap,
-                            xa.min(xb),
-                            horizon,
-                            xa.max(xb),
-                            horizon + band,
-                            grid,
-                        );
+                        list.rect_aa(xa.min(xb), horizon, xa.max(xb), horizon + band, grid);
                     }
                 }
             }
@@ -114,18 +99,11 @@ pub(crate) fn draw_ground(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<
                     let x = point(s);
                     let whole = (s - s.round()).abs() < 1e-9;
                     let len = if whole { 2.0 * band } else { band };
-                    fill::rect_aa(
-                        pixmap,
-                        x - 0.5 * ui,
-                        horizon,
-                        x + 0.5 * ui,
-                        horizon + len,
-                        grid,
-                    );
+                    list.rect_aa(x - 0.5 * ui, horizon, x + 0.5 * ui, horizon + len, grid);
                 }
             }
         }
-        fill::rect_aa(pixmap, 0.0, horizon - 0.5 * ui, w, horizon + ui, grid);
+        list.rect_aa(0.0, horizon - 0.5 * ui, w, horizon + ui, grid);
         return;
     }
     // A real plane: the top view sees ground everywhere; the perspective view a disc of
@@ -158,17 +136,10 @@ pub(crate) fn draw_ground(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<
         }
         pb.close();
         if let Some(path) = pb.finish() {
-            pixmap.fill_path(
-                &path,
-                &paint_of(color(look.ground_color, 1.0)),
-                FillRule::Winding,
-                Transform::identity(),
-                None,
-            );
-            r.recycle(path);
+            list.fill_path(path, color(look.ground_color, 1.0));
         }
     } else {
-        pixmap.fill(color(look.ground_color, 1.0));
+        list.fill(color(look.ground_color, 1.0));
     }
     let first = |c: f64| ((c - radius) / g).ceil() as i64;
     let last = |c: f64| ((c + radius) / g).floor() as i64;
@@ -204,21 +175,11 @@ pub(crate) fn draw_ground(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<
                 }
             }
             if let Some(path) = pb.finish() {
-                pixmap.fill_path(
-                    &path,
-                    &paint_of(shaded(look.grid_color, 1.0, 0.45)),
-                    FillRule::Winding,
-                    Transform::identity(),
-                    None,
-                );
-                r.recycle(path);
+                list.fill_path(path, shaded(look.grid_color, 1.0, 0.45));
             }
         }
         _ => {
-            let stroke = Stroke {
-                width: ui,
-                ..Stroke::default()
-            };
+            let stroke_w = ui;
             // Lines of constant x, then of constant z; each spans the disc (or image) and
             // fades with its distance from the centre.
             for dir in [0, 1] {
@@ -253,14 +214,11 @@ pub(crate) fn draw_ground(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<
                     pb.move_to(pa.x, pa.y);
                     pb.line_to(pb_.x, pb_.y);
                     if let Some(path) = pb.finish() {
-                        pixmap.stroke_path(
-                            &path,
-                            &paint_of(shaded(look.grid_color, 1.0, alpha as f32)),
-                            &stroke,
-                            Transform::identity(),
-                            None,
+                        list.stroke_path(
+                            path,
+                            shaded(look.grid_color, 1.0, alpha as f32),
+                            stroke_w,
                         );
-                        r.recycle(path);
                     }
                 }
             }
@@ -291,16 +249,16 @@ fn ground_ellipse(cam: &Camera, c: DVec3, u: DVec3, ru: f64, rv: f64, min_h: f32
 }
 
 /// A soft ellipse: `alpha` at its centre, fading to nothing at its rim.
-fn soft_ellipse(pixmap: &mut Pixmap, ts: Transform, col: crate::scene::Rgba, alpha: f32) {
+fn soft_ellipse(list: &mut DisplayList, ts: Transform, col: crate::scene::Rgba, alpha: f32) {
     if alpha <= 0.004 {
         return;
     }
-    super::shapes::soft_ellipse(pixmap, &ts, shaded(col, 1.0, alpha));
+    list.soft_ellipse(&ts, shaded(col, 1.0, alpha));
 }
 
 /// Contact shadows: a broad one under the body and one under each foot whose opacity
 /// falls as the foot lifts (gone by a quarter of the figure's leg length).
-pub(crate) fn draw_shadows(pixmap: &mut Pixmap, f: &FrameInput<'_>) {
+pub(crate) fn draw_shadows(list: &mut DisplayList, f: &FrameInput<'_>) {
     let cam = f.camera;
     let h = f.skeleton.height();
     let ui = f.image.height as f32 / 480.0;
@@ -315,7 +273,7 @@ pub(crate) fn draw_shadows(pixmap: &mut Pixmap, f: &FrameInput<'_>) {
         0.13 * h,
         4.0 * ui,
     );
-    soft_ellipse(pixmap, ts, shadow, 0.6 * a0);
+    soft_ellipse(list, ts, shadow, 0.6 * a0);
     for leg in f.clip.legs.iter().flatten() {
         let heel = f.skeleton.site_world(leg.heel, f.world);
         let toe = f.skeleton.site_world(leg.toe, f.world);
@@ -335,12 +293,12 @@ pub(crate) fn draw_shadows(pixmap: &mut Pixmap, f: &FrameInput<'_>) {
             0.035 * h * spread,
             3.0 * ui,
         );
-        soft_ellipse(pixmap, ts, shadow, a0 * fade as f32);
+        soft_ellipse(list, ts, shadow, a0 * fade as f32);
     }
 }
 
 /// Prints of the planted feet up to now: a forefoot and a heel pad per step.
-pub(crate) fn draw_footprints(pixmap: &mut Pixmap, f: &FrameInput<'_>) {
+pub(crate) fn draw_footprints(list: &mut DisplayList, f: &FrameInput<'_>) {
     let cam = f.camera;
     let ui = f.image.height as f32 / 480.0;
     let h = f.skeleton.height();
@@ -369,7 +327,7 @@ pub(crate) fn draw_footprints(pixmap: &mut Pixmap, f: &FrameInput<'_>) {
             if cam.is_perspective() && cam.to_camera(c).z < Camera::NEAR {
                 continue;
             }
-            super::shapes::ellipse(pixmap, &ground_ellipse(cam, c, u, ru, rv, 1.5 * ui), col);
+            list.ellipse(&ground_ellipse(cam, c, u, ru, rv, 1.5 * ui), col);
         }
     }
 }

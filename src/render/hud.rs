@@ -8,8 +8,7 @@
 
 use std::fmt::Write as _;
 
-use tiny_skia::Pixmap;
-
+use super::canvas::DisplayList;
 use super::overlay::{dot, fill_rect, rgba_u8, trail};
 use super::text::{Anchor, HAlign, VAlign};
 use super::{color, tint, FrameInput, Renderer};
@@ -47,7 +46,7 @@ impl HudCurves {
 }
 
 /// Draws the HUD (only called when the scene asks for one and the clip has its values).
-pub(crate) fn draw_hud(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
+pub(crate) fn draw_hud(r: &mut Renderer, list: &mut DisplayList, f: &FrameInput<'_>) {
     let o = f.overlay;
     let s = &f.clip.samples;
     let hud = &f.clip.hud;
@@ -64,7 +63,7 @@ pub(crate) fn draw_hud(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>
         return;
     }
     fill_rect(
-        pixmap,
+        list,
         cx0,
         cy0,
         card_w,
@@ -78,7 +77,7 @@ pub(crate) fn draw_hud(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>
     };
     let ink = rgba_u8(o.text_color);
     r.text.draw(
-        pixmap,
+        list,
         title,
         cx0 + gap,
         cy0 + gap,
@@ -105,7 +104,7 @@ pub(crate) fn draw_hud(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>
     let mut v = 0.0;
     while v <= hud.axis_max + 1e-9 {
         let y = to_y(v);
-        fill_rect(pixmap, px0, y - 0.5, px1 - px0, 1.0, grid);
+        fill_rect(list, px0, y - 0.5, px1 - px0, 1.0, grid);
         r.label.clear();
         if hud.grid_step < 1.0 - 1e-9 {
             let _ = write!(r.label, "{v:.1}");
@@ -114,7 +113,7 @@ pub(crate) fn draw_hud(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>
         }
         let text = std::mem::take(&mut r.label);
         r.text.draw(
-            pixmap,
+            list,
             &text,
             px0 - gap,
             y,
@@ -129,7 +128,7 @@ pub(crate) fn draw_hud(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>
         v += hud.grid_step;
     }
     r.text.draw(
-        pixmap,
+        list,
         unit,
         cx0 + card_w - gap,
         cy0 + gap,
@@ -147,10 +146,10 @@ pub(crate) fn draw_hud(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>
             let value = hud.values[k][side];
             r.points.push((to_x(s.time(k)), to_y(value)));
         }
-        trail(r, pixmap, col, false, 1.6 * ui);
+        trail(r, list, col, false, 1.6 * ui);
         if let Some(k) = now.clone().next() {
             dot(
-                pixmap,
+                list,
                 to_x(s.time(k)),
                 to_y(hud.values[k][side]),
                 2.6 * ui,
@@ -161,7 +160,7 @@ pub(crate) fn draw_hud(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>
     // Now.
     let xn = to_x(f.t);
     fill_rect(
-        pixmap,
+        list,
         xn - 0.5 * ui,
         py0,
         ui.max(1.0),

@@ -13,6 +13,7 @@
 //! Everything per clip (trajectory samples, footprints, leg indices) is computed once in a
 //! [`ClipData`]; a frame only reads it, so rendering stays a pure function of the frame.
 
+pub mod canvas;
 pub(crate) mod capsule;
 pub(crate) mod fill;
 pub mod ground;
@@ -22,7 +23,9 @@ pub(crate) mod shapes;
 pub mod text;
 
 use glam::DVec3;
-use tiny_skia::{Color, FillRule, Paint, Path, PathBuilder, Pixmap, Stroke, Transform};
+use tiny_skia::{Color, PathBuilder, Pixmap};
+
+pub use self::canvas::{Band, DisplayList, BAND_ROWS, TINY_MARGIN};
 
 use crate::camera::{Camera, Projected};
 use crate::hanim::JointName;
@@ -164,8 +167,10 @@ pub struct Renderer {
     pub(crate) label: String,
     /// Text with the bundled font; its glyph cache lives as long as the renderer.
     pub(crate) text: text::TextRenderer,
-    /// A recycled path builder (keeps its allocation between paths).
-    builder: Option<PathBuilder>,
+    /// The frame being drawn, recorded (kept for its allocations).
+    list: DisplayList,
+    /// A band with margins, for streamed frames and frames with tiny-skia paths.
+    band: Vec<u8>,
 }
 
 /// An opaque or translucent tiny-skia colour from an sRGB colour scaled by `shade`.
@@ -204,34 +209,65 @@ impl Renderer {
         Renderer::default()
     }
 
-    /// A path builder that reuses the previous path's allocation.
+    /// A path builder (the paths of a frame are kept in its display list).
     pub(crate) fn builder(&mut self) -> PathBuilder {
-        self.builder.take().unwrap_or_default()
+        PathBuilder::new()
     }
 
-    /// Gives a finished path's allocation back for the next [`builder`](Self::builder).
-    pub(crate) fn recycle(&mut self, path: Path) {
-        self.builder = Some(path.clear());
-    }
-
-    /// Draws one frame into `pixmap` (which must have the image's size).
+    /// Draws one frame into `pixmap` (which must have the image's size): records it, then
+    /// rasterises it band by band (see [`canvas`]).
     pub fn draw(&mut self, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
+        let mut list = std::mem::take(&mut self.list);
+        self.record(&mut list, f);
+        list.raster_pixmap(pixmap, &mut self.line, &mut self.band);
+        self.list = list;
+    }
+
+    /// Draws one frame band by band, calling `emit(y0, rows)` with each finished band —
+    /// rows `[y0, y0 + n)` of the frame, at most [`BAND_ROWS`], the same bytes
+    /// [`draw`](Self::draw) would put there — before painting the next, so a band goes
+    /// from the raster to its consumer while it is still in cache. Stops at the first
+    /// error `emit` returns.
+    pub fn draw_bands<E>(
+        &mut self,
+        f: &FrameInput<'_>,
+        mut emit: impl FnMut(u32, &[u8]) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let mut list = std::mem::take(&mut self.list);
+        let mut band = std::mem::take(&mut self.band);
+        self.record(&mut list, f);
+        let (w, h) = (f.image.width, f.image.height);
+        let mut result = Ok(());
+        let mut y0 = 0;
+        while y0 < h {
+            let rows = BAND_ROWS.min(h - y0);
+            let data = list.raster_band(&mut band, w, h, y0, rows, &mut self.line);
+            result = emit(y0, data);
+            if result.is_err() {
+                break;
+            }
+            y0 += rows;
+        }
+        self.list = list;
+        self.band = band;
+        result
+    }
+
+    /// Records one frame into `list` (emptied first).
+    fn record(&mut self, list: &mut DisplayList, f: &FrameInput<'_>) {
+        list.clear();
         // The background only where the ground will not paint over it.
-        fill::clear_rows(
-            pixmap,
-            ground::opaque_from(f),
-            color(f.image.background, 1.0),
-        );
-        ground::draw_ground(self, pixmap, f);
+        list.clear_rows(ground::opaque_from(f), color(f.image.background, 1.0));
+        ground::draw_ground(self, list, f);
         if f.look.footprints {
-            ground::draw_footprints(pixmap, f);
+            ground::draw_footprints(list, f);
         }
         if f.look.shadow {
-            ground::draw_shadows(pixmap, f);
+            ground::draw_shadows(list, f);
         }
         self.collect(f);
-        self.paint(pixmap, f);
-        overlay::draw_overlays(self, pixmap, f);
+        self.paint(list, f);
+        overlay::draw_overlays(self, list, f);
     }
 
     fn collect(&mut self, f: &FrameInput<'_>) {
@@ -381,7 +417,7 @@ impl Renderer {
         }
     }
 
-    fn paint(&mut self, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
+    fn paint(&mut self, list: &mut DisplayList, f: &FrameInput<'_>) {
         self.order.clear();
         self.order.extend(0..self.prims.len());
         let prims = &self.prims;
@@ -418,42 +454,28 @@ impl Renderer {
                     } * depth_shade(prim.depth());
                     let ra = (radius_m as f32 * a.px_per_m).max(0.5);
                     let rb = (radius_m as f32 * b.px_per_m).max(0.5);
-                    self.capsule(pixmap, look, (a.x, a.y, ra), (b.x, b.y, rb), shade);
+                    self.capsule(list, look, (a.x, a.y, ra), (b.x, b.y, rb), shade);
                     if marker {
                         let r = (0.35 * rb).clamp(1.5 * ui, 6.0 * ui);
-                        self.marker(pixmap, look, b.x, b.y, r, shade);
+                        self.marker(list, look, b.x, b.y, r, shade);
                     }
                 }
                 Prim::Head { c, radius_m } => {
                     let r = (radius_m as f32 * c.px_per_m).max(0.5);
-                    self.head(pixmap, look, c.x, c.y, r);
+                    self.head(list, look, c.x, c.y, r);
                 }
                 Prim::Triangle { p, shade } => {
-                    let mut paint = Paint {
-                        anti_alias: true,
-                        ..Paint::default()
-                    };
-                    paint.set_color(color(look.body, shade));
+                    let c = color(look.body, shade);
                     let mut pb = PathBuilder::new();
                     pb.move_to(p[0].x, p[0].y);
                     pb.line_to(p[1].x, p[1].y);
                     pb.line_to(p[2].x, p[2].y);
                     pb.close();
                     if let Some(path) = pb.finish() {
-                        pixmap.fill_path(
-                            &path,
-                            &paint,
-                            FillRule::Winding,
-                            Transform::identity(),
-                            None,
-                        );
                         // A hairline in the same colour closes the anti-aliasing seams
                         // between neighbouring triangles.
-                        let stroke = Stroke {
-                            width: 0.6,
-                            ..Stroke::default()
-                        };
-                        pixmap.stroke_path(&path, &paint, &stroke, Transform::identity(), None);
+                        list.fill_path(path.clone(), c);
+                        list.stroke_path(path, c, 0.6);
                     }
                 }
             }
@@ -464,7 +486,7 @@ impl Renderer {
     /// perspective), shaded across the limb with light from the upper left.
     fn capsule(
         &mut self,
-        pixmap: &mut Pixmap,
+        list: &mut DisplayList,
         look: &LookSpec,
         a: (f32, f32, f32),
         b: (f32, f32, f32),
@@ -494,28 +516,35 @@ impl Renderer {
             s.dark = rgb(color(look.body, shade * 0.6));
         }
         let _ = (ux, uy);
-        capsule::fill(pixmap, a, b, &s);
+        list.capsule(a, b, &s);
     }
 
     /// The head: a disc with a soft highlight towards the light.
-    fn head(&mut self, pixmap: &mut Pixmap, look: &LookSpec, x: f32, y: f32, r: f32) {
+    fn head(&mut self, list: &mut DisplayList, look: &LookSpec, x: f32, y: f32, r: f32) {
         if look.shading {
-            shapes::shaded_disc(
-                pixmap,
+            list.shaded_disc(
                 (x, y, r),
                 (0.45 * LIGHT.0, 0.45 * LIGHT.1),
                 tint_shaded(look.body, 1.0, 0.3),
                 color(look.body, 0.7),
             );
         } else {
-            shapes::disc(pixmap, x, y, r, color(look.body, 1.0));
+            list.disc(x, y, r, color(look.body, 1.0));
         }
     }
 
     /// A joint marker: a light dot with a dark rim.
-    fn marker(&mut self, pixmap: &mut Pixmap, look: &LookSpec, x: f32, y: f32, r: f32, shade: f32) {
-        shapes::disc(pixmap, x, y, r, color(look.joint_color, 1.0));
-        shapes::ring(pixmap, x, y, r, 1.2, color(look.body, 0.55 * shade));
+    fn marker(
+        &mut self,
+        list: &mut DisplayList,
+        look: &LookSpec,
+        x: f32,
+        y: f32,
+        r: f32,
+        shade: f32,
+    ) {
+        list.disc(x, y, r, color(look.joint_color, 1.0));
+        list.ring(x, y, r, 1.2, color(look.body, 0.55 * shade));
     }
 }
 

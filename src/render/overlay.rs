@@ -8,8 +8,8 @@
 use std::fmt::Write as _;
 
 use glam::DVec3;
-use tiny_skia::Pixmap;
 
+use super::canvas::DisplayList;
 use super::text::Anchor;
 use super::{color, tint, FrameInput, Renderer};
 use crate::scene::Trail;
@@ -79,7 +79,7 @@ pub struct ClipData {
 }
 
 /// Draws all overlays the scene asks for.
-pub(crate) fn draw_overlays(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
+pub(crate) fn draw_overlays(r: &mut Renderer, list: &mut DisplayList, f: &FrameInput<'_>) {
     let o = f.overlay;
     if o.trail != Trail::None && !f.clip.samples.pelvis.is_empty() {
         let s = &f.clip.samples;
@@ -124,18 +124,18 @@ pub(crate) fn draw_overlays(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInpu
             }
             let cur = f.camera.project(now(which));
             r.points.push((cur.x, cur.y));
-            trail(r, pixmap, col, fade, 2.0 * ui);
-            dot(pixmap, cur.x, cur.y, 3.2 * ui, col);
+            trail(r, list, col, fade, 2.0 * ui);
+            dot(list, cur.x, cur.y, 3.2 * ui, col);
         }
     }
     if o.phase_strip && !f.clip.samples.stance.is_empty() {
-        phase_strip(r, pixmap, f);
+        phase_strip(r, list, f);
     }
     if o.hud != crate::scene::Hud::None && !f.clip.hud.values.is_empty() {
-        super::hud::draw_hud(r, pixmap, f);
+        super::hud::draw_hud(r, list, f);
     }
     if o.label {
-        label(r, pixmap, f);
+        label(r, list, f);
     }
 }
 
@@ -145,7 +145,7 @@ pub(crate) fn draw_overlays(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInpu
 /// fifth of the frame).
 pub(super) fn trail(
     r: &mut Renderer,
-    pixmap: &mut Pixmap,
+    list: &mut DisplayList,
     col: crate::scene::Rgba,
     fade: bool,
     width: f32,
@@ -173,29 +173,36 @@ pub(super) fn trail(
         (b.0 - a.0).hypot(b.1 - a.1) > 2.0
     };
     let alpha = if fade { 0.9 } else { 0.85 };
-    super::capsule::polyline(pixmap, &r.points, &mut r.line, width, rgb, alpha, fade);
+    list.polyline(&r.points, width, rgb, alpha, fade);
 }
 
 /// A filled dot with a light rim, marking where a trajectory is now.
-pub(super) fn dot(pixmap: &mut Pixmap, x: f32, y: f32, rad: f32, col: crate::scene::Rgba) {
-    super::shapes::disc(pixmap, x, y, rad, color(col, 1.0));
-    super::shapes::ring(pixmap, x, y, rad, 1.2, tint(col, 0.85, 1.0));
+pub(super) fn dot(list: &mut DisplayList, x: f32, y: f32, rad: f32, col: crate::scene::Rgba) {
+    list.disc(x, y, rad, color(col, 1.0));
+    list.ring(x, y, rad, 1.2, tint(col, 0.85, 1.0));
 }
 
 /// A rectangle snapped to whole pixels: crisp edges, filled directly (see
 /// [`super::fill::rect`]; tiny-skia's pipeline for these few translucent rows was a tenth
 /// of the frame).
-pub(super) fn fill_rect(pixmap: &mut Pixmap, x: f32, y: f32, w: f32, h: f32, c: tiny_skia::Color) {
+pub(super) fn fill_rect(
+    list: &mut DisplayList,
+    x: f32,
+    y: f32,
+    w: f32,
+    h: f32,
+    c: tiny_skia::Color,
+) {
     let (l, t) = (x.round(), y.round());
     let (r, b) = ((x + w).round().max(l + 1.0), (y + h).round().max(t + 1.0));
     if [l, t, r, b].iter().all(|v| v.is_finite()) {
-        super::fill::rect(pixmap, l as i32, t as i32, r as i32, b as i32, c);
+        list.rect(l as i32, t as i32, r as i32, b as i32, c);
     }
 }
 
 /// The gait-phase strip along the bottom: one row per foot, solid where it is on the
 /// ground (stance), light where it swings, over a window centred on now (the marker).
-fn phase_strip(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
+fn phase_strip(r: &mut Renderer, list: &mut DisplayList, f: &FrameInput<'_>) {
     let o = f.overlay;
     let s = &f.clip.samples;
     let (w, h) = (f.image.width as f32, f.image.height as f32);
@@ -218,7 +225,7 @@ fn phase_strip(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
     let to_x = |t: f64| x0 + ((t - ta) / (tb - ta)) as f32 * (x1 - x0);
     // A translucent card behind the strip keeps it legible over the ground.
     fill_rect(
-        pixmap,
+        list,
         margin - gap,
         y_rows[0] - gap,
         x1 - margin + 2.0 * gap,
@@ -229,7 +236,7 @@ fn phase_strip(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
     let range = s.range(ta, tb);
     for side in 0..2 {
         let y = y_rows[side];
-        fill_rect(pixmap, x0, y, x1 - x0, row_h, tint(cols[side], 0.78, 1.0));
+        fill_rect(list, x0, y, x1 - x0, row_h, tint(cols[side], 0.78, 1.0));
         // Runs of stance samples, each a bar from its first to its last sample time.
         let mut run: Option<f64> = None;
         let mut prev_t = ta;
@@ -242,7 +249,7 @@ fn phase_strip(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
                     let xa = to_x(t_start.max(ta));
                     let xb = to_x(prev_t.min(tb));
                     fill_rect(
-                        pixmap,
+                        list,
                         xa,
                         y,
                         (xb - xa).max(1.0),
@@ -259,7 +266,7 @@ fn phase_strip(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
             let xa = to_x(t_start.max(ta));
             let xb = to_x(prev_t.min(tb));
             fill_rect(
-                pixmap,
+                list,
                 xa,
                 y,
                 (xb - xa).max(1.0),
@@ -269,7 +276,7 @@ fn phase_strip(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
         }
         let name = if side == 0 { "left" } else { "right" };
         r.text.draw(
-            pixmap,
+            list,
             name,
             x0 - gap,
             y + 0.5 * row_h,
@@ -284,7 +291,7 @@ fn phase_strip(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
     // Now.
     let xn = to_x(f.t);
     fill_rect(
-        pixmap,
+        list,
         xn - 0.75 * ui,
         y_rows[0] - gap,
         1.5 * ui,
@@ -298,7 +305,7 @@ pub(super) fn rgba_u8(c: crate::scene::Rgba) -> tiny_skia::ColorU8 {
 }
 
 /// `frame 0123   4.10 s` in the top-left corner.
-fn label(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
+fn label(r: &mut Renderer, list: &mut DisplayList, f: &FrameInput<'_>) {
     let ui = f.image.height as f32 / 480.0;
     let font = (13.0 * ui).round().max(10.0);
     let margin = (10.0 * ui).round().max(5.0);
@@ -306,7 +313,7 @@ fn label(r: &mut Renderer, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
     let _ = write!(r.label, "frame {:04}   t = {:.2} s", f.index, f.t);
     let text = std::mem::take(&mut r.label);
     r.text.draw(
-        pixmap,
+        list,
         &text,
         margin,
         margin,

@@ -10,7 +10,9 @@
 //! fill gave it (gradients agree up to the rounding of their parameter). Image space, pixels, +y down; an ellipse is the image of the unit circle under
 //! an affine [`Transform`] (`x' = sx·x + kx·y + tx`, `y' = ky·x + sy·y + ty`).
 
-use tiny_skia::{Color, Pixmap, Transform};
+use tiny_skia::{Color, Transform};
+
+use super::canvas::Band;
 
 use super::fill::{over, premultiplied};
 
@@ -32,15 +34,17 @@ fn over_cov(px: &mut [u8], src: [u16; 4], cov: f32) {
 }
 
 /// Integer pixel rows and columns `[x0, x1) × [y0, y1)` whose centres may lie within the
-/// image of the unit circle under `ts` grown by `pad` pixels, clipped to the pixmap.
-fn bounds(pixmap: &Pixmap, ts: &Transform, pad: f32) -> Option<(usize, usize, usize, usize)> {
+/// image of the unit circle under `ts` grown by `pad` pixels, clipped to the band.
+fn bounds(band: &Band<'_>, ts: &Transform, pad: f32) -> Option<(usize, usize, usize, usize)> {
     let hx = ts.sx.hypot(ts.kx) + pad;
     let hy = ts.ky.hypot(ts.sy) + pad;
-    let (w, h) = (pixmap.width() as f32, pixmap.height() as f32);
+    let w = band.width() as f32;
+    let (top, end) = band.rows();
+    let (top, end) = (top as f32, end as f32);
     let x0 = (ts.tx - hx).floor().clamp(0.0, w);
     let x1 = (ts.tx + hx).ceil().clamp(0.0, w);
-    let y0 = (ts.ty - hy).floor().clamp(0.0, h);
-    let y1 = (ts.ty + hy).ceil().clamp(0.0, h);
+    let y0 = (ts.ty - hy).floor().clamp(top, end);
+    let y1 = (ts.ty + hy).ceil().clamp(top, end);
     // NaN fails the comparisons: nothing is drawn.
     (x0 < x1 && y0 < y1).then_some((x0 as usize, x1 as usize, y0 as usize, y1 as usize))
 }
@@ -59,18 +63,16 @@ fn inverse(ts: &Transform) -> Option<[f32; 4]> {
 /// Calls `f(pixel, u, v, edge)` for every pixel of the box around the ellipse `ts`, with
 /// `(u, v)` the pixel centre in the unit circle's coordinates and `edge` its signed
 /// distance to the rim, pixels (negative inside; first-order: `(ρ − 1) / |∇ρ|`).
-fn each_pixel(pixmap: &mut Pixmap, ts: &Transform, mut f: impl FnMut(&mut [u8], f32, f32, f32)) {
+fn each_pixel(band: &mut Band<'_>, ts: &Transform, mut f: impl FnMut(&mut [u8], f32, f32, f32)) {
     let Some([a, b, c, d]) = inverse(ts) else {
         return;
     };
-    let Some((x0, x1, y0, y1)) = bounds(pixmap, ts, 1.0) else {
+    let Some((x0, x1, y0, y1)) = bounds(band, ts, 1.0) else {
         return;
     };
-    let stride = pixmap.width() as usize * 4;
-    let data = pixmap.data_mut();
     for y in y0..y1 {
         let py = y as f32 + 0.5 - ts.ty;
-        let row = &mut data[y * stride..(y + 1) * stride];
+        let row = band.row_mut(y);
         for x in x0..x1 {
             let px = x as f32 + 0.5 - ts.tx;
             let (u, v) = (a * px + b * py, c * px + d * py);
@@ -90,9 +92,9 @@ fn each_pixel(pixmap: &mut Pixmap, ts: &Transform, mut f: impl FnMut(&mut [u8], 
 }
 
 /// A solid ellipse in `c` with an anti-aliased rim.
-pub(crate) fn ellipse(pixmap: &mut Pixmap, ts: &Transform, c: Color) {
+pub(crate) fn ellipse(band: &mut Band<'_>, ts: &Transform, c: Color) {
     let src = premultiplied(c);
-    each_pixel(pixmap, ts, |px, _, _, edge| {
+    each_pixel(band, ts, |px, _, _, edge| {
         over_cov(px, src, 0.5 - edge);
     });
 }
@@ -100,10 +102,10 @@ pub(crate) fn ellipse(pixmap: &mut Pixmap, ts: &Transform, c: Color) {
 /// A soft ellipse: `c` with its alpha at the centre, fading linearly to nothing at the rim
 /// (tiny-skia's two-stop radial gradient, low precision). The rim has no visible edge, so it
 /// needs no coverage ramp.
-pub(crate) fn soft_ellipse(pixmap: &mut Pixmap, ts: &Transform, c: Color) {
+pub(crate) fn soft_ellipse(band: &mut Band<'_>, ts: &Transform, c: Color) {
     let alpha = c.alpha();
     let rgb = [c.red(), c.green(), c.blue()].map(|v| (v * 255.0 + 0.5) as u16);
-    each_pixel(pixmap, ts, |px, u, v, _| {
+    each_pixel(band, ts, |px, u, v, _| {
         let t = (u * u + v * v).sqrt();
         if t >= 1.0 {
             return;
@@ -122,20 +124,18 @@ pub(crate) fn soft_ellipse(pixmap: &mut Pixmap, ts: &Transform, c: Color) {
 /// (pixels) at `(x, y)`, grown by `pad`: `(dx, dy)` is the pixel centre relative to the
 /// disc's centre and `d` its distance from it.
 fn each_disc_pixel(
-    pixmap: &mut Pixmap,
+    band: &mut Band<'_>,
     (x, y, r): (f32, f32, f32),
     pad: f32,
     mut f: impl FnMut(&mut [u8], f32, f32, f32),
 ) {
     let ts = Transform::from_row(r, 0.0, 0.0, r, x, y);
-    let Some((x0, x1, y0, y1)) = bounds(pixmap, &ts, pad) else {
+    let Some((x0, x1, y0, y1)) = bounds(band, &ts, pad) else {
         return;
     };
-    let stride = pixmap.width() as usize * 4;
-    let data = pixmap.data_mut();
     for py in y0..y1 {
         let dy = py as f32 + 0.5 - y;
-        let row = &mut data[py * stride..(py + 1) * stride];
+        let row = band.row_mut(py);
         for px in x0..x1 {
             let dx = px as f32 + 0.5 - x;
             let d = (dx * dx + dy * dy).sqrt();
@@ -145,19 +145,19 @@ fn each_disc_pixel(
 }
 
 /// A solid disc of radius `r` (pixels) at `(x, y)` in `c`.
-pub(crate) fn disc(pixmap: &mut Pixmap, x: f32, y: f32, r: f32, c: Color) {
+pub(crate) fn disc(band: &mut Band<'_>, x: f32, y: f32, r: f32, c: Color) {
     let src = premultiplied(c);
-    each_disc_pixel(pixmap, (x, y, r), 1.0, |px, _, _, d| {
+    each_disc_pixel(band, (x, y, r), 1.0, |px, _, _, d| {
         over_cov(px, src, r + 0.5 - d);
     });
 }
 
 /// A ring `width` pixels wide centred on the circle of radius `r` at `(x, y)`, in `c` (a
 /// stroked circle).
-pub(crate) fn ring(pixmap: &mut Pixmap, x: f32, y: f32, r: f32, width: f32, c: Color) {
+pub(crate) fn ring(band: &mut Band<'_>, x: f32, y: f32, r: f32, width: f32, c: Color) {
     let src = premultiplied(c);
     let hw = 0.5 * width;
-    each_disc_pixel(pixmap, (x, y, r), hw + 1.0, |px, _, _, d| {
+    each_disc_pixel(band, (x, y, r), hw + 1.0, |px, _, _, d| {
         over_cov(px, src, hw + 0.5 - (d - r).abs());
     });
 }
@@ -167,7 +167,7 @@ pub(crate) fn ring(pixmap: &mut Pixmap, x: f32, y: f32, r: f32, width: f32, c: C
 /// tiny-skia's two-point conical gradient from a point to the disc's circle. `c0` and `c1`
 /// are opaque.
 pub(crate) fn shaded_disc(
-    pixmap: &mut Pixmap,
+    band: &mut Band<'_>,
     (x, y, r): (f32, f32, f32),
     focal: (f32, f32),
     c0: Color,
@@ -184,7 +184,7 @@ pub(crate) fn shaded_disc(
         return;
     }
     let inv_r = 1.0 / r.max(1e-6);
-    each_disc_pixel(pixmap, (x, y, r), 1.0, |px, dx, dy, d| {
+    each_disc_pixel(band, (x, y, r), 1.0, |px, dx, dy, d| {
         let cov = r + 0.5 - d;
         if cov <= 0.0 {
             return;

@@ -10,6 +10,8 @@ use std::sync::Arc;
 
 use tiny_skia::{ColorU8, Pixmap};
 
+use super::canvas::{Band, DisplayList, PlacedGlyph};
+
 /// DejaVu Sans, subset to ASCII, Latin-1 and a few signs (Bitstream Vera licence, see
 /// `assets/fonts/LICENSE-DejaVu.txt`; how the subset was made: `assets/fonts/README.md`).
 static DEJAVU_SANS: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
@@ -90,8 +92,9 @@ pub struct TextBox {
     pub height: u32,
 }
 
+/// A rasterised glyph: coverage bitmap and metrics, pixels.
 #[derive(Debug)]
-struct Glyph {
+pub(crate) struct Glyph {
     /// Offset of the bitmap's left edge from the pen position, pixels.
     left: i32,
     /// Offset of the bitmap's top edge from the baseline (negative = above), pixels.
@@ -235,6 +238,29 @@ impl TextRenderer {
         ((l.right - l.left) as u32, (l.bottom - l.top) as u32)
     }
 
+    /// [`draw`](Self::draw) straight onto a whole pixmap (charts, tests): records the text
+    /// and rasterises it.
+    #[allow(clippy::too_many_arguments)]
+    pub fn draw_on(
+        &mut self,
+        pixmap: &mut Pixmap,
+        text: &str,
+        x: f32,
+        y: f32,
+        px: f32,
+        colour: ColorU8,
+        anchor: Anchor,
+    ) -> TextBox {
+        let mut list = DisplayList::default();
+        let bx = self.draw(&mut list, text, x, y, px, colour, anchor);
+        list.raster_pixmap(
+            pixmap,
+            &mut super::capsule::LineScratch::default(),
+            &mut Vec::new(),
+        );
+        bx
+    }
+
     /// Draws `text` (one line; control characters are skipped) at `px` pixels in `colour`
     /// (its alpha is honoured), with `anchor`'s point of the text box at `(x, y)`, blended
     /// source-over onto the premultiplied pixmap. Returns the box (same size as
@@ -242,7 +268,7 @@ impl TextRenderer {
     #[allow(clippy::too_many_arguments)]
     pub fn draw(
         &mut self,
-        pixmap: &mut Pixmap,
+        list: &mut DisplayList,
         text: &str,
         x: f32,
         y: f32,
@@ -264,55 +290,66 @@ impl TextRenderer {
             VAlign::Baseline => snap(y) + layout.top,
             VAlign::Bottom => snap(y) - h,
         };
-        // Origin (pen start on the baseline) in pixmap coordinates.
+        // Origin (pen start on the baseline) in image coordinates.
         let ox = box_x - layout.left;
         let oy = box_y - layout.top;
-        let (pw, ph) = (pixmap.width() as i32, pixmap.height() as i32);
-        let stride = pixmap.width() as usize * 4;
-        let data = pixmap.data_mut();
-        let ca = u32::from(colour.alpha());
-        let src = [
-            u32::from(colour.red()),
-            u32::from(colour.green()),
-            u32::from(colour.blue()),
-        ];
-        for placed in &layout.glyphs {
-            let Some(g) = self.cache.get(&placed.key) else {
-                continue;
-            };
-            let gx = ox + placed.x;
-            let gy = oy + placed.y;
-            for row in 0..g.height as i32 {
-                let py = gy + row;
-                if py < 0 || py >= ph {
-                    continue;
-                }
-                let cov_row = &g.coverage[row as usize * g.width..(row as usize + 1) * g.width];
-                for (col, &cov) in cov_row.iter().enumerate() {
-                    let px_x = gx + col as i32;
-                    if cov == 0 || px_x < 0 || px_x >= pw {
-                        continue;
-                    }
-                    // Source alpha = coverage × colour alpha; premultiplied source-over.
-                    let a = (u32::from(cov) * ca + 127) / 255;
-                    if a == 0 {
-                        continue;
-                    }
-                    let inv = 255 - a;
-                    let i = py as usize * stride + px_x as usize * 4;
-                    let d = &mut data[i..i + 4];
-                    for c in 0..3 {
-                        d[c] = ((src[c] * a + u32::from(d[c]) * inv + 127) / 255) as u8;
-                    }
-                    d[3] = ((255 * a + u32::from(d[3]) * inv + 127) / 255) as u8;
-                }
-            }
-        }
+        let cache = &self.cache;
+        list.glyphs(
+            layout.glyphs.iter().filter_map(|placed| {
+                cache.get(&placed.key).map(|g| PlacedGlyph {
+                    glyph: Arc::clone(g),
+                    x: ox + placed.x,
+                    y: oy + placed.y,
+                })
+            }),
+            colour,
+        );
         TextBox {
             x: box_x,
             y: box_y,
             width: w as u32,
             height: h as u32,
+        }
+    }
+}
+
+/// Blends `glyphs` in `colour` (its alpha honoured) source-over into `band`, clipped to its
+/// rows and the image's columns.
+pub(crate) fn blit(band: &mut Band<'_>, glyphs: &[PlacedGlyph], colour: ColorU8) {
+    let pw = band.width() as i32;
+    let (top, end) = band.rows();
+    let ca = u32::from(colour.alpha());
+    let src = [
+        u32::from(colour.red()),
+        u32::from(colour.green()),
+        u32::from(colour.blue()),
+    ];
+    for placed in glyphs {
+        let g = &placed.glyph;
+        let (gx, gy) = (placed.x, placed.y);
+        let (r0, r1) = band.clip_rows(gy, gy.saturating_add(g.height as i32));
+        debug_assert!(r0 >= top as i32 && r1 <= end as i32);
+        for py in r0..r1 {
+            let row_index = (py - gy) as usize;
+            let cov_row = &g.coverage[row_index * g.width..(row_index + 1) * g.width];
+            let row = band.row_mut(py as usize);
+            for (col, &cov) in cov_row.iter().enumerate() {
+                let px_x = gx + col as i32;
+                if cov == 0 || px_x < 0 || px_x >= pw {
+                    continue;
+                }
+                // Source alpha = coverage × colour alpha; premultiplied source-over.
+                let a = (u32::from(cov) * ca + 127) / 255;
+                if a == 0 {
+                    continue;
+                }
+                let inv = 255 - a;
+                let d = &mut row[px_x as usize * 4..px_x as usize * 4 + 4];
+                for c in 0..3 {
+                    d[c] = ((src[c] * a + u32::from(d[c]) * inv + 127) / 255) as u8;
+                }
+                d[3] = ((255 * a + u32::from(d[3]) * inv + 127) / 255) as u8;
+            }
         }
     }
 }
@@ -340,7 +377,7 @@ mod tests {
             let mut p = canvas();
             let bg = p.data()[..4].to_vec();
             let text = "Walk 1.4 m/s — Ågj";
-            let bx = tr.draw(&mut p, text, 100.0, 40.0, 14.0, black, anchor);
+            let bx = tr.draw_on(&mut p, text, 100.0, 40.0, 14.0, black, anchor);
             assert_eq!((bx.width, bx.height), tr.measure(text, 14.0));
             let mut inside = 0;
             for (i, px) in p.data().chunks_exact(4).enumerate() {
@@ -387,10 +424,10 @@ mod tests {
         let red = ColorU8::from_rgba(200, 30, 30, 255);
         let mut a = canvas();
         let mut b = canvas();
-        tr.draw(&mut a, "frame 12", 5.0, 5.0, 16.0, red, Anchor::TOP_LEFT);
+        tr.draw_on(&mut a, "frame 12", 5.0, 5.0, 16.0, red, Anchor::TOP_LEFT);
         let cached = tr.cached_glyphs();
         let mut other = tr.clone();
-        other.draw(&mut b, "frame 12", 5.0, 5.0, 16.0, red, Anchor::TOP_LEFT);
+        other.draw_on(&mut b, "frame 12", 5.0, 5.0, 16.0, red, Anchor::TOP_LEFT);
         assert_eq!(a.data(), b.data());
         assert_eq!(
             other.cached_glyphs(),
@@ -403,7 +440,7 @@ mod tests {
     fn translucent_colour_blends() {
         let mut tr = TextRenderer::new();
         let mut p = canvas();
-        tr.draw(
+        tr.draw_on(
             &mut p,
             "I",
             10.0,
@@ -428,8 +465,8 @@ mod tests {
         let mut tr = TextRenderer::new();
         let mut p = canvas();
         let black = ColorU8::from_rgba(0, 0, 0, 255);
-        tr.draw(&mut p, "edge", -10.0, -5.0, 20.0, black, Anchor::TOP_LEFT);
-        tr.draw(&mut p, "edge", 195.0, 75.0, 20.0, black, Anchor::TOP_LEFT);
-        tr.draw(&mut p, "", 10.0, 10.0, f32::NAN, black, Anchor::CENTER);
+        tr.draw_on(&mut p, "edge", -10.0, -5.0, 20.0, black, Anchor::TOP_LEFT);
+        tr.draw_on(&mut p, "edge", 195.0, 75.0, 20.0, black, Anchor::TOP_LEFT);
+        tr.draw_on(&mut p, "", 10.0, 10.0, f32::NAN, black, Anchor::CENTER);
     }
 }

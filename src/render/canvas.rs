@@ -1,0 +1,524 @@
+//! A frame as a display list, rasterised band by band.
+//!
+//! Drawing a frame has two steps. [`super::Renderer`] first *records* it: the ground,
+//! shadows, figure and overlays are worked out once (projections, sorting, trail points,
+//! text layout) into a [`DisplayList`] of raster operations in painter's order, all in
+//! image pixels. The list is then *rasterised* into [`Band`]s: horizontal strips of
+//! [`BAND_ROWS`] rows, each painted by every operation that reaches it, clipped to its
+//! rows.
+//!
+//! Why bands: a PNG sequence never needs the whole frame at once. A band of 64 rows
+//! (330 KB at 1280 pixels wide) stays in the core's cache from the moment it is cleared
+//! until the PNG encoder has filtered and compressed it, where a whole frame (3.7 MB at
+//! 1280×720) is written out to memory by the raster and read back by the encoder. Other
+//! outputs paint the same bands into a whole frame.
+//!
+//! Every operation computes each pixel from the image coordinates of its centre, exactly
+//! as if the band were the whole image, so a pixel does not depend on which band it is in.
+//! (The few tiny-skia paths — perspective ground, mesh triangles — are translated into the
+//! band, which rounds differently by a few millionths of a pixel; the band layout is fixed,
+//! so a frame's bytes are still the same on every run and thread count.)
+
+use std::sync::Arc;
+
+use tiny_skia::{Color, FillRule, Paint, Path, PixmapMut, Stroke, Transform};
+
+use super::capsule::{self, LineScratch, Shade};
+use super::{fill, shapes, text};
+
+/// Rows in a band: the unit of rasterisation (see the module documentation).
+pub const BAND_ROWS: u32 = 64;
+
+/// Rows tiny-skia may draw above and below a band, in buffers that have them.
+///
+/// tiny-skia clips a path to its pixmap, and where a clipped anti-aliased hairline ends it
+/// fades as a real end would: drawn into the band alone, a line crossing from one band to
+/// the next had a faint gap at the seam. Drawn into the band grown by these rows, the
+/// clipped ends fall outside the rows that are kept.
+pub const TINY_MARGIN: u32 = 4;
+
+/// Rows `[y0, y1)` of an image `width` × `height` pixels, RGBA8 (premultiplied, opaque),
+/// row-major, whole rows, possibly with [`TINY_MARGIN`] scratch rows above and below
+/// (whose content is never kept). Raster functions take image coordinates and touch only
+/// the rows of the band; tiny-skia paths may also draw into the margins.
+pub struct Band<'a> {
+    data: &'a mut [u8],
+    width: u32,
+    height: u32,
+    y0: u32,
+    y1: u32,
+    /// Scratch rows in `data` before row `y0`.
+    margin: u32,
+    /// Whether `data` has `margin` scratch rows after row `y1 - 1` too.
+    margins: bool,
+}
+
+impl<'a> Band<'a> {
+    /// The band of `data.len() / (4 · width)` rows starting at image row `y0`, of an image
+    /// `width` × `height`, without margins. `None` when `data` is not whole rows or runs
+    /// past the image.
+    pub fn new(data: &'a mut [u8], width: u32, height: u32, y0: u32) -> Option<Band<'a>> {
+        let stride = width as usize * 4;
+        if stride == 0 || data.len() % stride != 0 {
+            return None;
+        }
+        let rows = u32::try_from(data.len() / stride).ok()?;
+        let y1 = y0.checked_add(rows)?;
+        (y1 <= height).then_some(Band {
+            data,
+            width,
+            height,
+            y0,
+            y1,
+            margin: 0,
+            margins: false,
+        })
+    }
+
+    /// The band of image rows `[y0, y0 + rows)` in a buffer of `TINY_MARGIN + rows +
+    /// TINY_MARGIN` whole rows (resized to that). `None` when the rows run past the image.
+    pub fn with_margins(
+        buf: &'a mut Vec<u8>,
+        width: u32,
+        height: u32,
+        y0: u32,
+        rows: u32,
+    ) -> Option<Band<'a>> {
+        let y1 = y0.checked_add(rows).filter(|&y1| y1 <= height)?;
+        let stride = width as usize * 4;
+        buf.resize((rows + 2 * TINY_MARGIN) as usize * stride, 0);
+        Some(Band {
+            data: buf.as_mut_slice(),
+            width,
+            height,
+            y0,
+            y1,
+            margin: TINY_MARGIN,
+            margins: true,
+        })
+    }
+
+    /// Image width, pixels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Image height, pixels (not the band's).
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The band's image rows `[y0, y1)`.
+    pub fn rows(&self) -> (u32, u32) {
+        (self.y0, self.y1)
+    }
+
+    /// Image rows `[t, b)` clipped to the band, as `i32` (empty when `t >= b`).
+    pub(crate) fn clip_rows(&self, t: i32, b: i32) -> (i32, i32) {
+        let (y0, y1) = (self.y0 as i32, self.y1 as i32);
+        (t.clamp(y0, y1), b.clamp(y0, y1))
+    }
+
+    fn stride(&self) -> usize {
+        self.width as usize * 4
+    }
+
+    /// Image row `y`, which must be one of the band's.
+    pub(crate) fn row_mut(&mut self, y: usize) -> &mut [u8] {
+        let stride = self.stride();
+        let i = (y - self.y0 as usize + self.margin as usize) * stride;
+        &mut self.data[i..i + stride]
+    }
+
+    /// The band's rows (without margins).
+    pub fn data(&self) -> &[u8] {
+        let stride = self.stride();
+        let start = self.margin as usize * stride;
+        &self.data[start..start + (self.y1 - self.y0) as usize * stride]
+    }
+
+    /// The band's rows (without margins), for pixel indices relative to its first row.
+    pub(crate) fn data_mut(&mut self) -> &mut [u8] {
+        let stride = self.stride();
+        let start = self.margin as usize * stride;
+        let len = (self.y1 - self.y0) as usize * stride;
+        &mut self.data[start..start + len]
+    }
+
+    /// The band with its margins as a tiny-skia pixmap, and the transform from image to
+    /// pixmap pixels.
+    fn tiny(&mut self) -> Option<(PixmapMut<'_>, Transform)> {
+        let extra = if self.margins { 2 * self.margin } else { 0 };
+        let rows = self.y1 - self.y0 + extra;
+        let top = self.y0 as f32 - self.margin as f32;
+        let ts = Transform::from_translate(0.0, -top);
+        PixmapMut::from_bytes(self.data, self.width, rows).map(|p| (p, ts))
+    }
+}
+
+/// A glyph bitmap placed in the image: its top-left pixel.
+#[derive(Debug, Clone)]
+pub(crate) struct PlacedGlyph {
+    pub glyph: Arc<text::Glyph>,
+    pub x: i32,
+    pub y: i32,
+}
+
+/// One raster operation, image pixels (+y down).
+#[derive(Debug, Clone)]
+enum Op {
+    /// Rows `[0, end)` set to the colour ([`fill::clear_rows`]).
+    ClearRows {
+        end: u32,
+        c: Color,
+    },
+    /// The whole image set to the colour.
+    Fill {
+        c: Color,
+    },
+    /// A shaded capsule ([`capsule::fill`]).
+    Capsule {
+        a: (f32, f32, f32),
+        b: (f32, f32, f32),
+        shade: Shade,
+    },
+    /// A polyline over `points[range]` ([`capsule::polyline`]).
+    Polyline {
+        range: std::ops::Range<usize>,
+        width: f32,
+        rgb: [f32; 3],
+        alpha: f32,
+        fade: bool,
+        /// Rows the line can reach: `[top, bottom]`, pixels.
+        top: f32,
+        bottom: f32,
+    },
+    Disc {
+        x: f32,
+        y: f32,
+        r: f32,
+        c: Color,
+    },
+    Ring {
+        x: f32,
+        y: f32,
+        r: f32,
+        width: f32,
+        c: Color,
+    },
+    ShadedDisc {
+        xyr: (f32, f32, f32),
+        focal: (f32, f32),
+        c0: Color,
+        c1: Color,
+    },
+    Ellipse {
+        ts: Transform,
+        c: Color,
+    },
+    SoftEllipse {
+        ts: Transform,
+        c: Color,
+    },
+    Rect {
+        l: i32,
+        t: i32,
+        r: i32,
+        b: i32,
+        c: Color,
+    },
+    RectAa {
+        l: f32,
+        t: f32,
+        r: f32,
+        b: f32,
+        c: Color,
+    },
+    /// Glyphs `glyphs[range]` in one colour.
+    Glyphs {
+        range: std::ops::Range<usize>,
+        colour: tiny_skia::ColorU8,
+    },
+    /// A tiny-skia path `paths[index]`, filled (anti-aliased, non-zero winding).
+    FillPath {
+        index: usize,
+        c: Color,
+    },
+    /// A tiny-skia path `paths[index]`, stroked `width` pixels wide (anti-aliased).
+    StrokePath {
+        index: usize,
+        c: Color,
+        width: f32,
+    },
+}
+
+/// A frame's raster operations in painter's order, image pixels; reused across frames
+/// (clearing keeps the allocations).
+#[derive(Debug, Default)]
+pub struct DisplayList {
+    ops: Vec<Op>,
+    points: Vec<(f32, f32)>,
+    glyphs: Vec<PlacedGlyph>,
+    paths: Vec<Path>,
+}
+
+impl DisplayList {
+    /// Empties the list for the next frame.
+    pub(crate) fn clear(&mut self) {
+        self.ops.clear();
+        self.points.clear();
+        self.glyphs.clear();
+        self.paths.clear();
+    }
+
+    /// Number of operations recorded.
+    pub fn len(&self) -> usize {
+        self.ops.len()
+    }
+
+    /// Whether nothing is recorded.
+    pub fn is_empty(&self) -> bool {
+        self.ops.is_empty()
+    }
+
+    pub(crate) fn clear_rows(&mut self, end: u32, c: Color) {
+        self.ops.push(Op::ClearRows { end, c });
+    }
+
+    pub(crate) fn fill(&mut self, c: Color) {
+        self.ops.push(Op::Fill { c });
+    }
+
+    pub(crate) fn capsule(&mut self, a: (f32, f32, f32), b: (f32, f32, f32), shade: &Shade) {
+        self.ops.push(Op::Capsule {
+            a,
+            b,
+            shade: *shade,
+        });
+    }
+
+    pub(crate) fn polyline(
+        &mut self,
+        pts: &[(f32, f32)],
+        width: f32,
+        rgb: [f32; 3],
+        alpha: f32,
+        fade: bool,
+    ) {
+        if pts.len() < 2 {
+            return;
+        }
+        let start = self.points.len();
+        self.points.extend_from_slice(pts);
+        let (top, bottom) = pts
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(t, b), p| {
+                (t.min(p.1), b.max(p.1))
+            });
+        let reach = 0.5 * width + 1.0;
+        self.ops.push(Op::Polyline {
+            range: start..self.points.len(),
+            width,
+            rgb,
+            alpha,
+            fade,
+            top: top - reach,
+            bottom: bottom + reach,
+        });
+    }
+
+    pub(crate) fn disc(&mut self, x: f32, y: f32, r: f32, c: Color) {
+        self.ops.push(Op::Disc { x, y, r, c });
+    }
+
+    pub(crate) fn ring(&mut self, x: f32, y: f32, r: f32, width: f32, c: Color) {
+        self.ops.push(Op::Ring { x, y, r, width, c });
+    }
+
+    pub(crate) fn shaded_disc(
+        &mut self,
+        xyr: (f32, f32, f32),
+        focal: (f32, f32),
+        c0: Color,
+        c1: Color,
+    ) {
+        self.ops.push(Op::ShadedDisc { xyr, focal, c0, c1 });
+    }
+
+    pub(crate) fn ellipse(&mut self, ts: &Transform, c: Color) {
+        self.ops.push(Op::Ellipse { ts: *ts, c });
+    }
+
+    pub(crate) fn soft_ellipse(&mut self, ts: &Transform, c: Color) {
+        self.ops.push(Op::SoftEllipse { ts: *ts, c });
+    }
+
+    pub(crate) fn rect(&mut self, l: i32, t: i32, r: i32, b: i32, c: Color) {
+        self.ops.push(Op::Rect { l, t, r, b, c });
+    }
+
+    pub(crate) fn rect_aa(&mut self, l: f32, t: f32, r: f32, b: f32, c: Color) {
+        self.ops.push(Op::RectAa { l, t, r, b, c });
+    }
+
+    pub(crate) fn glyphs(
+        &mut self,
+        glyphs: impl Iterator<Item = PlacedGlyph>,
+        colour: tiny_skia::ColorU8,
+    ) {
+        let start = self.glyphs.len();
+        self.glyphs.extend(glyphs);
+        self.ops.push(Op::Glyphs {
+            range: start..self.glyphs.len(),
+            colour,
+        });
+    }
+
+    pub(crate) fn fill_path(&mut self, path: Path, c: Color) {
+        self.paths.push(path);
+        self.ops.push(Op::FillPath {
+            index: self.paths.len() - 1,
+            c,
+        });
+    }
+
+    pub(crate) fn stroke_path(&mut self, path: Path, c: Color, width: f32) {
+        self.paths.push(path);
+        self.ops.push(Op::StrokePath {
+            index: self.paths.len() - 1,
+            c,
+            width,
+        });
+    }
+
+    /// Whether any operation goes through tiny-skia (and so needs bands with margins).
+    fn has_paths(&self) -> bool {
+        !self.paths.is_empty()
+    }
+
+    /// Rasterises the list into a whole pixmap of the image's size, band by band: the same
+    /// bands as [`super::Renderer::draw_bands`], so the same bytes. Lists with tiny-skia
+    /// paths are painted through `scratch` (a band with margins) and copied in.
+    pub(crate) fn raster_pixmap(
+        &self,
+        pixmap: &mut tiny_skia::Pixmap,
+        line: &mut LineScratch,
+        scratch: &mut Vec<u8>,
+    ) {
+        let (w, h) = (pixmap.width(), pixmap.height());
+        let band_bytes = BAND_ROWS as usize * w as usize * 4;
+        let with_paths = self.has_paths();
+        for (i, rows) in pixmap.data_mut().chunks_mut(band_bytes).enumerate() {
+            let y0 = i as u32 * BAND_ROWS;
+            if with_paths {
+                let n = (rows.len() / (w as usize * 4)) as u32;
+                if let Some(mut band) = Band::with_margins(scratch, w, h, y0, n) {
+                    self.raster(&mut band, line);
+                    rows.copy_from_slice(band.data());
+                }
+            } else if let Some(mut band) = Band::new(rows, w, h, y0) {
+                self.raster(&mut band, line);
+            }
+        }
+    }
+
+    /// Paints band `y0 .. y0 + rows` into `buf` (resized to the band with margins) and
+    /// returns its rows.
+    pub(crate) fn raster_band<'b>(
+        &self,
+        buf: &'b mut Vec<u8>,
+        width: u32,
+        height: u32,
+        y0: u32,
+        rows: u32,
+        line: &mut LineScratch,
+    ) -> &'b [u8] {
+        let stride = width as usize * 4;
+        match Band::with_margins(buf, width, height, y0, rows) {
+            Some(mut band) => self.raster(&mut band, line),
+            None => return &[],
+        }
+        let start = TINY_MARGIN as usize * stride;
+        &buf[start..start + rows as usize * stride]
+    }
+
+    /// Paints every operation into `band`, in order, clipped to its rows.
+    pub(crate) fn raster(&self, band: &mut Band<'_>, line: &mut LineScratch) {
+        let (y0, y1) = band.rows();
+        let (y0, y1) = (y0 as f32, y1 as f32);
+        for op in &self.ops {
+            match op {
+                Op::ClearRows { end, c } => fill::clear_rows(band, *end, *c),
+                Op::Fill { c } => fill::clear_rows(band, band.height(), *c),
+                Op::Capsule { a, b, shade } => capsule::fill(band, *a, *b, shade),
+                Op::Polyline {
+                    range,
+                    width,
+                    rgb,
+                    alpha,
+                    fade,
+                    top,
+                    bottom,
+                } => {
+                    if *bottom >= y0 && *top <= y1 {
+                        capsule::polyline(
+                            band,
+                            &self.points[range.clone()],
+                            line,
+                            *width,
+                            *rgb,
+                            *alpha,
+                            *fade,
+                        );
+                    }
+                }
+                Op::Disc { x, y, r, c } => shapes::disc(band, *x, *y, *r, *c),
+                Op::Ring { x, y, r, width, c } => shapes::ring(band, *x, *y, *r, *width, *c),
+                Op::ShadedDisc { xyr, focal, c0, c1 } => {
+                    shapes::shaded_disc(band, *xyr, *focal, *c0, *c1)
+                }
+                Op::Ellipse { ts, c } => shapes::ellipse(band, ts, *c),
+                Op::SoftEllipse { ts, c } => shapes::soft_ellipse(band, ts, *c),
+                Op::Rect { l, t, r, b, c } => fill::rect(band, *l, *t, *r, *b, *c),
+                Op::RectAa { l, t, r, b, c } => fill::rect_aa(band, *l, *t, *r, *b, *c),
+                Op::Glyphs { range, colour } => {
+                    text::blit(band, &self.glyphs[range.clone()], *colour)
+                }
+                Op::FillPath { index, c } => {
+                    let path = &self.paths[*index];
+                    let b = path.bounds();
+                    if b.bottom() + 1.0 < y0 || b.top() - 1.0 > y1 {
+                        continue;
+                    }
+                    if let Some((mut pm, ts)) = band.tiny() {
+                        pm.fill_path(path, &paint_of(*c), FillRule::Winding, ts, None);
+                    }
+                }
+                Op::StrokePath { index, c, width } => {
+                    let path = &self.paths[*index];
+                    let b = path.bounds();
+                    if b.bottom() + width + 1.0 < y0 || b.top() - width - 1.0 > y1 {
+                        continue;
+                    }
+                    if let Some((mut pm, ts)) = band.tiny() {
+                        let stroke = Stroke {
+                            width: *width,
+                            ..Stroke::default()
+                        };
+                        pm.stroke_path(path, &paint_of(*c), &stroke, ts, None);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// An anti-aliased solid paint.
+fn paint_of(c: Color) -> Paint<'static> {
+    let mut paint = Paint {
+        anti_alias: true,
+        ..Paint::default()
+    };
+    paint.set_color(c);
+    paint
+}

@@ -380,8 +380,14 @@ impl<'a> FrameSource<'a> {
         sk.forward(&scratch.pose, &mut scratch.world);
     }
 
-    /// Rasterises the frame posed in `scratch` into `pixmap` (of the image's size).
-    pub fn raster_into(&self, index: usize, scratch: &mut Scratch, pixmap: &mut Pixmap) {
+    /// Calls `draw` with the renderer and the frame input of frame `index` as posed in
+    /// `scratch`.
+    fn with_input<R>(
+        &self,
+        index: usize,
+        scratch: &mut Scratch,
+        draw: impl FnOnce(&mut Renderer, &FrameInput<'_>) -> R,
+    ) -> R {
         let t = index as f64 / self.scene.fps;
         let sk = &self.scene.skeleton;
         let follow = self.animator.smoothed_root(sk, t);
@@ -402,7 +408,24 @@ impl<'a> FrameSource<'a> {
             world: &scratch.world,
             clip: &self.clip,
         };
-        scratch.renderer.draw(pixmap, &input);
+        draw(&mut scratch.renderer, &input)
+    }
+
+    /// Rasterises the frame posed in `scratch` into `pixmap` (of the image's size).
+    pub fn raster_into(&self, index: usize, scratch: &mut Scratch, pixmap: &mut Pixmap) {
+        self.with_input(index, scratch, |r, input| r.draw(pixmap, input));
+    }
+
+    /// Rasterises the frame posed in `scratch` band by band, calling `emit(y0, rows)` with
+    /// each band from the top (see [`Renderer::draw_bands`]); the bands together are the
+    /// bytes [`raster_into`](Self::raster_into) gives. Stops at `emit`'s first error.
+    pub fn raster_bands<E>(
+        &self,
+        index: usize,
+        scratch: &mut Scratch,
+        emit: impl FnMut(u32, &[u8]) -> Result<(), E>,
+    ) -> Result<(), E> {
+        self.with_input(index, scratch, |r, input| r.draw_bands(input, emit))
     }
 
     /// Renders frame `index` completely; the pixels are in the returned pixmap.
@@ -617,6 +640,19 @@ pub fn run(job: &Job<'_>, progress: &dyn Progress) -> Result<Stats, PipelineErro
                 let Some((scratch, pixmap)) = lease.item.as_mut() else {
                     return Ok(());
                 };
+                if sink.takes_bands() {
+                    // Each band goes from the raster to the encoder while it is in cache;
+                    // the frame never exists whole.
+                    let mut painter = BandPainter {
+                        source: &source,
+                        index: i,
+                        scratch,
+                        timers: &timers,
+                    };
+                    sink.write_bands(frame_index(i), &mut painter)?;
+                    tick();
+                    return Ok(());
+                }
                 let mut pix = match pixmap.take() {
                     Some(p) => p,
                     None => source.new_pixmap()?,
@@ -666,6 +702,45 @@ pub fn run(job: &Job<'_>, progress: &dyn Progress) -> Result<Stats, PipelineErro
         bytes: sink_stats.bytes_written,
         peak_memory: peak_memory(),
     })
+}
+
+/// Frame `index` of `source` posed and painted band by band, for sinks that encode bands
+/// as they come ([`FrameSink::write_bands`]). Pose and raster time go to `timers` (the
+/// time `emit` takes is the sink's, not the raster's).
+struct BandPainter<'p, 's, 'a> {
+    source: &'p FrameSource<'a>,
+    index: usize,
+    scratch: &'s mut Scratch,
+    timers: &'p Timers,
+}
+
+impl encode::BandSource for BandPainter<'_, '_, '_> {
+    fn size(&self) -> (u32, u32) {
+        let img = &self.source.scene.image;
+        (img.width, img.height)
+    }
+
+    fn paint(
+        &mut self,
+        emit: &mut dyn FnMut(&[u8]) -> Result<(), EncodeError>,
+    ) -> Result<(), EncodeError> {
+        let t = Instant::now();
+        self.source.pose(self.index, self.scratch);
+        let t = add(&self.timers.pose, t);
+        let mut emitting = std::time::Duration::ZERO;
+        let result = self
+            .source
+            .raster_bands(self.index, self.scratch, |_, rows| {
+                let e = Instant::now();
+                let r = emit(rows);
+                emitting += e.elapsed();
+                r
+            });
+        let raster = t.elapsed().saturating_sub(emitting);
+        let n = u64::try_from(raster.as_nanos()).unwrap_or(u64::MAX);
+        self.timers.raster.fetch_add(n, Ordering::Relaxed);
+        result
+    }
 }
 
 fn frame_index(i: usize) -> u32 {

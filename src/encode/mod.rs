@@ -46,7 +46,7 @@ use std::time::Duration;
 pub use self::apng::ApngSink;
 pub use self::gif::{GifOptions, GifSink, Palette};
 pub use self::mp4::{Mp4Options, Mp4Sink};
-pub use self::png::{encode_png, encode_png_with, PngFilter, PngSequenceSink};
+pub use self::png::{encode_png, encode_png_with, PngFilter, PngRows, PngSequenceSink};
 pub use self::sheet::{SheetOptions, SheetSink};
 
 /// Largest width or height accepted by any sink, in pixels.
@@ -336,6 +336,18 @@ pub enum FrameOrder {
     InOrder,
 }
 
+/// A frame that is painted band by band, for [`FrameSink::write_bands`].
+pub trait BandSource {
+    /// The frame's width and height, pixels.
+    fn size(&self) -> (u32, u32);
+    /// Paints the frame from the top, calling `emit` with each band of whole RGBA8 rows in
+    /// order (every row exactly once); stops at `emit`'s first error and returns it.
+    fn paint(
+        &mut self,
+        emit: &mut dyn FnMut(&[u8]) -> Result<(), EncodeError>,
+    ) -> Result<(), EncodeError>;
+}
+
 /// Where the render pipeline sends frames. All methods take `&self`; implementations are
 /// `Send + Sync`.
 pub trait FrameSink: Send + Sync {
@@ -356,6 +368,23 @@ pub trait FrameSink: Send + Sync {
     fn stats(&self) -> SinkStats;
     /// The order the sink wants frames in.
     fn order(&self) -> FrameOrder;
+    /// Whether [`write_bands`](Self::write_bands) encodes each band as it comes, so a
+    /// whole frame never has to exist (PNG sequences). Otherwise it gains nothing over
+    /// painting a frame and calling [`write`](Self::write).
+    fn takes_bands(&self) -> bool {
+        false
+    }
+    /// Encodes and stores frame `index`, painted band by band by `source`. The default
+    /// assembles the frame and calls [`write`](Self::write).
+    fn write_bands(&self, index: u32, source: &mut dyn BandSource) -> Result<(), EncodeError> {
+        let (w, h) = source.size();
+        let mut rgba = Vec::with_capacity(w as usize * h as usize * 4);
+        source.paint(&mut |rows| {
+            rgba.extend_from_slice(rows);
+            Ok(())
+        })?;
+        self.write(index, &Frame::new(w, h, &rgba)?)
+    }
     /// The final output path (file or directory).
     fn path(&self) -> &Path;
 }

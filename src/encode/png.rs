@@ -9,7 +9,7 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use super::util::{create_file, ensure_dir, io_err, remove_quietly, rename};
-use super::{add_nanos, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
+use super::{add_nanos, BandSource, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
 
 /// PNG row filter used by [`encode_png_with`].
 ///
@@ -48,11 +48,162 @@ impl PngFilter {
     }
 }
 
-/// Encodes an opaque RGBA frame as an RGBA8 PNG with `png::Compression::Fast` and the default
-/// filter, appending to `out` after clearing it (reuse `out` across frames to avoid
-/// reallocation).
+/// Encodes an opaque RGBA frame as an RGBA8 PNG with the default filter (`Up`) and the
+/// fast deflater, appending to `out` after clearing it (reuse `out` across frames to avoid
+/// reallocation). The bytes are [`PngRows`]', so the same as a frame streamed in bands.
 pub fn encode_png(frame: &Frame<'_>, out: &mut Vec<u8>) -> Result<(), EncodeError> {
-    encode_png_with(frame, PngFilter::default(), out)
+    frame.validate()?;
+    let mut rows = PngRows::begin(frame.width, frame.height, std::mem::take(out))?;
+    let result = rows.push(frame.rgba);
+    *out = rows.finish()?;
+    result
+}
+
+/// A PNG being encoded a band of rows at a time: RGBA8, the `Up` filter and `fdeflate`'s
+/// fast compressor, fed row by row exactly as the png crate's fastest mode feeds it, so the
+/// image data is the crate's to the byte. Encoding rows as soon as they are painted lets
+/// them go from the raster to the compressor while they are in cache.
+///
+/// The file is one `IHDR`, one `IDAT` (its length patched in at the end) and `IEND`,
+/// written into one buffer that is reused from frame to frame; the compressed data is not
+/// copied again after the compressor writes it.
+pub struct PngRows {
+    compressor: Option<fdeflate::Compressor<Vec<u8>>>,
+    width: u32,
+    height: u32,
+    /// Rows pushed so far.
+    rows: u32,
+    /// The last row pushed (the `Up` filter's previous row), zeros before the first.
+    prev: Vec<u8>,
+    /// One filtered row with its filter-type byte in front.
+    filtered: Vec<u8>,
+    /// Offset of the `IDAT` chunk's length field in the buffer.
+    idat: usize,
+}
+
+/// PNG filter type byte of `Up`.
+const FILTER_UP: u8 = 2;
+
+fn memory_err(e: std::io::Error) -> EncodeError {
+    EncodeError::Png {
+        path: PathBuf::from("<memory>"),
+        source: ::png::EncodingError::IoError(e),
+    }
+}
+
+impl PngRows {
+    /// Starts a `width` × `height` PNG in `out` (cleared; its allocation is kept). Errors
+    /// on dimensions outside `1..=MAX_DIMENSION`.
+    pub fn begin(width: u32, height: u32, mut out: Vec<u8>) -> Result<PngRows, EncodeError> {
+        Frame {
+            width,
+            height,
+            rgba: &[],
+        }
+        .validate()
+        .or_else(|e| match e {
+            // Only the dimensions matter here; there is no buffer yet.
+            EncodeError::BadFrameBuffer { .. } => Ok(()),
+            e => Err(e),
+        })?;
+        out.clear();
+        out.extend_from_slice(b"\x89PNG\r\n\x1a\n");
+        let mut ihdr = [0u8; 13];
+        ihdr[..4].copy_from_slice(&width.to_be_bytes());
+        ihdr[4..8].copy_from_slice(&height.to_be_bytes());
+        // Bit depth 8, colour type 6 (RGBA), deflate, adaptive filtering, no interlace.
+        ihdr[8..].copy_from_slice(&[8, 6, 0, 0, 0]);
+        chunk(&mut out, b"IHDR", &ihdr);
+        let idat = out.len();
+        out.extend_from_slice(&[0, 0, 0, 0]);
+        out.extend_from_slice(b"IDAT");
+        let compressor = fdeflate::Compressor::new(out).map_err(memory_err)?;
+        let stride = width as usize * 4;
+        Ok(PngRows {
+            compressor: Some(compressor),
+            width,
+            height,
+            rows: 0,
+            prev: vec![0; stride],
+            filtered: vec![0; stride + 1],
+            idat,
+        })
+    }
+
+    /// Encodes whole rows (RGBA8, `4 · width` bytes each), the next ones from the top.
+    /// Errors if `rows` is not whole rows or runs past the image's height.
+    pub fn push(&mut self, rows: &[u8]) -> Result<(), EncodeError> {
+        let stride = self.width as usize * 4;
+        let n = rows.len() / stride;
+        if rows.len() % stride != 0 || self.rows as usize + n > self.height as usize {
+            return Err(EncodeError::BadFrameBuffer {
+                width: self.width,
+                height: self.height,
+                expected: (self.height - self.rows) as usize * stride,
+                actual: rows.len(),
+            });
+        }
+        let Some(compressor) = self.compressor.as_mut() else {
+            return Ok(());
+        };
+        let mut prev: &[u8] = &self.prev;
+        for row in rows.chunks_exact(stride) {
+            self.filtered[0] = FILTER_UP;
+            for ((f, &x), &p) in self.filtered[1..].iter_mut().zip(row).zip(prev) {
+                *f = x.wrapping_sub(p);
+            }
+            compressor.write_data(&self.filtered).map_err(memory_err)?;
+            prev = row;
+        }
+        if n > 0 {
+            self.prev.copy_from_slice(&rows[(n - 1) * stride..]);
+        }
+        self.rows += n as u32;
+        Ok(())
+    }
+
+    /// Ends the stream and returns the PNG. Errors if fewer rows than the height were
+    /// pushed.
+    pub fn finish(mut self) -> Result<Vec<u8>, EncodeError> {
+        let compressor = self.compressor.take();
+        let Some(compressor) = compressor else {
+            return Ok(Vec::new());
+        };
+        let mut out = compressor.finish().map_err(memory_err)?;
+        if self.rows != self.height {
+            let stride = self.width as usize * 4;
+            out.clear();
+            return Err(EncodeError::BadFrameBuffer {
+                width: self.width,
+                height: self.height,
+                expected: self.height as usize * stride,
+                actual: self.rows as usize * stride,
+            });
+        }
+        let len = out.len() - self.idat - 8;
+        // A chunk holds at most 2³¹ − 1 bytes.
+        let Some(len32) = u32::try_from(len).ok().filter(|&l| l <= i32::MAX as u32) else {
+            return Err(memory_err(std::io::Error::other(
+                "the compressed image is over 2 GB",
+            )));
+        };
+        out[self.idat..self.idat + 4].copy_from_slice(&len32.to_be_bytes());
+        let crc = crc32fast::hash(&out[self.idat + 4..]);
+        out.extend_from_slice(&crc.to_be_bytes());
+        chunk(&mut out, b"IEND", &[]);
+        Ok(out)
+    }
+}
+
+/// Appends a PNG chunk: length, type, data, CRC of type and data.
+fn chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
+    let len = u32::try_from(data.len()).unwrap_or(u32::MAX);
+    out.extend_from_slice(&len.to_be_bytes());
+    let start = out.len();
+    out.extend_from_slice(kind);
+    out.extend_from_slice(data);
+    let crc = crc32fast::hash(&out[start..]);
+    out.extend_from_slice(&crc.to_be_bytes());
 }
 
 /// [`encode_png`] with an explicit row filter.
@@ -158,60 +309,92 @@ impl PngSequenceSink {
     }
 }
 
+impl PngSequenceSink {
+    /// Writes the encoded `data` of frame `index` to its temporary and renames it into
+    /// place, adding to the stats.
+    fn store(&self, index: u32, data: &[u8]) -> Result<(), EncodeError> {
+        let t1 = Instant::now();
+        let name = Self::file_name(index);
+        let final_path = self.dir.join(&name);
+        let tmp = self.dir.join(format!(".{name}.tmp"));
+        {
+            let mut st = self.lock();
+            if st.closed {
+                return Err(EncodeError::Closed {
+                    path: self.dir.clone(),
+                });
+            }
+            if !st.temps.insert(tmp.clone()) {
+                return Err(EncodeError::BadFrameIndex {
+                    path: self.dir.clone(),
+                    index,
+                    reason: "written twice at the same time".into(),
+                });
+            }
+        }
+        let written = self.write_file(&tmp, data);
+        // Rename under the lock so `cleanup` either sees the temporary or the final file.
+        let mut st = self.lock();
+        st.temps.remove(&tmp);
+        let outcome = match written {
+            Err(e) => Err(e),
+            Ok(()) if st.closed => Err(EncodeError::Closed {
+                path: self.dir.clone(),
+            }),
+            Ok(()) => rename(&tmp, &final_path),
+        };
+        match outcome {
+            Ok(()) => {
+                st.written.push(final_path);
+                drop(st);
+                self.bytes.fetch_add(data.len() as u64, Ordering::Relaxed);
+                self.frames.fetch_add(1, Ordering::Relaxed);
+                add_nanos(&self.write_nanos, t1.elapsed());
+                Ok(())
+            }
+            Err(e) => {
+                remove_quietly(&tmp);
+                Err(e)
+            }
+        }
+    }
+}
+
 impl FrameSink for PngSequenceSink {
     fn write(&self, index: u32, frame: &Frame<'_>) -> Result<(), EncodeError> {
-        let t0 = Instant::now();
-        let result = PNG_BUF.with(|buf| {
+        PNG_BUF.with(|buf| {
             let mut buf = buf.borrow_mut();
+            let t0 = Instant::now();
             encode_png(frame, &mut buf)?;
-            let t1 = Instant::now();
-            add_nanos(&self.encode_nanos, t1 - t0);
+            add_nanos(&self.encode_nanos, t0.elapsed());
+            self.store(index, &buf)
+        })
+    }
 
-            let name = Self::file_name(index);
-            let final_path = self.dir.join(&name);
-            let tmp = self.dir.join(format!(".{name}.tmp"));
-            {
-                let mut st = self.lock();
-                if st.closed {
-                    return Err(EncodeError::Closed {
-                        path: self.dir.clone(),
-                    });
-                }
-                if !st.temps.insert(tmp.clone()) {
-                    return Err(EncodeError::BadFrameIndex {
-                        path: self.dir.clone(),
-                        index,
-                        reason: "written twice at the same time".into(),
-                    });
-                }
-            }
-            let written = self.write_file(&tmp, &buf);
-            // Rename under the lock so `cleanup` either sees the temporary or the final file.
-            let mut st = self.lock();
-            st.temps.remove(&tmp);
-            let outcome = match written {
-                Err(e) => Err(e),
-                Ok(()) if st.closed => Err(EncodeError::Closed {
-                    path: self.dir.clone(),
-                }),
-                Ok(()) => rename(&tmp, &final_path),
-            };
-            match outcome {
-                Ok(()) => {
-                    st.written.push(final_path);
-                    drop(st);
-                    self.bytes.fetch_add(buf.len() as u64, Ordering::Relaxed);
-                    self.frames.fetch_add(1, Ordering::Relaxed);
-                    add_nanos(&self.write_nanos, t1.elapsed());
-                    Ok(())
-                }
-                Err(e) => {
-                    remove_quietly(&tmp);
-                    Err(e)
-                }
-            }
-        });
-        result
+    fn takes_bands(&self) -> bool {
+        true
+    }
+
+    fn write_bands(&self, index: u32, source: &mut dyn BandSource) -> Result<(), EncodeError> {
+        PNG_BUF.with(|buf| {
+            let mut buf = buf.borrow_mut();
+            let (w, h) = source.size();
+            // Only the encoder's own work counts as encoding; the painting between bands
+            // is the raster's (the pipeline times it).
+            let t0 = Instant::now();
+            let mut rows = PngRows::begin(w, h, std::mem::take(&mut *buf))?;
+            let mut encoding = t0.elapsed();
+            source.paint(&mut |band| {
+                let t = Instant::now();
+                let pushed = rows.push(band);
+                encoding += t.elapsed();
+                pushed
+            })?;
+            let t = Instant::now();
+            *buf = rows.finish()?;
+            add_nanos(&self.encode_nanos, encoding + t.elapsed());
+            self.store(index, &buf)
+        })
     }
 
     fn finish(&self) -> Result<SinkStats, EncodeError> {
@@ -272,6 +455,67 @@ mod tests {
         assert_eq!(PngSequenceSink::file_name(0), "frame_0000.png");
         assert_eq!(PngSequenceSink::file_name(42), "frame_0042.png");
         assert_eq!(PngSequenceSink::file_name(12345), "frame_12345.png");
+    }
+
+    /// A figure-like test image: flat background, gradients, noise-free edges.
+    fn picture(w: u32, h: u32) -> Vec<u8> {
+        let mut v = Vec::with_capacity((w * h * 4) as usize);
+        for y in 0..h {
+            for x in 0..w {
+                let inside = (x as i32 - 20).pow(2) + (y as i32 - 15).pow(2) < 150;
+                let px = if inside {
+                    [40, (x * 3) as u8, (y * 5) as u8, 255]
+                } else {
+                    [244, 241, 234, 255]
+                };
+                v.extend_from_slice(&px);
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn rows_are_the_png_crates_fast_up_encoding_to_the_byte() {
+        for (w, h) in [(64, 32), (1, 1), (37, 70)] {
+            let rgba = picture(w, h);
+            let frame = Frame::new(w, h, &rgba).expect("frame");
+            let mut ours = Vec::new();
+            encode_png(&frame, &mut ours).expect("encode");
+            let decoded = image::load_from_memory_with_format(&ours, image::ImageFormat::Png)
+                .expect("decodes")
+                .to_rgba8();
+            assert_eq!(decoded.as_raw(), &rgba, "{w}x{h} round trip");
+            if w * h > 16 {
+                // (The png crate stores a tiny image uncompressed when that is shorter;
+                // these rows never do.)
+                let mut theirs = Vec::new();
+                encode_png_with(&frame, PngFilter::Up, &mut theirs).expect("png crate");
+                assert_eq!(ours, theirs, "{w}x{h}");
+            }
+            // Pushed in uneven bands: the same bytes.
+            let mut rows = PngRows::begin(w, h, Vec::new()).expect("begin");
+            let stride = w as usize * 4;
+            let mut rest = rgba.as_slice();
+            let mut k = 1;
+            while !rest.is_empty() {
+                let take = (k * stride).min(rest.len());
+                rows.push(&rest[..take]).expect("push");
+                rest = &rest[take..];
+                k += 2;
+            }
+            assert_eq!(rows.finish().expect("finish"), ours, "{w}x{h} in bands");
+        }
+    }
+
+    #[test]
+    fn rows_check_their_count() {
+        let rgba = picture(8, 4);
+        let mut rows = PngRows::begin(8, 4, Vec::new()).expect("begin");
+        rows.push(&rgba[..8 * 4 * 3]).expect("three rows");
+        assert!(rows.push(&rgba[..8 * 4 * 2]).is_err(), "past the height");
+        assert!(rows.push(&rgba[..5]).is_err(), "not whole rows");
+        assert!(rows.finish().is_err(), "a row short");
+        assert!(PngRows::begin(0, 4, Vec::new()).is_err());
     }
 
     #[test]

@@ -14,6 +14,18 @@ use tiny_skia::{Color, Transform};
 
 use super::canvas::Band;
 
+/// Pixels evaluated together by the vectorised fields.
+const LANES: usize = 8;
+
+/// `v` (0–255) rounded to the nearest integer (halves to even) with float operations
+/// only, which vectorise where a float-to-integer cast does not: adding 2²³ leaves the
+/// integer in the low mantissa bits. Clamps first.
+#[inline(always)]
+fn round_byte(v: f32) -> u16 {
+    const MAGIC: f32 = 8_388_608.0;
+    ((v.clamp(0.0, 255.0) + MAGIC).to_bits() & 0xff) as u16
+}
+
 use super::fill::{over, premultiplied};
 
 /// tiny-skia's division by 255 of a product of two 0–255 values.
@@ -105,19 +117,37 @@ pub(crate) fn ellipse(band: &mut Band<'_>, ts: &Transform, c: Color) {
 pub(crate) fn soft_ellipse(band: &mut Band<'_>, ts: &Transform, c: Color) {
     let alpha = c.alpha();
     let rgb = [c.red(), c.green(), c.blue()].map(|v| (v * 255.0 + 0.5) as u16);
-    each_pixel(band, ts, |px, u, v, _| {
-        let t = (u * u + v * v).sqrt();
-        if t >= 1.0 {
-            return;
+    let Some([a, b, cc, d]) = inverse(ts) else {
+        return;
+    };
+    let Some((x0, x1, y0, y1)) = bounds(band, ts, 1.0) else {
+        return;
+    };
+    // Eight pixels at a time, branch-free so the field vectorises. Outside the rim the
+    // gradient's alpha is negative and clamps to 0, and blending a zero source leaves a
+    // pixel as it was, so no pixel needs a test.
+    for y in y0..y1 {
+        let py = y as f32 + 0.5 - ts.ty;
+        let row = band.row_mut(y);
+        let mut x = x0;
+        while x < x1 {
+            let n = LANES.min(x1 - x);
+            let mut ga = [0u16; LANES];
+            for (j, g) in ga.iter_mut().enumerate() {
+                let px = (x + j) as f32 + 0.5 - ts.tx;
+                let (u, v) = (a * px + b * py, cc * px + d * py);
+                let t = (u * u + v * v).sqrt();
+                // The gradient's alpha at t (tiny-skia rounds halves up, this to even).
+                *g = round_byte((t * -alpha + alpha) * 255.0);
+            }
+            for (j, &ga) in ga.iter().enumerate().take(n) {
+                let px = &mut row[(x + j) * 4..(x + j) * 4 + 4];
+                let s = rgb.map(|s| div255(s * ga));
+                over(px, [s[0], s[1], s[2], ga]);
+            }
+            x += n;
         }
-        // The gradient's alpha at t, rounded as tiny-skia rounds it, then premultiplied.
-        let a = ((t * -alpha + alpha) * 255.0 + 0.5) as u16;
-        if a == 0 {
-            return;
-        }
-        let s = rgb.map(|s| div255(s * a));
-        over(px, [s[0], s[1], s[2], a]);
-    });
+    }
 }
 
 /// Calls `f(pixel, dx, dy, d)` for the pixels of the box around the disc of radius `r`
@@ -184,16 +214,40 @@ pub(crate) fn shaded_disc(
         return;
     }
     let inv_r = 1.0 / r.max(1e-6);
-    each_disc_pixel(band, (x, y, r), 1.0, |px, dx, dy, d| {
-        let cov = r + 0.5 - d;
-        if cov <= 0.0 {
-            return;
+    let ts = Transform::from_row(r, 0.0, 0.0, r, x, y);
+    let Some((x0, x1, y0, y1)) = bounds(band, &ts, 1.0) else {
+        return;
+    };
+    // Eight pixels at a time, branch-free so the field vectorises: outside the disc the
+    // coverage byte is 0, and blending with coverage 0 leaves a pixel as it was; a
+    // coverage byte of 255 blends to the opaque colour itself.
+    for py in y0..y1 {
+        let dy = py as f32 + 0.5 - y;
+        let row = band.row_mut(py);
+        let mut px0 = x0;
+        while px0 < x1 {
+            let n = LANES.min(x1 - px0);
+            let mut cov = [0u16; LANES];
+            let mut col = [[0u16; 3]; LANES];
+            for j in 0..LANES {
+                let dx = (px0 + j) as f32 + 0.5 - x;
+                let d = (dx * dx + dy * dy).sqrt();
+                cov[j] = round_byte((r + 0.5 - d) * 255.0);
+                let (ux, uy) = (dx * inv_r - fx, dy * inv_r - fy);
+                let hb = fx * ux + fy * uy;
+                let c = ux * ux + uy * uy;
+                let t = ((hb + (hb * hb + qa * c).sqrt()) / qa).clamp(0.0, 1.0);
+                for i in 0..3 {
+                    col[j][i] = round_byte((t * factor[i] + c0[i]) * 255.0);
+                }
+            }
+            for j in 0..n {
+                let p = &mut row[(px0 + j) * 4..(px0 + j) * 4 + 4];
+                let k = cov[j];
+                let [r_, g_, b_] = col[j];
+                over(p, [r_, g_, b_, 255].map(|s| div255(s * k)));
+            }
+            px0 += n;
         }
-        let (ux, uy) = (dx * inv_r - fx, dy * inv_r - fy);
-        let hb = fx * ux + fy * uy;
-        let c = ux * ux + uy * uy;
-        let t = ((hb + (hb * hb + qa * c).sqrt()) / qa).clamp(0.0, 1.0);
-        let ch = |i: usize| ((t * factor[i] + c0[i]).clamp(0.0, 1.0) * 255.0 + 0.5) as u16;
-        over_cov(px, [ch(0), ch(1), ch(2), 255], cov);
-    });
+    }
 }

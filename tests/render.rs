@@ -216,3 +216,49 @@ fn bad_format_requests_fail_readably_and_write_nothing() {
         "nothing written"
     );
 }
+
+/// A PNG sequence is painted and encoded band by band; every file must be the bytes of the
+/// whole frame rendered at once and encoded — for image heights that are not a whole
+/// number of bands, and for scenes with tiny-skia paths (which draw into band margins).
+#[test]
+fn streamed_png_frames_are_the_whole_frames_to_the_byte() {
+    use strider::encode::OutputFormat;
+    use strider::pipeline::{encode_png, FrameSource, Job, Silent};
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let three_quarter = root.join("scenes/three-quarter.xml");
+    let mesh = root.join("scenes/x3d_boxman_mesh.xml");
+    let cases: [(&str, Option<&Path>, u32, u32); 4] = [
+        ("default", None, 333, 250),
+        ("default-tall", None, 64, 129),
+        ("three-quarter", Some(three_quarter.as_path()), 320, 200),
+        ("mesh", Some(mesh.as_path()), 300, 190),
+    ];
+    for (name, file, w, h) in cases {
+        let mut scene = match file {
+            Some(f) => strider::scene::load(f).expect("scene loads"),
+            None => strider::scene::builtin(),
+        };
+        scene.image.width = w;
+        scene.image.height = h;
+        let dir = scratch_dir(&format!("streamed-{name}"));
+        let job = Job {
+            scene: &scene,
+            range: 0..6,
+            output: &dir,
+            format: OutputFormat::PngSequence,
+            sheet_frames: 12,
+        };
+        strider::pipeline::run(&job, &Silent).expect("render");
+        let src = FrameSource::for_range(&scene, 0..6).expect("source");
+        let mut scratch = src.scratch().expect("scratch");
+        let mut whole = Vec::new();
+        for i in 0..6 {
+            encode_png(src.render(i, &mut scratch), &mut whole).expect("encode");
+            let file = std::fs::read(dir.join(format!("frame_{i:04}.png"))).expect("frame");
+            assert!(
+                file == whole,
+                "{name}: frame {i} differs from the whole frame"
+            );
+        }
+    }
+}

@@ -23,7 +23,7 @@ use std::sync::Arc;
 
 use tiny_skia::{Color, FillRule, Paint, Path, PixmapMut, Stroke, Transform};
 
-use super::capsule::{self, LineScratch, Shade};
+use super::capsule::{self, CapsulePlan, LineScratch, Shade};
 use super::{fill, shapes, text};
 
 /// Rows in a band: the unit of rasterisation (see the module documentation).
@@ -252,6 +252,13 @@ enum Op {
     },
 }
 
+/// Reusable buffers for rasterising a [`DisplayList`] into bands.
+#[derive(Debug, Default)]
+pub struct RasterScratch {
+    line: LineScratch,
+    capsules: CapsulePlan,
+}
+
 /// A frame's raster operations in painter's order, image pixels; reused across frames
 /// (clearing keeps the allocations).
 #[derive(Debug, Default)]
@@ -260,6 +267,8 @@ pub struct DisplayList {
     points: Vec<(f32, f32)>,
     glyphs: Vec<PlacedGlyph>,
     paths: Vec<Path>,
+    /// How many of `ops` are capsules.
+    capsule_count: usize,
 }
 
 impl DisplayList {
@@ -269,6 +278,7 @@ impl DisplayList {
         self.points.clear();
         self.glyphs.clear();
         self.paths.clear();
+        self.capsule_count = 0;
     }
 
     /// Number of operations recorded.
@@ -295,6 +305,7 @@ impl DisplayList {
             b,
             shade: *shade,
         });
+        self.capsule_count += 1;
     }
 
     pub(crate) fn polyline(
@@ -402,7 +413,7 @@ impl DisplayList {
     pub(crate) fn raster_pixmap(
         &self,
         pixmap: &mut tiny_skia::Pixmap,
-        line: &mut LineScratch,
+        raster: &mut RasterScratch,
         scratch: &mut Vec<u8>,
     ) {
         let (w, h) = (pixmap.width(), pixmap.height());
@@ -413,11 +424,11 @@ impl DisplayList {
             if with_paths {
                 let n = (rows.len() / (w as usize * 4)) as u32;
                 if let Some(mut band) = Band::with_margins(scratch, w, h, y0, n) {
-                    self.raster(&mut band, line);
+                    self.raster(&mut band, raster);
                     rows.copy_from_slice(band.data());
                 }
             } else if let Some(mut band) = Band::new(rows, w, h, y0) {
-                self.raster(&mut band, line);
+                self.raster(&mut band, raster);
             }
         }
     }
@@ -431,11 +442,11 @@ impl DisplayList {
         height: u32,
         y0: u32,
         rows: u32,
-        line: &mut LineScratch,
+        raster: &mut RasterScratch,
     ) -> &'b [u8] {
         let stride = width as usize * 4;
         match Band::with_margins(buf, width, height, y0, rows) {
-            Some(mut band) => self.raster(&mut band, line),
+            Some(mut band) => self.raster(&mut band, raster),
             None => return &[],
         }
         let start = TINY_MARGIN as usize * stride;
@@ -443,14 +454,27 @@ impl DisplayList {
     }
 
     /// Paints every operation into `band`, in order, clipped to its rows.
-    pub(crate) fn raster(&self, band: &mut Band<'_>, line: &mut LineScratch) {
+    pub(crate) fn raster(&self, band: &mut Band<'_>, scratch: &mut RasterScratch) {
+        let RasterScratch { line, capsules } = scratch;
+        capsules.plan(
+            band,
+            self.ops.iter().filter_map(|op| match op {
+                Op::Capsule { a, b, shade } => Some((*a, *b, shade)),
+                _ => None,
+            }),
+            self.capsule_count,
+        );
+        let mut capsule = 0;
         let (y0, y1) = band.rows();
         let (y0, y1) = (y0 as f32, y1 as f32);
         for op in &self.ops {
             match op {
                 Op::ClearRows { end, c } => fill::clear_rows(band, *end, *c),
                 Op::Fill { c } => fill::clear_rows(band, band.height(), *c),
-                Op::Capsule { a, b, shade } => capsule::fill(band, *a, *b, shade),
+                Op::Capsule { .. } => {
+                    capsules.paint(band, capsule);
+                    capsule += 1;
+                }
                 Op::Polyline {
                     range,
                     width,

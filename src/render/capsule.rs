@@ -167,6 +167,19 @@ impl Stadium {
     }
 }
 
+impl Stadium {
+    /// Pixel columns `[xs, xe)` of the row at `yc` whose centres are surely inside the
+    /// stadium: [`Stadium::span`] shrunk by the same margin [`Stadium::columns`] grows it
+    /// by. Not clipped to the image (the caller intersects it with clipped columns).
+    pub(crate) fn inner_columns(&self, yc: f32) -> Option<(i32, i32)> {
+        let (lo, hi) = self.span(yc)?;
+        const MARGIN: f32 = 0.01;
+        let xs = ceil_i32(lo - 0.5 + MARGIN);
+        let xe = floor_i32(hi - 0.5 - MARGIN).saturating_add(1);
+        (xs < xe).then_some((xs, xe))
+    }
+}
+
 /// `v.floor() as i32` without the library call (the baseline x86-64 target has no
 /// rounding instruction, and these run once per row): truncation, one step down for a
 /// negative non-integer. Saturates like the cast; NaN gives 0.
@@ -191,124 +204,406 @@ fn ceil_i32(v: f32) -> i32 {
     }
 }
 
-/// Paints the capsule a–b (x, y, radius; pixels) source-over onto an opaque pixmap.
-pub(crate) fn fill(band: &mut Band<'_>, a: (f32, f32, f32), b: (f32, f32, f32), s: &Shade) {
-    // Orthographic views give every limb one radius: its field divides by a constant, and a
-    // multiplication by the reciprocal is several times cheaper per lane than a division
-    // (the field is most of a frame's raster time).
-    if a.2 == b.2 {
-        fill_impl::<false>(band, a, b, s)
-    } else {
-        fill_impl::<true>(band, a, b, s)
-    }
+/// A capsule's columns on one image row: `[xs, xe)` may hold pixel centres inside it,
+/// `[cs, ce)` are surely fully covered (its core; empty when `cs >= ce`). Both clipped to
+/// the image.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RowSpan {
+    pub xs: u32,
+    pub xe: u32,
+    pub cs: u32,
+    pub ce: u32,
 }
 
-/// [`fill`], for a tapered capsule (`TAPER`: the radii at a and b differ) or not.
-fn fill_impl<const TAPER: bool>(
-    band: &mut Band<'_>,
+/// A capsule a–b (x, y, radius; pixels) prepared for one band: what does not change from
+/// row to row.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Capsule {
     a: (f32, f32, f32),
     b: (f32, f32, f32),
-    s: &Shade,
-) {
-    let (w, h) = (band.width() as i32, band.height() as i32);
-    let rmax = a.2.max(b.2);
-    let y0 = ((a.1.min(b.1) - rmax - 1.0).floor() as i32).max(0);
-    let y1 = ((a.1.max(b.1) + rmax + 1.0).ceil() as i32).min(h);
-    let (y0, y1) = band.clip_rows(y0, y1);
-    if y0 >= y1 || a.0.max(b.0) + rmax + 1.0 < 0.0 || a.0.min(b.0) - rmax - 1.0 > w as f32 {
-        return;
-    }
-    let (bx, by) = (b.0 - a.0, b.1 - a.1);
-    let bb = bx * bx + by * by;
-    let inv_bb = if bb > 1e-9 { 1.0 / bb } else { 0.0 };
-    let dr = b.2 - a.2;
-    let inv_r = 1.0 / a.2.max(0.5);
-    // The gradient from the lit (k = 0) to the dark edge (k = 1) as a packed little-endian
-    // pixel. Alpha 255: the pixmap stays opaque, and the blend treats all four bytes of a
-    // pixel alike. Computed per lane rather than looked up in a table: the arithmetic
-    // vectorises (one multiply-add and a rounding per channel), while a table lookup is
-    // eight scalar loads and lane extractions per chunk.
-    let step = [0, 1, 2].map(|ch| s.dark[ch] - s.lit[ch]);
-    let shade = |k: f32| -> u32 {
-        let ch = |ch: usize| u32::from(byte(s.lit[ch] + step[ch] * k));
-        ch(0) | ch(1) << 8 | ch(2) << 16 | 0xff << 24
-    };
-    // Coverage and shade of the pixel whose centre is `px` right of a (pixels), on the row
-    // `py` below a: the distance to the axis gives a one-pixel ramp across the edge, the
-    // offset from the axis towards the light the shade (−1 dark edge … 1 lit edge).
-    let field = |px: f32, py: f32| -> (f32, f32) {
-        let t = ((px * bx + py * by) * inv_bb).clamp(0.0, 1.0);
-        let (qx, qy) = (px - bx * t, py - by * t);
-        let d = (qx * qx + qy * qy).sqrt();
-        let ql = qx * s.light.0 + qy * s.light.1;
-        let (cov, u) = if TAPER {
-            let r = a.2 + dr * t;
-            ((r + 0.5 - d).clamp(0.0, 1.0), ql / r.max(0.5))
-        } else {
-            ((a.2 + 0.5 - d).clamp(0.0, 1.0), ql * inv_r)
-        };
-        let u = u.clamp(-1.0, 1.0);
-        (cov, 0.5 - 0.5 * u)
-    };
-    // Coverage rounded to a byte, then blended in integers: 16-bit lanes vectorise twice
-    // as wide as `f32` ones. The result is the exact `f32` blend inside the limb, and within
-    // a level of it on the rim.
-    let blend = |px: &mut [u8], cov: f32, k: f32| {
-        let (c, src) = (unit_byte(cov), shade(k).to_le_bytes());
-        for (d, src) in px.iter_mut().zip(src) {
-            *d = mix(*d, u16::from(src), c);
+    shade: Shade,
+    /// The band rows `[y0, y1)` it may reach (image rows).
+    y0: i32,
+    y1: i32,
+    width: i32,
+    outer: Stadium,
+    /// Pixel centres within `r − 0.5` of the axis are fully covered: there a pixel needs
+    /// only its shade, not its distance, and its colour replaces what was there. `None`
+    /// for limbs too thin to have one.
+    core: Option<Stadium>,
+    /// b − a, the reciprocal of its length² (0 for a point), the change of radius from a to
+    /// b and the reciprocal of a's radius: the field's per-shape constants.
+    bx: f32,
+    by: f32,
+    inv_bb: f32,
+    dr: f32,
+    inv_r: f32,
+}
+
+impl Capsule {
+    /// The capsule a–b with shading `shade`, for `band`; `None` when it misses the band.
+    pub(crate) fn new(
+        band: &Band<'_>,
+        a: (f32, f32, f32),
+        b: (f32, f32, f32),
+        shade: &Shade,
+    ) -> Option<Capsule> {
+        let (w, h) = (band.width() as i32, band.height() as i32);
+        let rmax = a.2.max(b.2);
+        let y0 = ((a.1.min(b.1) - rmax - 1.0).floor() as i32).max(0);
+        let y1 = ((a.1.max(b.1) + rmax + 1.0).ceil() as i32).min(h);
+        let (y0, y1) = band.clip_rows(y0, y1);
+        if y0 >= y1 || a.0.max(b.0) + rmax + 1.0 < 0.0 || a.0.min(b.0) - rmax - 1.0 > w as f32 {
+            return None;
         }
-    };
-    let stadium = Stadium::new((a.0, a.1), (b.0, b.1), rmax + 0.5);
-    for y in y0..y1 {
+        let rmin = a.2.min(b.2);
+        let (bx, by) = (b.0 - a.0, b.1 - a.1);
+        let bb = bx * bx + by * by;
+        Some(Capsule {
+            bx,
+            by,
+            inv_bb: if bb > 1e-9 { 1.0 / bb } else { 0.0 },
+            dr: b.2 - a.2,
+            inv_r: 1.0 / a.2.max(0.5),
+            a,
+            b,
+            shade: *shade,
+            y0,
+            y1,
+            width: w,
+            outer: Stadium::new((a.0, a.1), (b.0, b.1), rmax + 0.5),
+            core: (rmin > 1.0).then(|| Stadium::new((a.0, a.1), (b.0, b.1), rmin - 0.5)),
+        })
+    }
+
+    /// The band rows `[y0, y1)` the capsule may reach.
+    pub(crate) fn rows(&self) -> (i32, i32) {
+        (self.y0, self.y1)
+    }
+
+    /// The capsule's columns on row `y`, or `None` when the row misses it. The core's
+    /// columns shrink by the margin the outer ones grow by, so rounding can only hand a
+    /// core pixel to the rim, never a rim pixel to the core.
+    pub(crate) fn row(&self, y: i32) -> Option<RowSpan> {
         let yc = y as f32 + 0.5;
-        let Some((xs, xe)) = stadium.columns(yc, w) else {
-            continue;
+        let (xs, xe) = self.outer.columns(yc, self.width)?;
+        let (cs, ce) = self
+            .core
+            .and_then(|c| c.inner_columns(yc))
+            .map(|(cs, ce)| (cs.max(xs), ce.min(xe)))
+            .filter(|(cs, ce)| cs < ce)
+            .unwrap_or((xs, xs));
+        Some(RowSpan {
+            xs: xs as u32,
+            xe: xe as u32,
+            cs: cs as u32,
+            ce: ce as u32,
+        })
+    }
+
+    /// Paints the columns `visible` (sorted, disjoint, within the row's `[xs, xe)`) of row
+    /// `y`, whose columns are `span`: core pixels take their shade, rim pixels are blended
+    /// source-over by their coverage, each exactly once.
+    pub(crate) fn paint_row(
+        &self,
+        band: &mut Band<'_>,
+        y: i32,
+        span: RowSpan,
+        visible: &[(u32, u32)],
+    ) {
+        // Orthographic views give every limb one radius: its field divides by a constant,
+        // and a multiplication by the reciprocal is several times cheaper per lane than a
+        // division (the field is most of a frame's raster time).
+        if self.a.2 == self.b.2 {
+            self.paint_row_impl::<false>(band, y, span, visible)
+        } else {
+            self.paint_row_impl::<true>(band, y, span, visible)
+        }
+    }
+
+    /// [`Capsule::paint_row`], for a tapered capsule (`TAPER`: the radii at a and b
+    /// differ) or not.
+    fn paint_row_impl<const TAPER: bool>(
+        &self,
+        band: &mut Band<'_>,
+        y: i32,
+        span: RowSpan,
+        visible: &[(u32, u32)],
+    ) {
+        let (a, s) = (self.a, &self.shade);
+        let (bx, by, inv_bb, dr, inv_r) = (self.bx, self.by, self.inv_bb, self.dr, self.inv_r);
+        // The gradient from the lit (k = 0) to the dark edge (k = 1) as a packed
+        // little-endian pixel. Alpha 255: the pixmap stays opaque, and the blend treats all
+        // four bytes of a pixel alike. Computed per lane rather than looked up in a table:
+        // the arithmetic vectorises (one multiply-add and a rounding per channel), while a
+        // table lookup is eight scalar loads and lane extractions per chunk (and every limb
+        // has its own colours: the shade follows its depth).
+        let step = [0, 1, 2].map(|ch| s.dark[ch] - s.lit[ch]);
+        let shade = |k: f32| -> u32 {
+            let ch = |ch: usize| u32::from(byte(s.lit[ch] + step[ch] * k));
+            ch(0) | ch(1) << 8 | ch(2) << 16 | 0xff << 24
         };
-        let py = yc - a.1;
-        let row = band.row_mut(y as usize);
-        let mut x = xs as usize;
-        while x < xe as usize {
-            let Some(chunk) = row
-                .get_mut(x * 4..(x + LANES) * 4)
-                .and_then(|c| <&mut [u8; LANES * 4]>::try_from(c).ok())
-            else {
-                // Fewer than LANES pixels left before the image edge.
-                for xi in x..xe as usize {
-                    let (cov, k) = field(xi as f32 + 0.5 - a.0, py);
-                    blend(&mut row[xi * 4..xi * 4 + 4], cov, k);
-                }
-                break;
-            };
-            let mut cov = [0f32; LANES];
-            let mut k = [0f32; LANES];
-            let xf = x as f32;
-            for j in 0..LANES {
-                (cov[j], k[j]) = field(xf + LANE_OFFSETS[j] + 0.5 - a.0, py);
-            }
-            let mut cb = [0u32; LANES];
-            let mut src = [0u32; LANES];
-            for j in 0..LANES {
-                cb[j] = u32::from(unit_byte(cov[j]));
-                src[j] = shade(k[j]);
-            }
-            if cb == [255; LANES] {
-                // Inside the limb (most of its pixels): the colour replaces what was there.
-                for (d, s) in chunk.chunks_exact_mut(4).zip(src) {
-                    d.copy_from_slice(&s.to_le_bytes());
-                }
+        // Coverage and shade of the pixel whose centre is `px` right of a (pixels), on the
+        // row `py` below a: the distance to the axis gives a one-pixel ramp across the
+        // edge, the offset from the axis towards the light the shade (−1 dark edge … 1 lit
+        // edge).
+        let field = |px: f32, py: f32| -> (f32, f32) {
+            let t = ((px * bx + py * by) * inv_bb).clamp(0.0, 1.0);
+            let (qx, qy) = (px - bx * t, py - by * t);
+            let d = (qx * qx + qy * qy).sqrt();
+            let ql = qx * s.light.0 + qy * s.light.1;
+            let (cov, u) = if TAPER {
+                let r = a.2 + dr * t;
+                ((r + 0.5 - d).clamp(0.0, 1.0), ql / r.max(0.5))
             } else {
-                // Whole pixels as `u32` lanes: the coverage needs no spreading over the
-                // four channels, which the byte-wise blend did through the stack.
+                ((a.2 + 0.5 - d).clamp(0.0, 1.0), ql * inv_r)
+            };
+            let u = u.clamp(-1.0, 1.0);
+            (cov, 0.5 - 0.5 * u)
+        };
+        // The shade alone, for a fully covered pixel: `field`'s second value by the same
+        // operations in the same order, without the distance and its square root.
+        let shade_at = |px: f32, py: f32| -> f32 {
+            let t = ((px * bx + py * by) * inv_bb).clamp(0.0, 1.0);
+            let (qx, qy) = (px - bx * t, py - by * t);
+            let ql = qx * s.light.0 + qy * s.light.1;
+            let u = if TAPER {
+                ql / (a.2 + dr * t).max(0.5)
+            } else {
+                ql * inv_r
+            };
+            0.5 - 0.5 * u.clamp(-1.0, 1.0)
+        };
+        let py = y as f32 + 0.5 - a.1;
+        let row = band.row_mut(y as usize);
+        // Blends the columns [from, to) by their coverage, RIM_LANES at a time. Coverage
+        // rounded to a byte, then blended in integers; whole pixels as `u32` lanes, so the
+        // coverage needs no spreading over the four channels.
+        let rim = |row: &mut [u8], from: usize, to: usize| {
+            let mut x = from;
+            while x + RIM_LANES <= to {
+                let xf = x as f32;
+                let mut cb = [0u32; RIM_LANES];
+                let mut src = [0u32; RIM_LANES];
+                for j in 0..RIM_LANES {
+                    let (cov, k) = field(xf + LANE_OFFSETS[j] + 0.5 - a.0, py);
+                    cb[j] = u32::from(unit_byte(cov));
+                    src[j] = shade(k);
+                }
+                let chunk = &mut row[x * 4..(x + RIM_LANES) * 4];
                 for (d, (s, c)) in chunk.chunks_exact_mut(4).zip(src.into_iter().zip(cb)) {
                     let dst = u32::from_le_bytes([d[0], d[1], d[2], d[3]]);
                     d.copy_from_slice(&mix_px(dst, s, c).to_le_bytes());
                 }
+                x += RIM_LANES;
             }
-            x += LANES;
+            for x in x..to {
+                let (cov, k) = field(x as f32 + 0.5 - a.0, py);
+                let c = u32::from(unit_byte(cov));
+                let d = &mut row[x * 4..x * 4 + 4];
+                let dst = u32::from_le_bytes([d[0], d[1], d[2], d[3]]);
+                d.copy_from_slice(&mix_px(dst, shade(k), c).to_le_bytes());
+            }
+        };
+        // Sets the core columns [from, to) to their shade, LANES at a time; the last chunk
+        // ends at `to` and may overlap the one before, which it rewrites with the same
+        // values.
+        let core = |row: &mut [u8], from: usize, to: usize| {
+            if to < from + LANES {
+                for x in from..to {
+                    let k = shade_at(x as f32 + 0.5 - a.0, py);
+                    row[x * 4..x * 4 + 4].copy_from_slice(&shade(k).to_le_bytes());
+                }
+                return;
+            }
+            let mut x = from;
+            loop {
+                let x0 = x.min(to - LANES);
+                let xf = x0 as f32;
+                let mut src = [0u32; LANES];
+                for (j, src) in src.iter_mut().enumerate() {
+                    *src = shade(shade_at(xf + LANE_OFFSETS[j] + 0.5 - a.0, py));
+                }
+                for (d, s) in row[x0 * 4..(x0 + LANES) * 4].chunks_exact_mut(4).zip(src) {
+                    d.copy_from_slice(&s.to_le_bytes());
+                }
+                if x0 + LANES >= to {
+                    break;
+                }
+                x += LANES;
+            }
+        };
+        let (cs, ce) = (span.cs as usize, span.ce as usize);
+        for &(vs, ve) in visible {
+            let (vs, ve) = (vs as usize, ve as usize);
+            if cs >= ce {
+                rim(row, vs, ve);
+                continue;
+            }
+            let (c0, c1) = (vs.max(cs), ve.min(ce));
+            if c0 < c1 {
+                core(row, c0, c1);
+            }
+            rim(row, vs, ve.min(cs));
+            rim(row, vs.max(ce), ve);
         }
     }
 }
+
+/// Paints the capsule a–b (x, y, radius; pixels) with `shade` source-over onto an opaque
+/// pixmap, every pixel of it (no occlusion: see [`CapsulePlan`]).
+#[cfg(test)]
+pub(crate) fn fill(band: &mut Band<'_>, a: (f32, f32, f32), b: (f32, f32, f32), s: &Shade) {
+    let Some(cap) = Capsule::new(band, a, b, s) else {
+        return;
+    };
+    let (y0, y1) = cap.rows();
+    for y in y0..y1 {
+        if let Some(span) = cap.row(y) {
+            cap.paint_row(band, y, span, &[(span.xs, span.xe)]);
+        }
+    }
+}
+
+/// Which pixels of a band's capsules are still visible at the end of the frame.
+///
+/// A capsule's core replaces its pixels outright, so whatever was painted under a later
+/// capsule's core is lost: those pixels of an earlier capsule need not be painted at all.
+/// Side views put the far limbs behind the torso and the torso's own capsules overlap at
+/// every joint (the default walk paints each core pixel about twice), so capsules are
+/// planned once per band, nearest first — each row's columns less the cores of the
+/// capsules painted after it — and then painted in order with only their visible columns.
+/// The pixels are exactly those of painting everything: a skipped pixel's value is
+/// overwritten whole by a later core, whatever it was.
+#[derive(Debug, Default)]
+pub(crate) struct CapsulePlan {
+    capsules: Vec<Option<Capsule>>,
+    /// Per capsule, its planned rows in `rows`.
+    ranges: Vec<std::ops::Range<u32>>,
+    rows: Vec<PlannedRow>,
+    /// Visible column intervals, `[start, end)`.
+    pieces: Vec<(u32, u32)>,
+    /// Per band row: the union of the cores planned so far (sorted, disjoint).
+    cover: Vec<Vec<(u32, u32)>>,
+}
+
+/// One row of a planned capsule.
+#[derive(Debug, Clone, Copy)]
+struct PlannedRow {
+    y: i32,
+    span: RowSpan,
+    /// Its visible columns in `CapsulePlan::pieces`.
+    pieces: (u32, u32),
+}
+
+impl CapsulePlan {
+    /// Plans the capsules `caps` (a–b, shade; in painting order) for `band`.
+    pub(crate) fn plan<'c>(
+        &mut self,
+        band: &Band<'_>,
+        caps: impl Iterator<Item = ((f32, f32, f32), (f32, f32, f32), &'c Shade)>,
+        n: usize,
+    ) {
+        self.capsules.clear();
+        self.capsules.resize(n, None);
+        self.ranges.clear();
+        self.ranges.resize(n, 0..0);
+        self.rows.clear();
+        self.pieces.clear();
+        let (top, end) = band.rows();
+        let band_rows = (end - top) as usize;
+        if self.cover.len() < band_rows {
+            self.cover.resize_with(band_rows, Vec::new);
+        }
+        for c in &mut self.cover[..band_rows] {
+            c.clear();
+        }
+        // Prepared in painting order, then planned nearest (last painted) first.
+        for (slot, (a, b, s)) in self.capsules.iter_mut().zip(caps) {
+            *slot = Capsule::new(band, a, b, s);
+        }
+        for i in (0..n).rev() {
+            let Some(cap) = self.capsules[i] else {
+                continue;
+            };
+            let first = self.rows.len() as u32;
+            let (y0, y1) = cap.rows();
+            for y in y0..y1 {
+                let Some(span) = cap.row(y) else {
+                    continue;
+                };
+                let cover = &mut self.cover[(y as u32 - top) as usize];
+                let p0 = self.pieces.len() as u32;
+                subtract(span.xs, span.xe, cover, &mut self.pieces);
+                let p1 = self.pieces.len() as u32;
+                if p1 > p0 {
+                    self.rows.push(PlannedRow {
+                        y,
+                        span,
+                        pieces: (p0, p1),
+                    });
+                }
+                if span.cs < span.ce {
+                    insert(cover, span.cs, span.ce);
+                }
+            }
+            self.ranges[i] = first..self.rows.len() as u32;
+        }
+    }
+
+    /// Paints capsule `i` (its index among the planned ones) into `band`.
+    pub(crate) fn paint(&self, band: &mut Band<'_>, i: usize) {
+        let (Some(Some(cap)), Some(range)) = (self.capsules.get(i), self.ranges.get(i)) else {
+            return;
+        };
+        for r in &self.rows[range.start as usize..range.end as usize] {
+            let visible = &self.pieces[r.pieces.0 as usize..r.pieces.1 as usize];
+            cap.paint_row(band, r.y, r.span, visible);
+        }
+    }
+}
+
+/// Appends to `out` the parts of `[xs, xe)` outside the sorted, disjoint intervals `cover`.
+fn subtract(xs: u32, xe: u32, cover: &[(u32, u32)], out: &mut Vec<(u32, u32)>) {
+    let mut x = xs;
+    for &(c0, c1) in cover {
+        if c1 <= x {
+            continue;
+        }
+        if c0 >= xe {
+            break;
+        }
+        if c0 > x {
+            out.push((x, c0));
+        }
+        x = x.max(c1);
+        if x >= xe {
+            return;
+        }
+    }
+    if x < xe {
+        out.push((x, xe));
+    }
+}
+
+/// Adds `[s, e)` to the sorted, disjoint intervals `cover`, merging what it touches.
+fn insert(cover: &mut Vec<(u32, u32)>, s: u32, e: u32) {
+    // The first interval ending at or after s, and the first starting after e.
+    let lo = cover.partition_point(|c| c.1 < s);
+    let hi = cover.partition_point(|c| c.0 <= e);
+    if lo == hi {
+        cover.insert(lo, (s, e));
+    } else {
+        cover[lo] = (s.min(cover[lo].0), e.max(cover[hi - 1].1));
+        if hi > lo + 1 {
+            cover.drain(lo + 1..hi);
+        }
+    }
+}
+
+/// Pixels evaluated together on a capsule's rim, where each needs its distance. Rims are a
+/// pixel or two wide, so narrower chunks than the core's waste fewer lanes.
+const RIM_LANES: usize = 4;
 
 /// `v` (0–255) rounded to the nearest integer, with float operations only (the compiler
 /// vectorises these, not a saturating cast): adding 2²³ rounds a float in 0 ≤ v < 2²³ to
@@ -329,8 +624,9 @@ fn unit_byte(c: f32) -> u16 {
 }
 
 /// `dst` moved towards `src` by `c`/255, rounded to nearest: `(x + 128) / 255` by the
-/// exact shift identity for 0 ≤ x ≤ 255², so in `u16` lanes.
-#[inline(always)]
+/// exact shift identity for 0 ≤ x ≤ 255², so in `u16` lanes. The reference for
+/// [`mix_px`].
+#[cfg(test)]
 fn mix(dst: u8, src: u16, c: u16) -> u8 {
     let x = u16::from(dst) * (255 - c) + src * c + 128;
     ((x + (x >> 8)) >> 8) as u8
@@ -519,6 +815,104 @@ mod tests {
             0.0
         };
         (p.0 - a.0 - bx * t).hypot(p.1 - a.1 - by * t)
+    }
+
+    #[test]
+    fn packed_blend_is_the_channel_blend_on_every_channel() {
+        for c in 0..=255u16 {
+            for d in 0..=255u8 {
+                for s in (0..=255u16).step_by(3) {
+                    let want = mix(d, s, c);
+                    // The same channel in each of the four places, the others varied.
+                    let dst = u32::from_le_bytes([d, 255 - d, d / 2, 255]);
+                    let src = u32::from_le_bytes([s as u8, 255 - s as u8, (s / 3) as u8, 255]);
+                    let got = mix_px(dst, src, u32::from(c)).to_le_bytes();
+                    assert_eq!(got[0], want, "d {d} s {s} c {c}");
+                    assert_eq!(got[1], mix(255 - d, 255 - s, c));
+                    assert_eq!(got[2], mix(d / 2, s / 3, c));
+                    assert_eq!(got[3], 255);
+                }
+            }
+        }
+    }
+
+    /// A capsule's end points (x, y, radius; pixels) and shading.
+    type TestCapsule = ((f32, f32, f32), (f32, f32, f32), Shade);
+
+    /// Paints `caps` in order with every pixel of each (no occlusion).
+    fn paint_all(band: &mut Band<'_>, caps: &[TestCapsule]) {
+        for (a, b, s) in caps {
+            fill(band, *a, *b, s);
+        }
+    }
+
+    #[test]
+    fn occluded_capsule_pixels_skipped_give_the_same_bytes_as_painting_everything() {
+        let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+        let (w, h) = (96u32, 80u32);
+        for case in 0..300 {
+            let n = 2 + case % 12;
+            let caps: Vec<_> = (0..n)
+                .map(|k| {
+                    let (r, r2) = (0.3 + rng.next() * 14.0, 0.3 + rng.next() * 14.0);
+                    let mut pt = |r: f32| (rng.next() * 120.0 - 12.0, rng.next() * 100.0 - 10.0, r);
+                    let a = pt(r);
+                    // Tapered, uniform and degenerate (a = b) capsules.
+                    let b = match k % 3 {
+                        0 => pt(r2),
+                        1 => pt(r),
+                        _ => a,
+                    };
+                    let lit = [rng.next() * 255.0, rng.next() * 255.0, rng.next() * 255.0];
+                    let dark = lit.map(|v| v * rng.next());
+                    let angle = rng.next() * std::f32::consts::TAU;
+                    let shade = Shade {
+                        lit,
+                        dark,
+                        light: (angle.cos(), angle.sin()),
+                    };
+                    (a, b, shade)
+                })
+                .collect();
+            // Bands of several heights and positions, over a noisy background.
+            let (y0, rows) = [(0, h), (16, 32), (57, 23)][case % 3];
+            let background: Vec<u8> = (0..(w * rows * 4) as usize)
+                .map(|i| {
+                    if i % 4 == 3 {
+                        255
+                    } else {
+                        (rng.next() * 255.0) as u8
+                    }
+                })
+                .collect();
+            let mut want = background.clone();
+            let mut got = background;
+            paint_all(&mut Band::new(&mut want, w, h, y0).expect("band"), &caps);
+            let mut band = Band::new(&mut got, w, h, y0).expect("band");
+            let mut plan = CapsulePlan::default();
+            plan.plan(&band, caps.iter().map(|(a, b, s)| (*a, *b, s)), caps.len());
+            for i in 0..caps.len() {
+                plan.paint(&mut band, i);
+            }
+            assert!(want == got, "case {case}: planned painting differs");
+        }
+    }
+
+    #[test]
+    fn interval_cover_merges_and_subtracts() {
+        let mut cover = Vec::new();
+        for (s, e) in [(10, 20), (30, 40), (20, 25), (50, 60), (5, 8), (24, 31)] {
+            insert(&mut cover, s, e);
+        }
+        assert_eq!(cover, vec![(5, 8), (10, 40), (50, 60)]);
+        let mut out = Vec::new();
+        subtract(0, 70, &cover, &mut out);
+        assert_eq!(out, vec![(0, 5), (8, 10), (40, 50), (60, 70)]);
+        out.clear();
+        subtract(12, 38, &cover, &mut out);
+        assert!(out.is_empty());
+        subtract(6, 12, &cover, &mut out);
+        assert_eq!(out, vec![(8, 10)]);
     }
 
     #[test]

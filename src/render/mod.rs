@@ -161,8 +161,8 @@ pub struct Renderer {
     order: Vec<usize>,
     /// Scratch for overlay polylines (projected points).
     pub(crate) points: Vec<(f32, f32)>,
-    /// Scratch for overlay polylines (arc lengths, nearest segments).
-    pub(crate) line: capsule::LineScratch,
+    /// Scratch for rasterising display lists (line buffers, the capsules' occlusion plan).
+    pub(crate) raster: canvas::RasterScratch,
     /// Scratch for the label text.
     pub(crate) label: String,
     /// Text with the bundled font; its glyph cache lives as long as the renderer.
@@ -219,7 +219,7 @@ impl Renderer {
     pub fn draw(&mut self, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
         let mut list = std::mem::take(&mut self.list);
         self.record(&mut list, f);
-        list.raster_pixmap(pixmap, &mut self.line, &mut self.band);
+        list.raster_pixmap(pixmap, &mut self.raster, &mut self.band);
         self.list = list;
     }
 
@@ -241,7 +241,7 @@ impl Renderer {
         let mut y0 = 0;
         while y0 < h {
             let rows = BAND_ROWS.min(h - y0);
-            let data = list.raster_band(&mut band, w, h, y0, rows, &mut self.line);
+            let data = list.raster_band(&mut band, w, h, y0, rows, &mut self.raster);
             result = emit(y0, data);
             if result.is_err() {
                 break;

@@ -255,7 +255,7 @@ impl TextRenderer {
         let bx = self.draw(&mut list, text, x, y, px, colour, anchor);
         list.raster_pixmap(
             pixmap,
-            &mut super::capsule::LineScratch::default(),
+            &mut super::canvas::RasterScratch::default(),
             &mut Vec::new(),
         );
         bx

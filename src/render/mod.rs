@@ -1,12 +1,16 @@
-//! Rasterisation with tiny-skia: a posed figure seen through a camera → pixels.
+//! Rasterisation: a posed figure seen through a camera → pixels.
 //!
-//! Only this module sees tiny-skia. A frame is painted in layers over an opaque
-//! background, so its bytes are plain RGBA:
+//! Only this module sees tiny-skia. A frame is first recorded into a [`DisplayList`] of
+//! raster operations, then painted band by band ([`canvas`]) — most shapes straight from
+//! their distance fields (limbs, trails, discs, rectangles), the perspective ground and
+//! mesh triangles through tiny-skia. It is painted in layers over an opaque background,
+//! so its bytes are plain RGBA:
 //!
 //! 1. the ground (plane, grid or checker lines anchored in the world) — [`ground`];
 //! 2. footprints and soft contact shadows, lying in the ground plane;
-//! 3. the figure: shaded capsules sorted back to front by depth (painter's algorithm),
-//!    far-side limbs darker, optional joint markers;
+//! 3. the figure: shaded capsules sorted back to front by depth (painter's algorithm;
+//!    pixels a nearer limb covers are skipped, with the same result), far-side limbs
+//!    darker, optional joint markers;
 //! 4. overlays: ankle and pelvis trajectories, the frame/time label and the gait-phase
 //!    strip — [`overlay`].
 //!

@@ -375,6 +375,23 @@ impl Capsule {
             0.5 - 0.5 * u.clamp(-1.0, 1.0)
         };
         let py = y as f32 + 0.5 - a.1;
+        // A core pixel's colour. Inside the core |q| ≤ r − 0.5, so |u| < 1 and the shade
+        // needs no clamp; for an untapered limb it folds into one multiply-add per channel
+        // on the offset `ql` towards the light (`lit + step · (0.5 − 0.5 · ql / r)`), and
+        // `ql` is `p · light − t · (b · light)` for the clamped `t`.
+        let (py_by, py_ly) = (py * by, py * s.light.1);
+        let b_l = bx * s.light.0 + by * s.light.1;
+        let base = [0, 1, 2].map(|ch| s.lit[ch] + 0.5 * step[ch]);
+        let slope = [0, 1, 2].map(|ch| 0.5 * step[ch] * inv_r);
+        let core_px = |px: f32| -> u32 {
+            if TAPER {
+                return shade(shade_at(px, py));
+            }
+            let t = ((px * bx + py_by) * inv_bb).clamp(0.0, 1.0);
+            let ql = px * s.light.0 + py_ly - t * b_l;
+            let ch = |ch: usize| u32::from(byte(base[ch] - slope[ch] * ql));
+            ch(0) | ch(1) << 8 | ch(2) << 16 | 0xff << 24
+        };
         let row = band.row_mut(y as usize);
         // Blends the columns [from, to) by their coverage, RIM_LANES at a time. Coverage
         // rounded to a byte, then blended in integers; whole pixels as `u32` lanes, so the
@@ -411,8 +428,8 @@ impl Capsule {
         let core = |row: &mut [u8], from: usize, to: usize| {
             if to < from + LANES {
                 for x in from..to {
-                    let k = shade_at(x as f32 + 0.5 - a.0, py);
-                    row[x * 4..x * 4 + 4].copy_from_slice(&shade(k).to_le_bytes());
+                    let c = core_px(x as f32 + 0.5 - a.0);
+                    row[x * 4..x * 4 + 4].copy_from_slice(&c.to_le_bytes());
                 }
                 return;
             }
@@ -422,7 +439,7 @@ impl Capsule {
                 let xf = x0 as f32;
                 let mut src = [0u32; LANES];
                 for (j, src) in src.iter_mut().enumerate() {
-                    *src = shade(shade_at(xf + LANE_OFFSETS[j] + 0.5 - a.0, py));
+                    *src = core_px(xf + LANE_OFFSETS[j] + 0.5 - a.0);
                 }
                 for (d, s) in row[x0 * 4..(x0 + LANES) * 4].chunks_exact_mut(4).zip(src) {
                     d.copy_from_slice(&s.to_le_bytes());

@@ -26,22 +26,17 @@ fn round_byte(v: f32) -> u16 {
     ((v.clamp(0.0, 255.0) + MAGIC).to_bits() & 0xff) as u16
 }
 
-use super::fill::{over, premultiplied};
+use super::fill::{load_px, over_px, pack, premultiplied, scale_px};
 
-/// tiny-skia's division by 255 of a product of two 0–255 values.
+/// Source-over of the premultiplied packed `src` scaled by the coverage `cov` (0–1).
 #[inline(always)]
-fn div255(v: u16) -> u16 {
-    (v + 255) >> 8
-}
-
-/// Source-over of the premultiplied `src` scaled by the coverage `cov` (0–1).
-#[inline(always)]
-fn over_cov(px: &mut [u8], src: [u16; 4], cov: f32) {
+fn over_cov(px: &mut [u8], src: u32, cov: f32) {
+    let dst = load_px(px);
     if cov >= 1.0 {
-        over(px, src);
+        px.copy_from_slice(&over_px(dst, src).to_le_bytes());
     } else if cov > 0.0 {
-        let c = (cov * 255.0 + 0.5) as u16;
-        over(px, src.map(|s| div255(s * c)));
+        let c = (cov * 255.0 + 0.5) as u32;
+        px.copy_from_slice(&over_px(dst, scale_px(src, c)).to_le_bytes());
     }
 }
 
@@ -105,7 +100,7 @@ fn each_pixel(band: &mut Band<'_>, ts: &Transform, mut f: impl FnMut(&mut [u8], 
 
 /// A solid ellipse in `c` with an anti-aliased rim.
 pub(crate) fn ellipse(band: &mut Band<'_>, ts: &Transform, c: Color) {
-    let src = premultiplied(c);
+    let src = pack(premultiplied(c));
     each_pixel(band, ts, |px, _, _, edge| {
         over_cov(px, src, 0.5 - edge);
     });
@@ -117,6 +112,7 @@ pub(crate) fn ellipse(band: &mut Band<'_>, ts: &Transform, c: Color) {
 pub(crate) fn soft_ellipse(band: &mut Band<'_>, ts: &Transform, c: Color) {
     let alpha = c.alpha();
     let rgb = [c.red(), c.green(), c.blue()].map(|v| (v * 255.0 + 0.5) as u16);
+    let rgb_px = pack([rgb[0], rgb[1], rgb[2], 255]);
     let Some([a, b, cc, d]) = inverse(ts) else {
         return;
     };
@@ -142,8 +138,10 @@ pub(crate) fn soft_ellipse(band: &mut Band<'_>, ts: &Transform, c: Color) {
             }
             for (j, &ga) in ga.iter().enumerate().take(n) {
                 let px = &mut row[(x + j) * 4..(x + j) * 4 + 4];
-                let s = rgb.map(|s| div255(s * ga));
-                over(px, [s[0], s[1], s[2], ga]);
+                // The colour scaled by the gradient's alpha; its own alpha byte becomes
+                // `(255 · ga + 255) >> 8`, which is `ga`.
+                let src = scale_px(rgb_px, u32::from(ga));
+                px.copy_from_slice(&over_px(load_px(px), src).to_le_bytes());
             }
             x += n;
         }
@@ -176,7 +174,7 @@ fn each_disc_pixel(
 
 /// A solid disc of radius `r` (pixels) at `(x, y)` in `c`.
 pub(crate) fn disc(band: &mut Band<'_>, x: f32, y: f32, r: f32, c: Color) {
-    let src = premultiplied(c);
+    let src = pack(premultiplied(c));
     each_disc_pixel(band, (x, y, r), 1.0, |px, _, _, d| {
         over_cov(px, src, r + 0.5 - d);
     });
@@ -185,7 +183,7 @@ pub(crate) fn disc(band: &mut Band<'_>, x: f32, y: f32, r: f32, c: Color) {
 /// A ring `width` pixels wide centred on the circle of radius `r` at `(x, y)`, in `c` (a
 /// stroked circle).
 pub(crate) fn ring(band: &mut Band<'_>, x: f32, y: f32, r: f32, width: f32, c: Color) {
-    let src = premultiplied(c);
+    let src = pack(premultiplied(c));
     let hw = 0.5 * width;
     each_disc_pixel(band, (x, y, r), hw + 1.0, |px, _, _, d| {
         over_cov(px, src, hw + 0.5 - (d - r).abs());
@@ -243,9 +241,9 @@ pub(crate) fn shaded_disc(
             }
             for j in 0..n {
                 let p = &mut row[(px0 + j) * 4..(px0 + j) * 4 + 4];
-                let k = cov[j];
                 let [r_, g_, b_] = col[j];
-                over(p, [r_, g_, b_, 255].map(|s| div255(s * k)));
+                let src = scale_px(pack([r_, g_, b_, 255]), u32::from(cov[j]));
+                p.copy_from_slice(&over_px(load_px(p), src).to_le_bytes());
             }
             px0 += n;
         }

@@ -176,7 +176,8 @@ enum Op {
     Fill {
         c: Color,
     },
-    /// A shaded capsule ([`capsule::fill`]).
+    /// A shaded capsule, painted through the band's [`CapsulePlan`] (only what no later
+    /// capsule covers).
     Capsule {
         a: (f32, f32, f32),
         b: (f32, f32, f32),

@@ -1,41 +1,16 @@
 //! Animated PNG through the png crate's native APNG support.
 
 use std::fs::File;
-use std::io::{self, BufWriter, Write};
+use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 use std::time::Instant;
 
 use super::util::{
     check_size, commit_temp, create_file, prepare_file_output, remove_quietly, temp_path_for,
-    OwnedFrame, Reorder,
+    OwnedFrame, Reorder, SinkCounters, TimedWriter,
 };
-use super::{add_nanos, check_fps, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
-
-/// A `Write` that adds the time spent in the inner writer to a counter, so the APNG sink can
-/// report compression and file writing separately although the png crate interleaves them.
-pub(crate) struct TimedWriter<W> {
-    pub inner: W,
-    pub nanos: Arc<AtomicU64>,
-    pub bytes: Arc<AtomicU64>,
-}
-
-impl<W: Write> Write for TimedWriter<W> {
-    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
-        let t = Instant::now();
-        let n = self.inner.write(buf)?;
-        add_nanos(&self.nanos, t.elapsed());
-        self.bytes.fetch_add(n as u64, Ordering::Relaxed);
-        Ok(n)
-    }
-    fn flush(&mut self) -> io::Result<()> {
-        let t = Instant::now();
-        let r = self.inner.flush();
-        add_nanos(&self.nanos, t.elapsed());
-        r
-    }
-}
+use super::{check_fps, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
 
 type PngWriter = ::png::Writer<TimedWriter<BufWriter<File>>>;
 
@@ -60,10 +35,7 @@ pub struct ApngSink {
     frame_count: u32,
     first_index: u32,
     state: Mutex<ApngState>,
-    frames: AtomicU64,
-    total_nanos: AtomicU64,
-    write_nanos: Arc<AtomicU64>,
-    bytes: Arc<AtomicU64>,
+    counters: SinkCounters,
 }
 
 /// The APNG delay fraction for `fps`.
@@ -104,10 +76,7 @@ impl ApngSink {
                 clip: None,
                 written: 0,
             }),
-            frames: AtomicU64::new(0),
-            total_nanos: AtomicU64::new(0),
-            write_nanos: Arc::new(AtomicU64::new(0)),
-            bytes: Arc::new(AtomicU64::new(0)),
+            counters: SinkCounters::default(),
         })
     }
 
@@ -127,11 +96,7 @@ impl ApngSink {
 
     fn start(&self, width: u32, height: u32) -> Result<PngWriter, EncodeError> {
         let file = create_file(&self.tmp)?;
-        let out = TimedWriter {
-            inner: BufWriter::with_capacity(1 << 16, file),
-            nanos: Arc::clone(&self.write_nanos),
-            bytes: Arc::clone(&self.bytes),
-        };
+        let out = self.counters.timed(BufWriter::with_capacity(1 << 16, file));
         let mut enc = ::png::Encoder::new(out, width, height);
         enc.set_color(::png::ColorType::Rgba);
         enc.set_depth(::png::BitDepth::Eight);
@@ -181,32 +146,32 @@ impl FrameSink for ApngSink {
             });
         }
         let mut st = self.lock();
-        // Timed from here: waiting for the lock is not encoding.
-        let t0 = Instant::now();
         if st.closed {
             return Err(EncodeError::Closed {
                 path: self.path.clone(),
             });
         }
         check_size(&mut st.clip, &self.path, index, frame)?;
-        let result = super::util::feed_in_order(
-            &mut *st,
-            |s: &mut ApngState| &mut s.reorder,
-            &self.path,
-            index,
-            frame,
-            |s, f| self.consume(s, f),
-        );
-        add_nanos(&self.total_nanos, t0.elapsed());
+        // Timed from here (waiting for the lock is not encoding); the png crate writes as it
+        // compresses, and the file's share goes to writing.
+        let result = self.counters.encoding(|| {
+            super::util::feed_in_order(
+                &mut *st,
+                |s: &mut ApngState| &mut s.reorder,
+                &self.path,
+                index,
+                frame,
+                |s, f| self.consume(s, f),
+            )
+        });
         drop(st);
         if result.is_ok() {
-            self.frames.fetch_add(1, Ordering::Relaxed);
+            self.counters.frame_written();
         }
         result
     }
 
     fn finish(&self) -> Result<SinkStats, EncodeError> {
-        let t0 = Instant::now();
         let mut st = self.lock();
         if st.closed {
             return Err(EncodeError::Closed {
@@ -226,7 +191,9 @@ impl FrameSink for ApngSink {
             });
         }
         let result = match st.writer.take() {
-            Some(w) => w.finish().map_err(|e| self.png_err(e)),
+            Some(w) => self
+                .counters
+                .encoding(|| w.finish().map_err(|e| self.png_err(e))),
             None => Err(EncodeError::NoFrames {
                 path: self.path.clone(),
             }),
@@ -234,8 +201,7 @@ impl FrameSink for ApngSink {
         drop(st);
         let t = Instant::now();
         let result = commit_temp(&self.tmp, &self.path, result);
-        add_nanos(&self.write_nanos, t.elapsed());
-        add_nanos(&self.total_nanos, t0.elapsed());
+        self.counters.add_write(t.elapsed());
         result.map(|()| self.stats())
     }
 
@@ -254,14 +220,7 @@ impl FrameSink for ApngSink {
     }
 
     fn stats(&self) -> SinkStats {
-        let total = self.total_nanos.load(Ordering::Relaxed);
-        let write = self.write_nanos.load(Ordering::Relaxed);
-        SinkStats {
-            frames: self.frames.load(Ordering::Relaxed),
-            encode_seconds: total.saturating_sub(write) as f64 * 1e-9,
-            write_seconds: write as f64 * 1e-9,
-            bytes_written: self.bytes.load(Ordering::Relaxed),
-        }
+        self.counters.stats()
     }
 
     fn order(&self) -> FrameOrder {

@@ -12,16 +12,14 @@ use std::collections::HashMap;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 use std::time::Instant;
 
-use super::apng::TimedWriter;
 use super::util::{
     check_size, commit_temp, create_file, io_err, prepare_file_output, remove_quietly,
-    temp_path_for, Reorder,
+    temp_path_for, Reorder, SinkCounters, TimedWriter,
 };
-use super::{add_nanos, check_fps, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
+use super::{check_fps, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
 
 /// Number of RGB555 bins in the look-up table.
 const BINS: usize = 1 << 15;
@@ -350,10 +348,7 @@ pub struct GifSink {
     palette: Palette,
     palette_bytes: Vec<u8>,
     state: Mutex<GifState>,
-    frames: AtomicU64,
-    encode_nanos: AtomicU64,
-    write_nanos: Arc<AtomicU64>,
-    bytes: Arc<AtomicU64>,
+    counters: SinkCounters,
 }
 
 thread_local! {
@@ -387,8 +382,8 @@ impl GifSink {
         let t = Instant::now();
         let palette = Palette::from_frames(sample_frames, usize::from(options.max_colors.max(2)))
             .ok_or_else(|| EncodeError::NoSampleFrames { path: path.clone() })?;
-        let encode_nanos = AtomicU64::new(0);
-        add_nanos(&encode_nanos, t.elapsed());
+        let counters = SinkCounters::default();
+        counters.add_encode(t.elapsed());
         prepare_file_output(&path)?;
         Ok(GifSink {
             tmp: temp_path_for(&path),
@@ -406,10 +401,7 @@ impl GifSink {
                 scratch: Vec::new(),
                 written: 0,
             }),
-            frames: AtomicU64::new(0),
-            encode_nanos,
-            write_nanos: Arc::new(AtomicU64::new(0)),
-            bytes: Arc::new(AtomicU64::new(0)),
+            counters,
         })
     }
 
@@ -448,11 +440,7 @@ impl GifSink {
         let (w, h) = (width as usize, height as usize);
         if st.encoder.is_none() {
             let file = create_file(&self.tmp)?;
-            let out = TimedWriter {
-                inner: BufWriter::with_capacity(1 << 16, file),
-                nanos: Arc::clone(&self.write_nanos),
-                bytes: Arc::clone(&self.bytes),
-            };
+            let out = self.counters.timed(BufWriter::with_capacity(1 << 16, file));
             let mut enc =
                 ::gif::Encoder::new(out, width as u16, height as u16, &self.palette_bytes)
                     .map_err(|e| self.gif_err(e))?;
@@ -540,39 +528,36 @@ impl FrameSink for GifSink {
         let mut indices = INDEX_BUF.with(|b| std::mem::take(&mut *b.borrow_mut()));
         self.palette
             .map_frame(frame, self.options.dither, &mut indices);
-        add_nanos(&self.encode_nanos, t0.elapsed());
+        self.counters.add_encode(t0.elapsed());
 
         let mut st = self.lock();
-        let t1 = Instant::now();
-        let write_before = self.write_nanos.load(Ordering::Relaxed);
         if st.closed {
             return Err(EncodeError::Closed {
                 path: self.path.clone(),
             });
         }
         check_size(&mut st.clip, &self.path, index, frame)?;
-        let mut result = st.reorder.push(&self.path, index, indices);
         let mut spare = None;
-        while result.is_ok() {
-            let Some(next) = st.reorder.pop_ready() else {
-                break;
-            };
-            match self.consume(&mut st, next) {
-                // Hand the previous frame's buffer back to this thread for the next frame.
-                Ok(old) => spare = Some(old),
-                Err(e) => result = Err(e),
+        let result = self.counters.encoding(|| {
+            let mut result = st.reorder.push(&self.path, index, indices);
+            while result.is_ok() {
+                let Some(next) = st.reorder.pop_ready() else {
+                    break;
+                };
+                match self.consume(&mut st, next) {
+                    // Hand the previous frame's buffer back to this thread for the next frame.
+                    Ok(old) => spare = Some(old),
+                    Err(e) => result = Err(e),
+                }
             }
-        }
-        let write_delta = self.write_nanos.load(Ordering::Relaxed) - write_before;
-        let locked = u64::try_from(t1.elapsed().as_nanos()).unwrap_or(u64::MAX);
-        self.encode_nanos
-            .fetch_add(locked.saturating_sub(write_delta), Ordering::Relaxed);
+            result
+        });
         drop(st);
         if let Some(spare) = spare {
             INDEX_BUF.with(|b| *b.borrow_mut() = spare);
         }
         if result.is_ok() {
-            self.frames.fetch_add(1, Ordering::Relaxed);
+            self.counters.frame_written();
         }
         result
     }
@@ -604,13 +589,14 @@ impl FrameSink for GifSink {
             });
         };
         drop(st);
-        let t = Instant::now();
+        // The trailer and the flush go through the timed writer, which counts them.
         let written = enc
             .into_inner()
             .and_then(|mut w| w.flush())
             .map_err(|e| io_err(&self.tmp, e));
+        let t = Instant::now();
         let result = commit_temp(&self.tmp, &self.path, written);
-        add_nanos(&self.write_nanos, t.elapsed());
+        self.counters.add_write(t.elapsed());
         result.map(|()| self.stats())
     }
 
@@ -628,12 +614,7 @@ impl FrameSink for GifSink {
     }
 
     fn stats(&self) -> SinkStats {
-        super::util::read_stats(
-            &self.frames,
-            &self.encode_nanos,
-            &self.write_nanos,
-            &self.bytes,
-        )
+        self.counters.stats()
     }
 
     fn order(&self) -> FrameOrder {

@@ -41,7 +41,6 @@ mod sheet;
 mod util;
 
 use std::path::{Path, PathBuf};
-use std::time::Duration;
 
 pub use self::apng::ApngSink;
 pub use self::gif::{GifOptions, GifSink, Palette};
@@ -543,12 +542,6 @@ pub fn open_sink(
         )?),
         OutputFormat::Sheet => Box::new(SheetSink::new(path, options.sheet.clone())?),
     })
-}
-
-/// Adds a duration to an atomic nanosecond counter.
-fn add_nanos(counter: &std::sync::atomic::AtomicU64, d: Duration) {
-    let nanos = u64::try_from(d.as_nanos()).unwrap_or(u64::MAX);
-    counter.fetch_add(nanos, std::sync::atomic::Ordering::Relaxed);
 }
 
 /// Validates a frame rate.

@@ -3,16 +3,15 @@
 use std::io::{self, Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, Stdio};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::thread::JoinHandle;
 use std::time::Instant;
 
 use super::util::{
     check_size, commit_temp, prepare_file_output, remove_quietly, temp_path_for, OwnedFrame,
-    Reorder,
+    Reorder, SinkCounters,
 };
-use super::{add_nanos, check_fps, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
+use super::{check_fps, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
 
 /// How much of ffmpeg's stderr is kept for error messages, in bytes.
 const STDERR_TAIL: usize = 4096;
@@ -76,10 +75,7 @@ pub struct Mp4Sink {
     fps: f64,
     options: Mp4Options,
     state: Mutex<Mp4State>,
-    frames: AtomicU64,
-    encode_nanos: AtomicU64,
-    write_nanos: AtomicU64,
-    bytes: AtomicU64,
+    counters: SinkCounters,
 }
 
 /// Checks that `program` can be started (`program -version`).
@@ -146,10 +142,7 @@ impl Mp4Sink {
                 padded: Vec::new(),
                 written: 0,
             }),
-            frames: AtomicU64::new(0),
-            encode_nanos: AtomicU64::new(0),
-            write_nanos: AtomicU64::new(0),
-            bytes: AtomicU64::new(0),
+            counters: SinkCounters::default(),
         })
     }
 
@@ -257,7 +250,7 @@ impl Mp4Sink {
         } else {
             let t = Instant::now();
             pad_even(frame, &mut st.padded);
-            add_nanos(&self.encode_nanos, t.elapsed());
+            self.counters.add_encode(t.elapsed());
             &st.padded
         };
         let t = Instant::now();
@@ -265,10 +258,10 @@ impl Mp4Sink {
             Some(stdin) => stdin.write_all(data),
             None => Err(io::Error::from(io::ErrorKind::BrokenPipe)),
         };
-        add_nanos(&self.write_nanos, t.elapsed());
+        self.counters.add_write(t.elapsed());
         match result {
             Ok(()) => {
-                self.bytes.fetch_add(data.len() as u64, Ordering::Relaxed);
+                self.counters.add_bytes(data.len());
                 st.written += 1;
                 Ok(())
             }
@@ -339,7 +332,7 @@ impl FrameSink for Mp4Sink {
             |s, f| self.consume(s, f),
         );
         if result.is_ok() {
-            self.frames.fetch_add(1, Ordering::Relaxed);
+            self.counters.frame_written();
         }
         result
     }
@@ -372,7 +365,7 @@ impl FrameSink for Mp4Sink {
         drop(st);
         let t = Instant::now();
         let result = commit_temp(&self.tmp, &self.path, self.wait(running, false));
-        add_nanos(&self.write_nanos, t.elapsed());
+        self.counters.add_write(t.elapsed());
         result.map(|()| self.stats())
     }
 
@@ -393,12 +386,7 @@ impl FrameSink for Mp4Sink {
     }
 
     fn stats(&self) -> SinkStats {
-        super::util::read_stats(
-            &self.frames,
-            &self.encode_nanos,
-            &self.write_nanos,
-            &self.bytes,
-        )
+        self.counters.stats()
     }
 
     fn order(&self) -> FrameOrder {

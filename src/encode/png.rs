@@ -4,12 +4,11 @@ use std::cell::RefCell;
 use std::collections::HashSet;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
-use super::util::{create_file, ensure_dir, io_err, remove_quietly, rename};
-use super::{add_nanos, BandSource, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
+use super::util::{create_file, ensure_dir, io_err, remove_quietly, rename, SinkCounters};
+use super::{BandSource, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
 
 /// PNG row filter used by [`encode_png_with`].
 ///
@@ -256,10 +255,7 @@ pub struct PngSequenceSink {
     dir: PathBuf,
     created_dir: bool,
     state: Mutex<SeqState>,
-    frames: AtomicU64,
-    bytes: AtomicU64,
-    encode_nanos: AtomicU64,
-    write_nanos: AtomicU64,
+    counters: SinkCounters,
 }
 
 impl PngSequenceSink {
@@ -279,10 +275,7 @@ impl PngSequenceSink {
             dir,
             created_dir,
             state: Mutex::new(SeqState::default()),
-            frames: AtomicU64::new(0),
-            bytes: AtomicU64::new(0),
-            encode_nanos: AtomicU64::new(0),
-            write_nanos: AtomicU64::new(0),
+            counters: SinkCounters::default(),
         })
     }
 
@@ -347,9 +340,9 @@ impl PngSequenceSink {
             Ok(()) => {
                 st.written.push(final_path);
                 drop(st);
-                self.bytes.fetch_add(data.len() as u64, Ordering::Relaxed);
-                self.frames.fetch_add(1, Ordering::Relaxed);
-                add_nanos(&self.write_nanos, t1.elapsed());
+                self.counters.add_bytes(data.len());
+                self.counters.frame_written();
+                self.counters.add_write(t1.elapsed());
                 Ok(())
             }
             Err(e) => {
@@ -366,7 +359,7 @@ impl FrameSink for PngSequenceSink {
             let mut buf = buf.borrow_mut();
             let t0 = Instant::now();
             encode_png(frame, &mut buf)?;
-            add_nanos(&self.encode_nanos, t0.elapsed());
+            self.counters.add_encode(t0.elapsed());
             self.store(index, &buf)
         })
     }
@@ -392,7 +385,7 @@ impl FrameSink for PngSequenceSink {
             })?;
             let t = Instant::now();
             *buf = rows.finish()?;
-            add_nanos(&self.encode_nanos, encoding + t.elapsed());
+            self.counters.add_encode(encoding + t.elapsed());
             self.store(index, &buf)
         })
     }
@@ -429,12 +422,7 @@ impl FrameSink for PngSequenceSink {
     }
 
     fn stats(&self) -> SinkStats {
-        super::util::read_stats(
-            &self.frames,
-            &self.encode_nanos,
-            &self.write_nanos,
-            &self.bytes,
-        )
+        self.counters.stats()
     }
 
     fn order(&self) -> FrameOrder {

@@ -3,16 +3,15 @@
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
 use super::png::{encode_png_with, PngFilter};
 use super::util::{
     check_size, commit_temp, create_file, io_err, prepare_file_output, remove_quietly,
-    temp_path_for, OwnedFrame,
+    temp_path_for, OwnedFrame, SinkCounters,
 };
-use super::{add_nanos, EncodeError, Frame, FrameOrder, FrameSink, SinkStats, MAX_DIMENSION};
+use super::{EncodeError, Frame, FrameOrder, FrameSink, SinkStats, MAX_DIMENSION};
 
 /// Contact sheet settings.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -56,10 +55,7 @@ pub struct SheetSink {
     tmp: PathBuf,
     options: SheetOptions,
     state: Mutex<SheetState>,
-    frames: AtomicU64,
-    encode_nanos: AtomicU64,
-    write_nanos: AtomicU64,
-    bytes: AtomicU64,
+    counters: SinkCounters,
 }
 
 /// Integer shrink factor for a frame `width` wide.
@@ -117,10 +113,7 @@ impl SheetSink {
                 clip: None,
                 cells: BTreeMap::new(),
             }),
-            frames: AtomicU64::new(0),
-            encode_nanos: AtomicU64::new(0),
-            write_nanos: AtomicU64::new(0),
-            bytes: AtomicU64::new(0),
+            counters: SinkCounters::default(),
         })
     }
 
@@ -160,7 +153,7 @@ impl FrameSink for SheetSink {
         frame.validate()?;
         let t = Instant::now();
         let cell = shrink(frame, factor(frame.width, self.options.max_cell_width));
-        add_nanos(&self.encode_nanos, t.elapsed());
+        self.counters.add_encode(t.elapsed());
         let mut st = self.lock();
         if st.closed {
             return Err(EncodeError::Closed {
@@ -175,7 +168,7 @@ impl FrameSink for SheetSink {
                 reason: "written twice".into(),
             });
         }
-        self.frames.fetch_add(1, Ordering::Relaxed);
+        self.counters.frame_written();
         Ok(())
     }
 
@@ -226,14 +219,14 @@ impl FrameSink for SheetSink {
         };
         let mut png = Vec::new();
         encode_png_with(&frame, PngFilter::Adaptive, &mut png)?;
-        add_nanos(&self.encode_nanos, t.elapsed());
+        self.counters.add_encode(t.elapsed());
         let t = Instant::now();
         let written = create_file(&self.tmp)
             .and_then(|mut f| f.write_all(&png).map_err(|e| io_err(&self.tmp, e)));
         let result = commit_temp(&self.tmp, &self.path, written);
-        add_nanos(&self.write_nanos, t.elapsed());
+        self.counters.add_write(t.elapsed());
         result?;
-        self.bytes.fetch_add(png.len() as u64, Ordering::Relaxed);
+        self.counters.add_bytes(png.len());
         Ok(self.stats())
     }
 
@@ -250,12 +243,7 @@ impl FrameSink for SheetSink {
     }
 
     fn stats(&self) -> SinkStats {
-        super::util::read_stats(
-            &self.frames,
-            &self.encode_nanos,
-            &self.write_nanos,
-            &self.bytes,
-        )
+        self.counters.stats()
     }
 
     fn order(&self) -> FrameOrder {

@@ -3,10 +3,12 @@
 use std::collections::BTreeMap;
 use std::ffi::OsString;
 use std::fs;
-use std::io;
+use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 use super::{EncodeError, Frame, SinkStats};
 
@@ -213,20 +215,105 @@ pub(crate) fn check_size(
     }
 }
 
-/// A sink's counters as [`SinkStats`]: frames written, nanoseconds encoding and writing,
-/// bytes written. One reading for every sink that keeps these four counters.
-pub(crate) fn read_stats(
-    frames: &AtomicU64,
-    encode_nanos: &AtomicU64,
-    write_nanos: &AtomicU64,
-    bytes: &AtomicU64,
-) -> SinkStats {
-    SinkStats {
-        frames: frames.load(Ordering::Relaxed),
-        encode_seconds: encode_nanos.load(Ordering::Relaxed) as f64 * 1e-9,
-        write_seconds: write_nanos.load(Ordering::Relaxed) as f64 * 1e-9,
-        bytes_written: bytes.load(Ordering::Relaxed),
+/// What every sink counts for its [`SinkStats`]: frames written, time spent encoding and
+/// writing, bytes written. Shared by the worker threads (relaxed atomics: each counter is
+/// only ever added to, and read once the clip is done).
+#[derive(Debug, Default)]
+pub(crate) struct SinkCounters {
+    frames: AtomicU64,
+    encode_nanos: AtomicU64,
+    /// Shared with the [`TimedWriter`]s of sinks whose encoder writes as it goes.
+    write_nanos: Arc<AtomicU64>,
+    bytes: Arc<AtomicU64>,
+}
+
+impl SinkCounters {
+    /// One more frame written.
+    pub fn frame_written(&self) {
+        self.frames.fetch_add(1, Ordering::Relaxed);
     }
+
+    /// `d` more spent encoding.
+    pub fn add_encode(&self, d: Duration) {
+        add_nanos(&self.encode_nanos, d);
+    }
+
+    /// `d` more spent writing.
+    pub fn add_write(&self, d: Duration) {
+        add_nanos(&self.write_nanos, d);
+    }
+
+    /// `n` more bytes written.
+    pub fn add_bytes(&self, n: usize) {
+        self.bytes.fetch_add(n as u64, Ordering::Relaxed);
+    }
+
+    /// Runs `f`, an encoder that writes as it goes through a [`TimedWriter`] of these
+    /// counters: its time less the writer's goes to encoding. (Under a sink's lock, so no
+    /// other thread writes meanwhile.)
+    pub fn encoding<R>(&self, f: impl FnOnce() -> R) -> R {
+        let t = Instant::now();
+        let write_before = self.write_nanos.load(Ordering::Relaxed);
+        let r = f();
+        let wrote = self
+            .write_nanos
+            .load(Ordering::Relaxed)
+            .saturating_sub(write_before);
+        let spent = u64::try_from(t.elapsed().as_nanos()).unwrap_or(u64::MAX);
+        self.encode_nanos
+            .fetch_add(spent.saturating_sub(wrote), Ordering::Relaxed);
+        r
+    }
+
+    /// `inner`, with the time and bytes of every write added to these counters.
+    pub fn timed<W>(&self, inner: W) -> TimedWriter<W> {
+        TimedWriter {
+            inner,
+            nanos: Arc::clone(&self.write_nanos),
+            bytes: Arc::clone(&self.bytes),
+        }
+    }
+
+    /// The counts so far.
+    pub fn stats(&self) -> SinkStats {
+        SinkStats {
+            frames: self.frames.load(Ordering::Relaxed),
+            encode_seconds: self.encode_nanos.load(Ordering::Relaxed) as f64 * 1e-9,
+            write_seconds: self.write_nanos.load(Ordering::Relaxed) as f64 * 1e-9,
+            bytes_written: self.bytes.load(Ordering::Relaxed),
+        }
+    }
+}
+
+/// A `Write` that adds the time spent in the inner writer, and the bytes it took, to a
+/// sink's [`SinkCounters`], so a sink whose encoder interleaves compression and file writing
+/// (APNG, GIF) still reports them apart.
+pub(crate) struct TimedWriter<W> {
+    inner: W,
+    nanos: Arc<AtomicU64>,
+    bytes: Arc<AtomicU64>,
+}
+
+impl<W: Write> Write for TimedWriter<W> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let t = Instant::now();
+        let n = self.inner.write(buf)?;
+        add_nanos(&self.nanos, t.elapsed());
+        self.bytes.fetch_add(n as u64, Ordering::Relaxed);
+        Ok(n)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        let t = Instant::now();
+        let r = self.inner.flush();
+        add_nanos(&self.nanos, t.elapsed());
+        r
+    }
+}
+
+/// Adds a duration to an atomic nanosecond counter (saturating at about 584 years).
+fn add_nanos(counter: &AtomicU64, d: Duration) {
+    let nanos = u64::try_from(d.as_nanos()).unwrap_or(u64::MAX);
+    counter.fetch_add(nanos, Ordering::Relaxed);
 }
 
 /// Feeds `frame` (number `index`) to an in-order sink: consumes it now if it is next, and

@@ -669,7 +669,15 @@ pub fn run(job: &Job<'_>, progress: &dyn Progress) -> Result<Stats, PipelineErro
                 Ok(())
             },
         ),
-        FrameOrder::InOrder => in_order(&source, &pool, &timers, &indices, sink.as_ref(), &tick),
+        order @ (FrameOrder::InOrder | FrameOrder::InOrderConcurrent) => in_order(
+            &source,
+            &pool,
+            &timers,
+            &indices,
+            sink.as_ref(),
+            &tick,
+            order == FrameOrder::InOrderConcurrent,
+        ),
     };
     let result = result.and_then(|()| {
         check_interrupt()?;
@@ -778,6 +786,7 @@ fn in_order(
     indices: &[usize],
     sink: &dyn FrameSink,
     tick: &(dyn Fn() + Sync),
+    concurrent: bool,
 ) -> Result<(), PipelineError> {
     let chunk = (2 * rayon::current_num_threads()).clamp(2, 32);
     let alloc = |n: usize| -> Result<Vec<Pixmap>, PipelineError> {
@@ -792,13 +801,26 @@ fn in_order(
             .zip(idx.par_iter())
             .try_for_each(|(slot, &i)| render_one(pool, timers, i, slot))
     };
-    let write_chunk = |slots: &[Pixmap], idx: &[usize]| -> Result<(), PipelineError> {
-        for (pix, &i) in slots.iter().zip(idx) {
-            check_interrupt()?;
-            sink.write(frame_index(i), &Frame::from_pixmap(pix))?;
-            tick();
-        }
+    let write_one = |pix: &Pixmap, i: usize| -> Result<(), PipelineError> {
+        check_interrupt()?;
+        sink.write(frame_index(i), &Frame::from_pixmap(pix))?;
+        tick();
         Ok(())
+    };
+    let write_chunk = |slots: &[Pixmap], idx: &[usize]| -> Result<(), PipelineError> {
+        if concurrent {
+            // In order of index as far as the pool's threads allow (rayon splits the chunk
+            // into halves): the sink orders the rest.
+            slots
+                .par_iter()
+                .zip(idx.par_iter())
+                .try_for_each(|(pix, &i)| write_one(pix, i))
+        } else {
+            slots
+                .iter()
+                .zip(idx)
+                .try_for_each(|(pix, &i)| write_one(pix, i))
+        }
     };
     let chunks: Vec<&[usize]> = indices.chunks(chunk).collect();
     render_chunk(&mut front[..chunks[0].len()], chunks[0])?;

@@ -444,32 +444,38 @@ fn gif_with_gradients_has_bounded_error_and_stable_palette() {
         .iter()
         .map(|&i| Frame::from_pixmap(&frames[i]))
         .collect();
-    let write = |name: &str, threads: usize| -> (PathBuf, Vec<[u8; 3]>) {
+    // Frames are cut in turn but compressed by whichever thread delivered them, and written
+    // in turn again: every arrival order and thread count must give the same file.
+    let write = |name: &str, threads: usize, reverse: bool| -> (PathBuf, Vec<[u8; 3]>) {
         let path = dir.join(name);
         let sink = GifSink::new(&path, 30.0, &samples).expect("sink");
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .expect("pool");
+        let write = |i: u32| sink.write(i, &Frame::from_pixmap(&frames[i as usize]));
         pool.install(|| {
-            (0..5u32)
-                .into_par_iter()
-                .rev()
-                .try_for_each(|i| sink.write(i, &Frame::from_pixmap(&frames[i as usize])))
+            if reverse {
+                (0..5u32).into_par_iter().rev().try_for_each(write)
+            } else {
+                (0..5u32).into_par_iter().try_for_each(write)
+            }
         })
         .expect("write");
         sink.finish().expect("finish");
         (path, sink.palette().colors().to_vec())
     };
-    let (a, pal_a) = write("a.gif", 1);
-    let (b, pal_b) = write("b.gif", 2);
-    assert_eq!(pal_a, pal_b, "same samples, same palette");
+    let (a, pal_a) = write("a.gif", 1, false);
     assert_eq!(pal_a.len(), 256);
-    assert_eq!(
-        std::fs::read(&a).expect("a"),
-        std::fs::read(&b).expect("b"),
-        "byte-identical whatever the thread count and arrival order"
-    );
+    for (name, threads, reverse) in [("b.gif", 1, true), ("c.gif", 2, true), ("d.gif", 4, false)] {
+        let (b, pal_b) = write(name, threads, reverse);
+        assert_eq!(pal_a, pal_b, "same samples, same palette");
+        assert_eq!(
+            std::fs::read(&a).expect("a"),
+            std::fs::read(&b).expect("b"),
+            "{name}: byte-identical whatever the thread count and arrival order"
+        );
+    }
     let (decoded, delays, _) = decode_gif(&a);
     assert_eq!(decoded.len(), 5);
     // 30 fps in 1/100 s: 3, 4, 3, 3, 4 … (frame k starts at round(k * 10 / 3)).

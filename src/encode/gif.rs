@@ -8,7 +8,7 @@
 //! arithmetic over sorted data: the same samples give the same palette and the same bytes.
 
 use std::borrow::Cow;
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -324,17 +324,23 @@ struct GifState {
     encoder: Option<GifEncoder>,
     reorder: Reorder<Vec<u8>>,
     clip: Option<(u32, u32)>,
+    /// The previous frame's palette indices, for the changed rectangle.
     prev: Vec<u8>,
-    scratch: Vec<u8>,
-    /// Frames written so far (for the delay schedule).
+    /// Frames cut so far (rectangle taken, delay set), in clip order.
+    cut: u64,
+    /// Cut and compressed frames waiting for the ones before them, by position in the clip.
+    compressed: BTreeMap<u64, ::gif::Frame<'static>>,
+    /// Frames written to the file so far.
     written: u64,
 }
 
 /// One animated GIF, with one palette for the clip built from sample frames given up front.
 ///
-/// Palette mapping runs in the calling thread (in parallel when called from many workers);
-/// the LZW compression and the file writes are streamed **in index order** under a lock.
-/// Frames that arrive early wait as palette indices (one byte per pixel). With
+/// Palette mapping and the LZW compression run in the calling thread (in parallel when
+/// called from many workers). Only what depends on the frame before is done **in index
+/// order** under a lock: the changed rectangle is cut, and compressed frames are written in
+/// turn. Frames that arrive early wait as palette indices (one byte per pixel), compressed
+/// ones as their LZW data. With
 /// [`GifOptions::delta`] each frame after the first only stores the rectangle that changed.
 ///
 /// Delays are in GIF's 1/100 s units, scheduled so frame `k` starts at `round(k·100/fps)`
@@ -398,7 +404,8 @@ impl GifSink {
                 reorder: Reorder::new(first_index),
                 clip: None,
                 prev: Vec::new(),
-                scratch: Vec::new(),
+                cut: 0,
+                compressed: BTreeMap::new(),
                 written: 0,
             }),
             counters,
@@ -430,8 +437,15 @@ impl GifSink {
         (at(k + 1) - at(k)).clamp(1.0, f64::from(u16::MAX)) as u16
     }
 
-    /// Writes one frame; returns the previous frame's index buffer for reuse.
-    fn consume(&self, st: &mut GifState, indices: Vec<u8>) -> Result<Vec<u8>, EncodeError> {
+    /// Cuts the next frame of the clip (its palette indices): the rectangle that changed
+    /// since the frame before, as an uncompressed GIF frame with its delay and position in
+    /// the clip. Returns it and the previous frame's index buffer, for reuse. Starts the
+    /// file on the first frame.
+    fn cut(
+        &self,
+        st: &mut GifState,
+        indices: Vec<u8>,
+    ) -> Result<(u64, ::gif::Frame<'static>, Vec<u8>), EncodeError> {
         let Some((width, height)) = st.clip else {
             return Err(EncodeError::NoFrames {
                 path: self.path.clone(),
@@ -481,35 +495,46 @@ impl GifSink {
             (0, 0, w, h)
         };
         let (rx, ry, rw, rh) = rect;
-        let buffer: Cow<'_, [u8]> = if rect == (0, 0, w, h) {
-            Cow::Borrowed(&indices)
+        let buffer = if rect == (0, 0, w, h) {
+            indices.clone()
         } else {
-            st.scratch.clear();
+            let mut b = Vec::with_capacity(rw * rh);
             for y in ry..ry + rh {
-                st.scratch
-                    .extend_from_slice(&indices[y * w + rx..y * w + rx + rw]);
+                b.extend_from_slice(&indices[y * w + rx..y * w + rx + rw]);
             }
-            Cow::Borrowed(&st.scratch)
+            b
         };
         let frame = ::gif::Frame {
-            delay: self.delay(st.written),
+            delay: self.delay(st.cut),
             dispose: ::gif::DisposalMethod::Keep,
             left: rx as u16,
             top: ry as u16,
             width: rw as u16,
             height: rh as u16,
-            buffer,
+            buffer: Cow::Owned(buffer),
             ..::gif::Frame::default()
         };
-        let Some(enc) = st.encoder.as_mut() else {
-            return Err(EncodeError::Closed {
-                path: self.path.clone(),
-            });
-        };
-        enc.write_frame(&frame).map_err(|e| self.gif_err(e))?;
-        drop(frame);
-        st.written += 1;
-        Ok(std::mem::replace(&mut st.prev, indices))
+        let at = st.cut;
+        st.cut += 1;
+        Ok((at, frame, std::mem::replace(&mut st.prev, indices)))
+    }
+
+    /// Writes the compressed frames that are next in the clip.
+    fn write_ready(&self, st: &mut GifState) -> Result<(), EncodeError> {
+        loop {
+            let at = st.written;
+            let Some(frame) = st.compressed.remove(&at) else {
+                return Ok(());
+            };
+            let Some(enc) = st.encoder.as_mut() else {
+                return Err(EncodeError::Closed {
+                    path: self.path.clone(),
+                });
+            };
+            enc.write_lzw_pre_encoded_frame(&frame)
+                .map_err(|e| self.gif_err(e))?;
+            st.written += 1;
+        }
     }
 }
 
@@ -538,21 +563,44 @@ impl FrameSink for GifSink {
         }
         check_size(&mut st.clip, &self.path, index, frame)?;
         let mut spare = None;
-        let result = self.counters.encoding(|| {
+        // The frames this call cuts: this one, if it is next, and those waiting behind it.
+        let mut cut = Vec::new();
+        let mut result = self.counters.encoding(|| {
             let mut result = st.reorder.push(&self.path, index, indices);
             while result.is_ok() {
                 let Some(next) = st.reorder.pop_ready() else {
                     break;
                 };
-                match self.consume(&mut st, next) {
-                    // Hand the previous frame's buffer back to this thread for the next frame.
-                    Ok(old) => spare = Some(old),
+                match self.cut(&mut st, next) {
+                    Ok((at, frame, old)) => {
+                        cut.push((at, frame));
+                        // Hand the previous frame's buffer back to this thread.
+                        spare = Some(old);
+                    }
                     Err(e) => result = Err(e),
                 }
             }
             result
         });
         drop(st);
+        if !cut.is_empty() {
+            // Compressed outside the lock, by every worker at once: LZW is most of a GIF's
+            // time. The same bytes as compressing in turn.
+            let t = Instant::now();
+            for (_, frame) in &mut cut {
+                frame.make_lzw_pre_encoded();
+            }
+            self.counters.add_encode(t.elapsed());
+            let mut st = self.lock();
+            if st.closed {
+                return Err(EncodeError::Closed {
+                    path: self.path.clone(),
+                });
+            }
+            st.compressed.extend(cut);
+            let written = self.counters.encoding(|| self.write_ready(&mut st));
+            result = result.and(written);
+        }
         if let Some(spare) = spare {
             INDEX_BUF.with(|b| *b.borrow_mut() = spare);
         }
@@ -570,7 +618,7 @@ impl FrameSink for GifSink {
             });
         }
         st.closed = true;
-        if st.reorder.pending_len() > 0 {
+        if st.reorder.pending_len() > 0 || st.written != st.cut {
             let first = st.reorder.next;
             let missing = 1;
             drop(st);
@@ -609,6 +657,7 @@ impl FrameSink for GifSink {
         st.closed = true;
         st.encoder = None;
         st.reorder.clear();
+        st.compressed.clear();
         drop(st);
         remove_quietly(&self.tmp);
     }
@@ -618,7 +667,7 @@ impl FrameSink for GifSink {
     }
 
     fn order(&self) -> FrameOrder {
-        FrameOrder::InOrder
+        FrameOrder::InOrderConcurrent
     }
 
     fn path(&self) -> &Path {

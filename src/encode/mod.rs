@@ -331,8 +331,15 @@ pub struct SinkStats {
 pub enum FrameOrder {
     /// Frames are independent; any order, any number of threads.
     Any,
-    /// Frames are streamed in index order; out-of-order frames are buffered (copied).
+    /// Frames are streamed in index order; out-of-order frames are buffered (copied). Feed
+    /// them from one thread, in order: the encoding is done in turn under the sink's lock,
+    /// so more threads would only make frames wait as copies.
     InOrder,
+    /// Frames are streamed in index order, but most of a frame's work is done in the
+    /// calling thread before its turn (GIF: palette mapping and LZW compression), so feed
+    /// them from several threads at once, nearly in order; early ones wait in a compact
+    /// form (GIF: one byte a pixel).
+    InOrderConcurrent,
 }
 
 /// A frame that is painted band by band, for [`FrameSink::write_bands`].
@@ -475,7 +482,8 @@ impl OutputFormat {
     pub fn order(self) -> FrameOrder {
         match self {
             OutputFormat::PngSequence | OutputFormat::Sheet => FrameOrder::Any,
-            OutputFormat::Apng | OutputFormat::Gif | OutputFormat::Mp4 => FrameOrder::InOrder,
+            OutputFormat::Apng | OutputFormat::Mp4 => FrameOrder::InOrder,
+            OutputFormat::Gif => FrameOrder::InOrderConcurrent,
         }
     }
 }

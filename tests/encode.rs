@@ -376,6 +376,57 @@ fn apng_has_frame_count_delays_and_pixels() {
     assert!(reader.next_frame(&mut buf).is_err(), "exactly 5 frames");
 }
 
+/// The png crate's own APNG writer, with the sink's settings: the reference for its bytes.
+fn png_crate_apng(frames: &[Pixmap], fps: u16) -> Vec<u8> {
+    let (w, h) = (frames[0].width(), frames[0].height());
+    let mut out = Vec::new();
+    let mut enc = png::Encoder::new(&mut out, w, h);
+    enc.set_color(png::ColorType::Rgba);
+    enc.set_depth(png::BitDepth::Eight);
+    enc.set_compression(png::Compression::Fast);
+    enc.set_filter(png::Filter::Adaptive);
+    enc.set_animated(frames.len() as u32, 0).expect("animated");
+    enc.set_frame_delay(1, fps).expect("delay");
+    let mut writer = enc.write_header().expect("header");
+    for f in frames {
+        writer.write_image_data(f.data()).expect("frame");
+    }
+    writer.finish().expect("finish");
+    out
+}
+
+#[test]
+fn apng_is_the_png_crates_apng_for_any_thread_count_and_order() {
+    let dir = scratch("apng-order");
+    let frames: Vec<Pixmap> = (0..7)
+        .map(|i| figure(96, 72, i as f32 / 7.0, true))
+        .collect();
+    let reference = png_crate_apng(&frames, 30);
+    // Frames are compressed by whichever thread delivers them and written in turn.
+    for (threads, reverse) in [(1, false), (1, true), (2, true), (4, false)] {
+        let path = dir.join(format!("t{threads}-{reverse}.apng"));
+        let sink = ApngSink::new(&path, 30.0, 0, 7).expect("sink");
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        let write = |i: u32| sink.write(i, &Frame::from_pixmap(&frames[i as usize]));
+        pool.install(|| {
+            if reverse {
+                (0..7u32).into_par_iter().rev().try_for_each(write)
+            } else {
+                (0..7u32).into_par_iter().try_for_each(write)
+            }
+        })
+        .expect("write");
+        sink.finish().expect("finish");
+        assert!(
+            std::fs::read(&path).expect("apng") == reference,
+            "{threads} threads, reverse {reverse}: not the png crate's bytes"
+        );
+    }
+}
+
 #[test]
 fn apng_with_missing_frames_fails_and_cleans_up() {
     let dir = scratch("apng-missing");

@@ -1,33 +1,45 @@
-//! Animated PNG through the png crate's native APNG support.
+//! Animated PNG, written chunk by chunk: each frame is compressed by the thread that
+//! rendered it (the png crate's adaptive filter and fast deflater, as a standalone PNG), and
+//! the sink only puts the compressed frames in order into one file.
 
+use std::cell::RefCell;
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::Instant;
 
+use super::png::{chunk, encode_png_with, idat_data, PngFilter};
 use super::util::{
-    check_size, commit_temp, create_file, prepare_file_output, remove_quietly, temp_path_for,
-    OwnedFrame, Reorder, SinkCounters, TimedWriter,
+    check_size, commit_temp, create_file, io_err, prepare_file_output, remove_quietly,
+    temp_path_for, Reorder, SinkCounters, TimedWriter,
 };
 use super::{check_fps, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
 
-type PngWriter = ::png::Writer<TimedWriter<BufWriter<File>>>;
-
 struct ApngState {
     closed: bool,
-    writer: Option<PngWriter>,
-    reorder: Reorder<OwnedFrame>,
+    /// The file, once the first frame has been written.
+    file: Option<TimedWriter<BufWriter<File>>>,
+    /// Compressed frames waiting for the ones before them.
+    reorder: Reorder<Vec<u8>>,
     clip: Option<(u32, u32)>,
+    /// Frames written so far.
     written: u32,
+    /// The next APNG sequence number (fcTL and fdAT chunks share one count).
+    sequence: u32,
+    /// Chunk scratch, reused.
+    chunk: Vec<u8>,
 }
 
 /// One animated PNG (`.apng`, or `.png` with `--format apng`).
 ///
-/// Streams frames **in index order** (`first_index ..first_index + frame_count`); frames that
-/// arrive early are copied and held until their turn. The frame count goes into the file header,
-/// so it is needed up front. The delay of every frame is `1 / fps` seconds (exactly `1/fps` for
-/// integer rates, else in units of 1/10 000 s). Written to `.NAME.tmp`, renamed on `finish`.
+/// Each frame is compressed in the calling thread (in parallel when called from many
+/// workers) with the png crate's adaptive filter and fast deflater; the compressed frames
+/// are written **in index order** (`first_index ..first_index + frame_count`), and those
+/// that arrive early wait, compressed, for their turn. The frame count goes into the file
+/// header, so it is needed up front. The delay of every frame is `1 / fps` seconds (exactly
+/// `1/fps` for integer rates, else in units of 1/10 000 s). Every frame covers the whole
+/// image (no dispose or blend). Written to `.NAME.tmp`, renamed on `finish`.
 pub struct ApngSink {
     path: PathBuf,
     tmp: PathBuf,
@@ -36,6 +48,11 @@ pub struct ApngSink {
     first_index: u32,
     state: Mutex<ApngState>,
     counters: SinkCounters,
+}
+
+thread_local! {
+    /// One standalone-PNG buffer per worker thread, reused across frames.
+    static PNG_BUF: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
 }
 
 /// The APNG delay fraction for `fps`.
@@ -71,10 +88,12 @@ impl ApngSink {
             first_index,
             state: Mutex::new(ApngState {
                 closed: false,
-                writer: None,
+                file: None,
                 reorder: Reorder::new(first_index),
                 clip: None,
                 written: 0,
+                sequence: 0,
+                chunk: Vec::new(),
             }),
             counters: SinkCounters::default(),
         })
@@ -84,43 +103,63 @@ impl ApngSink {
         self.state.lock().unwrap_or_else(|p| p.into_inner())
     }
 
-    fn png_err(&self, source: ::png::EncodingError) -> EncodeError {
-        match source {
-            ::png::EncodingError::IoError(e) => super::util::io_err(&self.tmp, e),
-            source => EncodeError::Png {
-                path: self.path.clone(),
-                source,
-            },
-        }
-    }
-
-    fn start(&self, width: u32, height: u32) -> Result<PngWriter, EncodeError> {
-        let file = create_file(&self.tmp)?;
-        let out = self.counters.timed(BufWriter::with_capacity(1 << 16, file));
-        let mut enc = ::png::Encoder::new(out, width, height);
-        enc.set_color(::png::ColorType::Rgba);
-        enc.set_depth(::png::BitDepth::Eight);
-        enc.set_compression(::png::Compression::Fast);
-        enc.set_filter(::png::Filter::Adaptive);
-        enc.set_animated(self.frame_count, 0)
-            .map_err(|e| self.png_err(e))?;
-        enc.set_frame_delay(self.delay.0, self.delay.1)
-            .map_err(|e| self.png_err(e))?;
-        enc.write_header().map_err(|e| self.png_err(e))
-    }
-
-    fn consume(&self, st: &mut ApngState, frame: &Frame<'_>) -> Result<(), EncodeError> {
-        if st.writer.is_none() {
-            st.writer = Some(self.start(frame.width, frame.height)?);
-        }
-        let Some(writer) = st.writer.as_mut() else {
+    /// Writes `st.chunk` (whole chunks) to the file.
+    fn flush_chunks(&self, st: &mut ApngState) -> Result<(), EncodeError> {
+        let ApngState { file, chunk, .. } = st;
+        let Some(file) = file.as_mut() else {
             return Err(EncodeError::Closed {
                 path: self.path.clone(),
             });
         };
-        writer
-            .write_image_data(frame.rgba)
-            .map_err(|e| self.png_err(e))?;
+        file.write_all(chunk).map_err(|e| io_err(&self.tmp, e))?;
+        chunk.clear();
+        Ok(())
+    }
+
+    /// Writes the next frame of the clip, `data` its zlib stream: its frame control and its
+    /// image data (`IDAT` for the first frame, which is also the default image; `fdAT`
+    /// after). Starts the file (signature, header, animation control) on the first frame.
+    fn consume(&self, st: &mut ApngState, data: &[u8]) -> Result<(), EncodeError> {
+        let Some((width, height)) = st.clip else {
+            return Err(EncodeError::NoFrames {
+                path: self.path.clone(),
+            });
+        };
+        if st.file.is_none() {
+            let file = create_file(&self.tmp)?;
+            st.file = Some(self.counters.timed(BufWriter::with_capacity(1 << 16, file)));
+            st.chunk.extend_from_slice(b"\x89PNG\r\n\x1a\n");
+            let mut ihdr = [0u8; 13];
+            ihdr[..4].copy_from_slice(&width.to_be_bytes());
+            ihdr[4..8].copy_from_slice(&height.to_be_bytes());
+            // 8 bits, RGBA; deflate, adaptive filtering, no interlace.
+            ihdr[8..].copy_from_slice(&[8, 6, 0, 0, 0]);
+            chunk(&mut st.chunk, b"IHDR", &ihdr);
+            let mut actl = [0u8; 8];
+            actl[..4].copy_from_slice(&self.frame_count.to_be_bytes());
+            // Plays: 0, loop forever.
+            chunk(&mut st.chunk, b"acTL", &actl);
+        }
+        let mut fctl = [0u8; 26];
+        fctl[..4].copy_from_slice(&st.sequence.to_be_bytes());
+        fctl[4..8].copy_from_slice(&width.to_be_bytes());
+        fctl[8..12].copy_from_slice(&height.to_be_bytes());
+        // Offsets 0, 0.
+        fctl[20..22].copy_from_slice(&self.delay.0.to_be_bytes());
+        fctl[22..24].copy_from_slice(&self.delay.1.to_be_bytes());
+        // Dispose: none; blend: source.
+        chunk(&mut st.chunk, b"fcTL", &fctl);
+        st.sequence += 1;
+        if st.written == 0 {
+            chunk(&mut st.chunk, b"IDAT", data);
+        } else {
+            let mut fdat = Vec::with_capacity(4 + data.len());
+            fdat.extend_from_slice(&st.sequence.to_be_bytes());
+            fdat.extend_from_slice(data);
+            chunk(&mut st.chunk, b"fdAT", &fdat);
+            st.sequence += 1;
+        }
+        self.flush_chunks(st)?;
         st.written += 1;
         Ok(())
     }
@@ -145,6 +184,15 @@ impl FrameSink for ApngSink {
                 reason: format!("the clip is frames {}..{end}", self.first_index),
             });
         }
+        // Compressed here, by every worker at once: the filter and deflater are nearly all of
+        // an APNG's time.
+        let t = Instant::now();
+        let data = PNG_BUF.with(|buf| -> Result<Vec<u8>, EncodeError> {
+            let mut png = buf.borrow_mut();
+            encode_png_with(frame, PngFilter::Adaptive, &mut png)?;
+            Ok(idat_data(&png))
+        })?;
+        self.counters.add_encode(t.elapsed());
         let mut st = self.lock();
         if st.closed {
             return Err(EncodeError::Closed {
@@ -152,17 +200,15 @@ impl FrameSink for ApngSink {
             });
         }
         check_size(&mut st.clip, &self.path, index, frame)?;
-        // Timed from here (waiting for the lock is not encoding); the png crate writes as it
-        // compresses, and the file's share goes to writing.
         let result = self.counters.encoding(|| {
-            super::util::feed_in_order(
-                &mut *st,
-                |s: &mut ApngState| &mut s.reorder,
-                &self.path,
-                index,
-                frame,
-                |s, f| self.consume(s, f),
-            )
+            let mut result = st.reorder.push(&self.path, index, data);
+            while result.is_ok() {
+                let Some(next) = st.reorder.pop_ready() else {
+                    break;
+                };
+                result = self.consume(&mut st, &next);
+            }
+            result
         });
         drop(st);
         if result.is_ok() {
@@ -190,14 +236,15 @@ impl FrameSink for ApngSink {
                 first,
             });
         }
-        let result = match st.writer.take() {
-            Some(w) => self
-                .counters
-                .encoding(|| w.finish().map_err(|e| self.png_err(e))),
-            None => Err(EncodeError::NoFrames {
-                path: self.path.clone(),
-            }),
-        };
+        chunk(&mut st.chunk, b"IEND", &[]);
+        let result = self
+            .flush_chunks(&mut st)
+            .and_then(|()| match st.file.take() {
+                Some(mut file) => file.flush().map_err(|e| io_err(&self.tmp, e)),
+                None => Err(EncodeError::NoFrames {
+                    path: self.path.clone(),
+                }),
+            });
         drop(st);
         let t = Instant::now();
         let result = commit_temp(&self.tmp, &self.path, result);
@@ -212,8 +259,8 @@ impl FrameSink for ApngSink {
     fn cleanup(&self) {
         let mut st = self.lock();
         st.closed = true;
-        // Drop the writer (closing the file) before removing it.
-        st.writer = None;
+        // Drop the file (closing it) before removing it.
+        st.file = None;
         st.reorder.clear();
         drop(st);
         remove_quietly(&self.tmp);
@@ -224,7 +271,7 @@ impl FrameSink for ApngSink {
     }
 
     fn order(&self) -> FrameOrder {
-        FrameOrder::InOrder
+        FrameOrder::InOrderConcurrent
     }
 
     fn path(&self) -> &Path {

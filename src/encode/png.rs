@@ -195,7 +195,7 @@ impl PngRows {
 }
 
 /// Appends a PNG chunk: length, type, data, CRC of type and data.
-fn chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
+pub(crate) fn chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
     let len = u32::try_from(data.len()).unwrap_or(u32::MAX);
     out.extend_from_slice(&len.to_be_bytes());
     let start = out.len();
@@ -203,6 +203,24 @@ fn chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
     out.extend_from_slice(data);
     let crc = crc32fast::hash(&out[start..]);
     out.extend_from_slice(&crc.to_be_bytes());
+}
+
+/// The image data of the PNG file `png`: its `IDAT` chunks' contents, joined (one zlib
+/// stream). Stops at the first malformed chunk (this reads PNGs this module wrote).
+pub(crate) fn idat_data(png: &[u8]) -> Vec<u8> {
+    let mut data = Vec::new();
+    let mut rest = png.get(8..).unwrap_or_default();
+    while let (Some(len), Some(kind)) = (rest.get(..4), rest.get(4..8)) {
+        let len = u32::from_be_bytes([len[0], len[1], len[2], len[3]]) as usize;
+        let Some(body) = rest.get(8..8 + len) else {
+            break;
+        };
+        if kind == b"IDAT" {
+            data.extend_from_slice(body);
+        }
+        rest = rest.get(12 + len..).unwrap_or_default();
+    }
+    data
 }
 
 /// [`encode_png`] with an explicit row filter.

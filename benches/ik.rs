@@ -1,4 +1,5 @@
-//! IK solve benchmarks: position goal, pose goal, pose goal with joint-limit intervals.
+//! IK solve benchmarks: position goal, pose goal, pose goal with joint-limit intervals, and a
+//! partial-orientation goal under limits (the swivel search).
 //!
 //! Run: `cargo bench --bench ik -- --warm-up-time 1 --measurement-time 2`
 
@@ -85,6 +86,27 @@ fn bench(c: &mut Criterion) {
             i = (i + 1) & 63;
             limited
                 .solve(&pose(black_box(gs[i])), &mut out)
+                .expect("finite");
+            black_box(out.end_rot)
+        })
+    });
+    // A partial orientation (only the sole normal) under all three limits: the end joint's
+    // rotation has no closed form in ψ, so ψ is searched (sampled every 0.5°, refined).
+    let sole_up = |g: DVec3| LimbGoal {
+        target: Target::End(g),
+        orientation: EndOrientation::Direction {
+            axis: DVec3::Y,
+            direction: DVec3::new(0.1, 1.0, 0.05),
+        },
+        swivel: Swivel::Pole(DVec3::new(0.0, 0.0, 1.0)),
+        apply_limits: true,
+        transport_frame: false,
+    };
+    c.bench_function("ik/direction_limits", |b| {
+        b.iter(|| {
+            i = (i + 1) & 63;
+            limited
+                .solve(&sole_up(black_box(gs[i])), &mut out)
                 .expect("finite");
             black_box(out.end_rot)
         })

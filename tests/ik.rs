@@ -293,6 +293,129 @@ fn aim_goal_points_axis() {
 }
 
 #[test]
+fn direction_goal_points_axis_with_the_least_rotation() {
+    let rig = hanim_leg();
+    let g = DVec3::new(0.05, -0.7, 0.25);
+    // The sole normal (+Y at rest) tilted; the foot's heading is left free.
+    let axis = DVec3::Y;
+    let direction = DVec3::new(0.2, 1.0, 0.1);
+    let s = solve(
+        &rig,
+        &goal(
+            Target::End(g),
+            EndOrientation::Direction { axis, direction },
+            Swivel::Angle(0.2),
+        ),
+    );
+    assert!(s.reached);
+    assert!((s.swivel - 0.2).abs() < 1e-12, "no limits: ψ as asked");
+    let (_, _, w) = rig.forward(s.root_rot, s.mid_rot, s.end_rot);
+    assert!(vdist(w * axis, direction) < 1e-9);
+    // The twist is free, so the end joint turns only as far as pointing needs: its angle is
+    // the angle from where the rigid foot's axis points to the direction.
+    let low = s.root_rot * s.mid_rot;
+    let need = vdist(low * axis, direction);
+    assert!((qdist(s.end_rot, DQuat::IDENTITY) - need).abs() < 1e-9);
+    // Bad requests.
+    let mut out = LimbSolution::default();
+    for (target, axis, direction, want) in [
+        (
+            Target::End(g),
+            DVec3::ZERO,
+            direction,
+            IkError::BadDirection("the orientation axis and direction"),
+        ),
+        (
+            Target::End(g),
+            axis,
+            DVec3::ZERO,
+            IkError::BadDirection("the orientation axis and direction"),
+        ),
+        (
+            Target::End(g),
+            axis,
+            DVec3::new(f64::NAN, 1.0, 0.0),
+            IkError::NonFinite("orientation direction"),
+        ),
+        (Target::Site(g), axis, direction, IkError::AimNeedsEndTarget),
+    ] {
+        let req = goal(
+            target,
+            EndOrientation::Direction { axis, direction },
+            Swivel::Angle(0.0),
+        );
+        assert_eq!(rig.solve(&req, &mut out), Err(want));
+    }
+}
+
+/// Aim and direction goals under end-joint limits: ψ is searched, and the one chosen is the
+/// feasible one nearest the preferred ψ.
+#[test]
+fn end_limits_choose_the_swivel_of_aim_and_direction_goals() {
+    let end = JointLimits {
+        x: [-0.25, 0.25],
+        y: [-0.25, 0.25],
+        z: [-0.25, 0.25],
+    };
+    let rig = hanim_leg()
+        .with_limits(LimbLimits {
+            end: Some(end),
+            ..Default::default()
+        })
+        .unwrap();
+    let g = DVec3::new(0.05, -0.7, 0.25);
+    let axis = DVec3::Y;
+    // Where the rigid foot's sole normal points at ψ = 1.2: there the goal needs no ankle
+    // rotation at all, while at the preferred ψ = 0 it needs more than the limits allow.
+    let rigid = |psi: f64| {
+        solve(
+            &rig,
+            &LimbGoal {
+                apply_limits: false,
+                ..LimbGoal::position(g, psi)
+            },
+        )
+    };
+    let at = rigid(1.2);
+    let (_, _, w) = rig.forward(at.root_rot, at.mid_rot, at.end_rot);
+    let direction = w * axis;
+    let end_point = at.end;
+    for orientation in [
+        EndOrientation::Direction { axis, direction },
+        EndOrientation::Aim {
+            axis,
+            target: end_point + 0.3 * direction,
+        },
+    ] {
+        let req = |psi: f64, apply_limits: bool| LimbGoal {
+            apply_limits,
+            ..goal(Target::End(g), orientation, Swivel::Angle(psi))
+        };
+        let free = solve(&rig, &req(0.0, false));
+        assert!(
+            !free.limits_ok,
+            "{orientation:?}: ψ = 0 must violate the ankle limits"
+        );
+        let s = solve(&rig, &req(0.0, true));
+        assert!(s.reached && s.limits_ok, "{orientation:?}: {s:?}");
+        assert!(end.contains(s.end_rot));
+        assert!(s.swivel > 0.0 && s.swivel <= 1.2 + 1e-9, "{}", s.swivel);
+        // Nearest: a little closer to the preferred ψ violates.
+        let closer = solve(&rig, &req(s.swivel - 1e-6, false));
+        assert!(
+            !closer.limits_ok,
+            "{orientation:?}: ψ {} is not the nearest",
+            s.swivel
+        );
+        // The reported feasible set holds the chosen ψ and excludes the preferred one.
+        assert!(s.feasible.contains(s.swivel) && !s.feasible.contains(0.0));
+        // A feasible preferred ψ is kept.
+        let keep = solve(&rig, &req(1.2, true));
+        assert!(keep.limits_ok && (keep.swivel - 1.2).abs() < 1e-12);
+    }
+}
+
+#[test]
 fn site_goals() {
     let rig = hanim_leg()
         .with_site(DVec3::new(0.1086, 0.0001, -0.0368))
@@ -429,6 +552,22 @@ fn no_nan_for_degenerate_inputs() {
         hanim_leg().with_site(DVec3::new(0.15, 0.0, 0.15)).unwrap(),
         equal.clone(),
         equal.with_soft_reach(0.5).unwrap(),
+        // Every joint limited: the ψ search of aim and direction goals runs too.
+        hanim_leg()
+            .with_limits(LimbLimits {
+                root: Some(JointLimits {
+                    x: [-1.2, 0.3],
+                    y: [-0.3, 0.4],
+                    z: [-0.4, 0.4],
+                }),
+                mid: None,
+                end: Some(JointLimits {
+                    x: [-0.3, 0.3],
+                    y: [-0.2, 0.2],
+                    z: [-0.3, 0.3],
+                }),
+            })
+            .unwrap(),
     ];
     let pts = [
         DVec3::ZERO,
@@ -455,6 +594,10 @@ fn no_nan_for_degenerate_inputs() {
                     EndOrientation::Aim {
                         axis: DVec3::Z,
                         target: g,
+                    },
+                    EndOrientation::Direction {
+                        axis: DVec3::Y,
+                        direction: g,
                     },
                 ] {
                     for target in [

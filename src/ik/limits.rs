@@ -300,6 +300,61 @@ fn sweep(
     }
 }
 
+/// The point between `a` (where `ok` is `ok_a`) and `b` (where it is not) where `ok`
+/// changes, to 1e-10 rad, on the side where `ok` holds.
+fn boundary(mut a: f64, mut b: f64, ok_a: bool, ok: &mut impl FnMut(f64) -> bool) -> f64 {
+    while (b - a).abs() > 1e-10 {
+        let m = 0.5 * (a + b);
+        if ok(m) == ok_a {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    if ok_a {
+        a
+    } else {
+        b
+    }
+}
+
+/// Narrows `set` to its angles where `ok` holds, for a predicate with no closed form:
+/// each interval is sampled at most `step` radians apart (and at its ends), and every
+/// change between neighbouring samples is located by bisection to 1e-10 rad, on the side
+/// where `ok` holds. Pieces where `ok` holds that fall between two failing samples are
+/// missed.
+pub(crate) fn restrict(set: &mut SwivelIntervals, step: f64, mut ok: impl FnMut(f64) -> bool) {
+    let before = *set;
+    set.clear();
+    for (lo, hi) in before.iter() {
+        let n = ((hi - lo) / step).ceil().max(1.0) as usize;
+        let at = |i: usize| {
+            if i == n {
+                hi
+            } else {
+                lo + (hi - lo) * i as f64 / n as f64
+            }
+        };
+        let mut prev = (lo, ok(lo));
+        let mut start = prev.1.then_some(lo);
+        for i in 1..=n {
+            let x = at(i);
+            let here = ok(x);
+            if here != prev.1 {
+                let edge = boundary(prev.0, x, prev.1, &mut ok);
+                match start.take() {
+                    Some(s) => set.push(s, edge),
+                    None => start = Some(edge),
+                }
+            }
+            prev = (x, here);
+        }
+        if let Some(s) = start {
+            set.push(s, hi);
+        }
+    }
+}
+
 /// The ψ intervals in `[0, 2π]` where `a cos ψ + b sin ψ + c ∈ [lo, hi]`.
 ///
 /// Example (ik.md): `(a, b, c) = (0.3, 0.4, 0.1)`, `[lo, hi] = [−0.2, 0.35]` gives
@@ -413,5 +468,35 @@ mod tests {
         assert!((s.nearest(0.2).unwrap() - 1.0).abs() < 1e-8);
         assert!((s.distance(-0.1).unwrap() - 1.1).abs() < 1e-8);
         assert_eq!(SwivelIntervals::new().nearest(1.0), None);
+    }
+
+    #[test]
+    fn restrict_finds_the_predicates_intervals_to_bisection_precision() {
+        use std::f64::consts::FRAC_PI_6;
+        // sin ψ > 0.5 on (π/6, 5π/6); cos ψ > 0.9 around 0 (both ends of [0, 2π]).
+        let mut s = SwivelIntervals::full();
+        restrict(&mut s, PI / 360.0, |p| p.sin() > 0.5);
+        assert_eq!(s.len(), 1);
+        let (lo, hi) = s.get(0).unwrap();
+        assert!((lo - FRAC_PI_6).abs() < 1e-9 && lo.sin() > 0.5, "{lo}");
+        assert!(
+            (hi - 5.0 * FRAC_PI_6).abs() < 1e-9 && hi.sin() > 0.5,
+            "{hi}"
+        );
+        let mut s = SwivelIntervals::full();
+        restrict(&mut s, PI / 360.0, |p| p.cos() > 0.9);
+        assert_eq!(s.len(), 2);
+        let w = 0.9f64.acos();
+        let (a, b) = (s.get(0).unwrap(), s.get(1).unwrap());
+        assert!(a.0 == 0.0 && (a.1 - w).abs() < 1e-9);
+        assert!((b.0 - (TAU - w)).abs() < 1e-9 && b.1 == TAU);
+        // Only within the set it is given; nothing when the predicate never holds.
+        let mut s = SwivelIntervals::full();
+        restrict(&mut s, PI / 360.0, |p| p.sin() > 0.5);
+        restrict(&mut s, PI / 360.0, |p| p < 1.0);
+        assert_eq!(s.len(), 1);
+        assert!((s.get(0).unwrap().1 - 1.0).abs() < 1e-9);
+        restrict(&mut s, PI / 360.0, |_| false);
+        assert!(s.is_empty());
     }
 }

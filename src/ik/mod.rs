@@ -39,6 +39,10 @@ use std::f64::consts::{PI, TAU};
 /// Absolute tolerance (metres) under which a goal counts as reached.
 pub const REACH_TOLERANCE: f64 = 1e-9;
 
+/// Sampling step of the swivel search for aim and direction goals under end-joint limits,
+/// radians (0.5°).
+pub const END_SEARCH_STEP: f64 = PI / 360.0;
+
 /// Errors of the IK layer.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum IkError {
@@ -65,8 +69,8 @@ pub enum IkError {
     /// A site is farther than 1e3 × the limb length from the end joint (or not finite).
     #[error("site is too far from the end joint")]
     BadSite,
-    /// An aim goal needs the end joint itself as the position target.
-    #[error("an aim goal requires Target::End")]
+    /// An aim or direction goal needs the end joint itself as the position target.
+    #[error("an aim or direction goal requires Target::End")]
     AimNeedsEndTarget,
 }
 
@@ -184,12 +188,30 @@ pub enum EndOrientation {
     Full(DQuat),
     /// Point `axis` of the end segment (rest direction, model space, unit or not) from the end
     /// joint at `target` (limb frame, m), with the minimal rotation from the rigid pose.
-    /// Requires [`Target::End`]. End-joint limits are checked but not used to choose ψ.
+    /// Requires [`Target::End`]. With end-joint limits applied, ψ is searched (see
+    /// [`EndOrientation::Direction`]).
     Aim {
         /// Axis of the end segment at rest (model space).
         axis: DVec3,
         /// Point to aim at, limb frame, metres.
         target: DVec3,
+    },
+    /// A partial orientation: point `axis` of the end segment (rest direction, model space,
+    /// unit or not) along `direction` (limb frame), leaving the twist about it free — e.g.
+    /// only the sole normal, up, for a foot that may turn. The end joint takes the minimal
+    /// rotation from the rigid pose. Requires [`Target::End`]; a zero `axis` or `direction`
+    /// is [`IkError::BadDirection`].
+    ///
+    /// With end-joint limits applied, the end rotation depends on ψ in no closed form, so
+    /// ψ is found by a 1-D search: the feasible set of the root and mid limits is sampled
+    /// every [`END_SEARCH_STEP`] and its boundaries refined by bisection to 1e-10 rad; ψ is
+    /// then the preferred one if feasible, else the nearest feasible (feasible pieces
+    /// narrower than a step may be missed).
+    Direction {
+        /// Axis of the end segment at rest (model space).
+        axis: DVec3,
+        /// Direction it should point along, limb frame.
+        direction: DVec3,
     },
 }
 
@@ -543,7 +565,9 @@ impl LimbRig {
         let chain_buf;
         let (chain, t, goal_point, offset) = match (goal.target, goal.orientation) {
             (Target::End(g), _) => (&self.end_chain, finite(g, "goal")?, g, DVec3::ZERO),
-            (_, EndOrientation::Aim { .. }) => return Err(IkError::AimNeedsEndTarget),
+            (_, EndOrientation::Aim { .. } | EndOrientation::Direction { .. }) => {
+                return Err(IkError::AimNeedsEndTarget)
+            }
             (tg, EndOrientation::Full(q)) => {
                 if !(q.is_finite() && q.length() > 1e-9) {
                     return Err(IkError::NonFinite("orientation"));
@@ -586,9 +610,21 @@ impl LimbRig {
             }
             _ => None,
         };
+        // Aim and direction goals: the end segment's axis (rest, model space) and where it
+        // should point — at a point, or along a direction.
         let aim = match goal.orientation {
-            EndOrientation::Aim { axis, target } => {
-                Some((finite(axis, "aim axis")?, finite(target, "aim target")?))
+            EndOrientation::Aim { axis, target } => Some((
+                finite(axis, "aim axis")?,
+                Pointing::At(finite(target, "aim target")?),
+            )),
+            EndOrientation::Direction { axis, direction } => {
+                let axis = finite(axis, "orientation axis")?;
+                let direction = finite(direction, "orientation direction")?;
+                let (Some(_), Some(d)) = (robust_len_dir(axis).1, robust_len_dir(direction).1)
+                else {
+                    return Err(IkError::BadDirection("the orientation axis and direction"));
+                };
+                Some((axis, Pointing::Along(d)))
             }
             _ => None,
         };
@@ -674,6 +710,13 @@ impl LimbRig {
 
         // --- 7. limits → feasible intervals → ψ.
         let mid_q = DQuat::from_axis_angle(self.k, delta);
+        // R_root(ψ) = [n, b, n × b] · F0ᵀ with b = cos ψ u + sin ψ v: maps n0 → n, b0 → b.
+        let f0t = DMat3::from_cols(n0, b0, m0).transpose();
+        let root_at = |psi: f64| {
+            let (sp, cp) = psi.sin_cos();
+            let b = u * cp + v * sp;
+            DQuat::from_mat3(&(DMat3::from_cols(n, b, n.cross(b)) * f0t)).normalize()
+        };
         let use_limits = goal.apply_limits
             && (self.limits.root.is_some()
                 || self.limits.end.is_some()
@@ -716,6 +759,13 @@ impl LimbRig {
                 out.feasible.clear();
             } else {
                 limits::feasible_intervals(root_j, end_j, &mut out.feasible);
+                if let (Some(_), Some(end_limits)) = (aim, self.limits.end.as_ref()) {
+                    // The aimed end rotation is no trigonometric form in ψ: search.
+                    limits::restrict(&mut out.feasible, END_SEARCH_STEP, |psi| {
+                        let root_q = root_at(psi);
+                        end_limits.contains(self.end_rot_for(root_q, root_q * mid_q, aim))
+                    });
+                }
             }
             if let Some(p) = out.feasible.nearest(pref) {
                 psi = p;
@@ -727,24 +777,11 @@ impl LimbRig {
         // --- 8. rotations and forward kinematics.
         let (sp, cp) = psi.sin_cos();
         let b = u * cp + v * sp;
-        // R_root = [n, b, n × b] · F0ᵀ: maps n0 → n and b0 → b.
-        let root_m = DMat3::from_cols(n, b, n.cross(b)) * DMat3::from_cols(n0, b0, m0).transpose();
-        let root_q = DQuat::from_mat3(&root_m).normalize();
+        let root_q = root_at(psi);
         let low_q = root_q * mid_q;
-        let end_q = if let Some(q) = orient_q {
-            (low_q.conjugate() * q).normalize()
-        } else if let Some((axis, target)) = aim {
-            let end_pos = root_q * self.u0 + low_q * self.w0;
-            match (robust_len_dir(axis).1, robust_len_dir(target - end_pos).1) {
-                (Some(ax), Some(want)) => {
-                    let cur = low_q * ax;
-                    let r = DQuat::from_rotation_arc(cur, want);
-                    (low_q.conjugate() * r * low_q).normalize()
-                }
-                _ => DQuat::IDENTITY,
-            }
-        } else {
-            DQuat::IDENTITY
+        let end_q = match orient_q {
+            Some(q) => (low_q.conjugate() * q).normalize(),
+            None => self.end_rot_for(root_q, low_q, aim),
         };
         let (mid_p, end_p, end_world) = self.forward(root_q, mid_q, end_q);
         let site_p = end_p + end_world * offset;
@@ -777,6 +814,30 @@ impl LimbRig {
         Ok(())
     }
 
+    /// The end joint's local rotation for an aim or direction goal (`aim`; `None`: rigid,
+    /// the identity) when the root and lower segment have world rotations `root_q` and
+    /// `low_q` (limb frame): the minimal rotation taking the axis where it should point.
+    fn end_rot_for(&self, root_q: DQuat, low_q: DQuat, aim: Option<(DVec3, Pointing)>) -> DQuat {
+        let Some((axis, pointing)) = aim else {
+            return DQuat::IDENTITY;
+        };
+        let want = match pointing {
+            Pointing::At(target) => {
+                let end_pos = root_q * self.u0 + low_q * self.w0;
+                robust_len_dir(target - end_pos).1
+            }
+            Pointing::Along(d) => Some(d),
+        };
+        match (robust_len_dir(axis).1, want) {
+            (Some(ax), Some(want)) => {
+                let cur = low_q * ax;
+                let r = DQuat::from_rotation_arc(cur, want);
+                (low_q.conjugate() * r * low_q).normalize()
+            }
+            _ => DQuat::IDENTITY,
+        }
+    }
+
     /// The swivel reference `u(n)` (unit, ⟂ n).
     fn swivel_u(&self, n: DVec3, transport: bool, prev: &LimbSolution) -> DVec3 {
         if transport && prev.frame_valid && prev.frame_u.is_finite() {
@@ -793,6 +854,15 @@ impl LimbRig {
         let sp = self.secondary - n * self.secondary.dot(n);
         sp.normalize_or(n.any_orthonormal_vector())
     }
+}
+
+/// Where an aimed end-segment axis should point (limb frame).
+#[derive(Debug, Clone, Copy)]
+enum Pointing {
+    /// At this point, from the end joint (m).
+    At(DVec3),
+    /// Along this unit direction.
+    Along(DVec3),
 }
 
 trait LimitCheck {

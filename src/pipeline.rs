@@ -777,6 +777,21 @@ fn render_one(
     Ok(())
 }
 
+/// Bytes the two chunks of frames of an in-order render may hold between them.
+const IN_ORDER_FRAME_BUDGET: usize = 256 << 20;
+
+/// Frames per chunk of an in-order render: two per thread, so every thread has a frame
+/// while the previous chunk is written, but no more than keeps both chunks of `width` ×
+/// `height` RGBA frames within [`IN_ORDER_FRAME_BUDGET`] (at least one frame a chunk: a
+/// 4K frame is 33 MB, the largest allowed 151 MB).
+fn in_order_chunk(threads: usize, width: u32, height: u32) -> usize {
+    let frame = (width as usize * height as usize * 4).max(1);
+    (2 * threads)
+        .clamp(2, 32)
+        .min(IN_ORDER_FRAME_BUDGET / (2 * frame))
+        .max(1)
+}
+
 /// In-order sinks: chunks render in parallel into one set of pixmaps while the previous
 /// chunk is written, in order, from the other set.
 fn in_order(
@@ -788,7 +803,8 @@ fn in_order(
     tick: &(dyn Fn() + Sync),
     concurrent: bool,
 ) -> Result<(), PipelineError> {
-    let chunk = (2 * rayon::current_num_threads()).clamp(2, 32);
+    let image = &source.scene().image;
+    let chunk = in_order_chunk(rayon::current_num_threads(), image.width, image.height);
     let alloc = |n: usize| -> Result<Vec<Pixmap>, PipelineError> {
         (0..n).map(|_| source.new_pixmap()).collect()
     };
@@ -840,4 +856,25 @@ fn in_order(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn in_order_chunks_are_two_frames_a_thread_within_the_memory_budget() {
+        // Default and HD sizes: two frames per thread (at least 2, at most 32).
+        assert_eq!(in_order_chunk(2, 640, 480), 4);
+        assert_eq!(in_order_chunk(1, 1280, 720), 2);
+        assert_eq!(in_order_chunk(64, 320, 240), 32);
+        // 4K on 8 threads: 16 frames a chunk would be 1 GB over two chunks; 4 stay in 256 MiB.
+        assert_eq!(in_order_chunk(8, 3840, 2160), 4);
+        // The largest allowed frame (151 MB): one at a time, even over budget.
+        assert_eq!(in_order_chunk(2, 8192, 4608), 1);
+        for (t, w, h) in [(2, 640, 480), (8, 3840, 2160), (4, 5000, 3000)] {
+            let c = in_order_chunk(t, w, h);
+            assert!(c == 1 || 2 * c * (w * h * 4) as usize <= IN_ORDER_FRAME_BUDGET);
+        }
+    }
 }

@@ -703,6 +703,52 @@ proptest! {
     }
 
     #[test]
+    fn direction_goals_point_exactly_and_search_within_end_limits(
+        dir in v3(), frac in 0.05f64..0.95, want in v3(), psi in -3.0f64..3.0,
+        ew in (0.1f64..1.5, 0.1f64..1.5, 0.1f64..1.5), eo in (-0.5f64..0.5, -0.5f64..0.5),
+    ) {
+        // Goals below the hip (the hip's limits refuse most others) …
+        let Some(n) = unit((dir.0, -dir.1.abs() - 1.0, dir.2)) else { return Ok(()) };
+        // … and a direction mostly up, as a sole normal would be: random directions below the horizon are
+        // out of any ankle's reach, and would test nothing.
+        let Some(want) = unit((want.0, want.1.abs() + 1.0, want.2)) else { return Ok(()) };
+        // A hip that allows most reachable goals, an ankle of random width and centre: the
+        // sole direction is reachable on part of the swivel circle, not all of it.
+        let rl = JointLimits { x: [-2.2, 1.0], y: [-1.0, 1.0], z: [-1.0, 1.0] };
+        let el = JointLimits {
+            x: [eo.0 - ew.0, eo.0 + ew.0],
+            y: [-ew.1, ew.1],
+            z: [eo.1 - ew.2, eo.1 + ew.2],
+        };
+        let lim = LimbLimits { root: Some(rl), mid: None, end: Some(el) };
+        let rig = hanim_leg().with_limits(lim).unwrap();
+        let orientation = EndOrientation::Direction { axis: DVec3::Y, direction: want };
+        let g = goal(Target::End(n * (0.06 + 0.78 * frac)), orientation, Swivel::Angle(psi));
+        let s = solve(&rig, &g);
+        prop_assert!(s.reached);
+        // The axis points along the direction whatever ψ the limits give.
+        let (_, _, w) = rig.forward(s.root_rot, s.mid_rot, s.end_rot);
+        prop_assert!(vdist(w * DVec3::Y, want) < 1e-9);
+        if s.feasible.contains(psi) {
+            prop_assert!(ang_diff(s.swivel, psi) < 1e-12, "{} vs {}", s.swivel, psi);
+        }
+        if !s.feasible.is_empty() {
+            prop_assert!(s.limits_ok && s.feasible.contains(s.swivel), "{s:?}");
+        }
+        // Every swivel inside the set found keeps both joints within their limits.
+        for (lo, hi) in s.feasible.iter() {
+            for k in 1..8 {
+                let p = lo + (hi - lo) * k as f64 / 8.0;
+                let t = solve(&rig, &LimbGoal { swivel: Swivel::Angle(p), apply_limits: false, ..g });
+                prop_assert!(
+                    euler_within(t.root_rot, &rl) && euler_within(t.end_rot, &el),
+                    "ψ = {} in {:?}", p, s.feasible
+                );
+            }
+        }
+    }
+
+    #[test]
     fn intervals_match_brute_force(dir in v3(), frac in 0.05f64..0.95, rl in limits(), el in limits(),
                                    rot in v3(), ang in -2.0f64..2.0, use_end in proptest::bool::ANY) {
         let Some(n) = unit(dir) else { return Ok(()) };

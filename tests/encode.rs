@@ -376,6 +376,26 @@ fn apng_has_frame_count_delays_and_pixels() {
     assert!(reader.next_frame(&mut buf).is_err(), "exactly 5 frames");
 }
 
+/// Feeds `frames` (numbered from 0) to `sink` from a pool of `threads`, in index order
+/// or reversed (rayon splits the range, so threads interleave), and finishes it.
+fn feed_concurrently(sink: &dyn FrameSink, frames: &[Pixmap], threads: usize, reverse: bool) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("pool");
+    let n = frames.len() as u32;
+    let write = |i: u32| sink.write(i, &Frame::from_pixmap(&frames[i as usize]));
+    pool.install(|| {
+        if reverse {
+            (0..n).into_par_iter().rev().try_for_each(write)
+        } else {
+            (0..n).into_par_iter().try_for_each(write)
+        }
+    })
+    .expect("write");
+    sink.finish().expect("finish");
+}
+
 /// The png crate's own APNG writer, with the sink's settings: the reference for its bytes.
 fn png_crate_apng(frames: &[Pixmap], fps: u16) -> Vec<u8> {
     let (w, h) = (frames[0].width(), frames[0].height());
@@ -406,20 +426,7 @@ fn apng_is_the_png_crates_apng_for_any_thread_count_and_order() {
     for (threads, reverse) in [(1, false), (1, true), (2, true), (4, false)] {
         let path = dir.join(format!("t{threads}-{reverse}.apng"));
         let sink = ApngSink::new(&path, 30.0, 0, 7).expect("sink");
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .expect("pool");
-        let write = |i: u32| sink.write(i, &Frame::from_pixmap(&frames[i as usize]));
-        pool.install(|| {
-            if reverse {
-                (0..7u32).into_par_iter().rev().try_for_each(write)
-            } else {
-                (0..7u32).into_par_iter().try_for_each(write)
-            }
-        })
-        .expect("write");
-        sink.finish().expect("finish");
+        feed_concurrently(&sink, &frames, threads, reverse);
         assert!(
             std::fs::read(&path).expect("apng") == reference,
             "{threads} threads, reverse {reverse}: not the png crate's bytes"
@@ -500,20 +507,7 @@ fn gif_with_gradients_has_bounded_error_and_stable_palette() {
     let write = |name: &str, threads: usize, reverse: bool| -> (PathBuf, Vec<[u8; 3]>) {
         let path = dir.join(name);
         let sink = GifSink::new(&path, 30.0, &samples).expect("sink");
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .expect("pool");
-        let write = |i: u32| sink.write(i, &Frame::from_pixmap(&frames[i as usize]));
-        pool.install(|| {
-            if reverse {
-                (0..5u32).into_par_iter().rev().try_for_each(write)
-            } else {
-                (0..5u32).into_par_iter().try_for_each(write)
-            }
-        })
-        .expect("write");
-        sink.finish().expect("finish");
+        feed_concurrently(&sink, &frames, threads, reverse);
         (path, sink.palette().colors().to_vec())
     };
     let (a, pal_a) = write("a.gif", 1, false);

@@ -47,6 +47,10 @@ fn dist2(a: [u8; 3], b: [i32; 3]) -> i32 {
     dr * dr + dg * dg + db * db
 }
 
+/// Slots of the per-frame memo of nearest colours (2^12: 32 KB, cleared per frame).
+const MEMO_BITS: u32 = 12;
+const MEMO_SLOTS: usize = 1 << MEMO_BITS;
+
 /// 4×4 Bayer matrix for ordered dithering.
 const BAYER4: [[i32; 4]; 4] = [[0, 8, 2, 10], [12, 4, 14, 6], [3, 11, 1, 9], [15, 7, 13, 5]];
 
@@ -171,14 +175,26 @@ impl Palette {
         out.resize(frame.rgba.len() / 4, 0);
         if !dither {
             // Flat regions repeat the same colour: remember the last one (compared as one
-            // word, alpha masked off).
+            // word, alpha masked off). Anti-aliased edges and gradients repeat their colours
+            // all over the frame: a direct-mapped memo of exact answers catches those.
+            let mut memo = vec![0u64; MEMO_SLOTS];
             let mut last = 0u32;
             let mut last_idx = self.nearest(0, 0, 0);
             for (dst, px) in out.iter_mut().zip(frame.rgba.chunks_exact(4)) {
                 let rgb = u32::from_le_bytes([px[0], px[1], px[2], 0]);
                 if rgb != last {
                     last = rgb;
-                    last_idx = self.nearest(px[0], px[1], px[2]);
+                    // Entry: valid bit, colour, index.
+                    let slot = (rgb.wrapping_mul(0x9E37_79B1) >> (32 - MEMO_BITS)) as usize;
+                    let key = 1u64 << 40 | u64::from(rgb) << 8;
+                    let entry = memo[slot];
+                    last_idx = if entry & !0xff == key {
+                        entry as u8
+                    } else {
+                        let i = self.nearest(px[0], px[1], px[2]);
+                        memo[slot] = key | u64::from(i);
+                        i
+                    };
                 }
                 *dst = last_idx;
             }
@@ -691,6 +707,43 @@ mod tests {
             }
         }
         best
+    }
+
+    #[test]
+    fn frame_mapping_with_its_memo_is_the_nearest_colour_of_every_pixel() {
+        let colors: Vec<[u8; 3]> = (0..256u32)
+            .map(|i| {
+                let h = i.wrapping_mul(2_654_435_761);
+                [(h >> 8) as u8, (h >> 16) as u8, (h >> 24) as u8]
+            })
+            .collect();
+        let p = Palette::from_colors(colors);
+        // 20 000 pixels drawn from 6000 colours: every colour repeats, runs break often,
+        // and the 4096-slot memo sees collisions and evictions.
+        let pool: Vec<[u8; 3]> = (0..6000u32)
+            .map(|i| {
+                let h = i.wrapping_mul(0x85EB_CA6B).rotate_left(7) ^ 0x2545_F491;
+                [h as u8, (h >> 8) as u8, (h >> 16) as u8]
+            })
+            .collect();
+        let mut s = 7u32;
+        let mut rgba = Vec::new();
+        for _ in 0..20_000 {
+            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            let c = pool[(s >> 8) as usize % pool.len()];
+            // Short runs too, as flat regions give.
+            for _ in 0..1 + (s >> 30) {
+                rgba.extend_from_slice(&[c[0], c[1], c[2], 255]);
+            }
+        }
+        // Whole rows of 100 pixels (frames are at most 8192 wide).
+        rgba.truncate(rgba.len() / 400 * 400);
+        let frame = Frame::new(100, (rgba.len() / 400) as u32, &rgba).expect("frame");
+        let mut out = Vec::new();
+        p.map_frame(&frame, false, &mut out);
+        for (px, &i) in rgba.chunks_exact(4).zip(&out) {
+            assert_eq!(i, brute_nearest(&p, px[0], px[1], px[2]), "{px:?}");
+        }
     }
 
     #[test]

@@ -10,6 +10,7 @@
 use std::borrow::Cow;
 use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
+use std::hash::{BuildHasherDefault, Hasher};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -47,6 +48,28 @@ fn dist2(a: [u8; 3], b: [i32; 3]) -> i32 {
     dr * dr + dg * dg + db * db
 }
 
+/// A hasher for 24-bit colour keys (Fibonacci hashing of the one `u32` written): the
+/// histogram of sample colours hashes every run of a pixel colour, and SipHash cost more
+/// than the rest of the palette's construction.
+#[derive(Default)]
+struct ColorHasher(u64);
+
+impl Hasher for ColorHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0.rotate_left(8) ^ u64::from(b)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        }
+    }
+    fn write_u32(&mut self, x: u32) {
+        // The table indexes by the low bits: fold the product's well-mixed high half down.
+        let h = u64::from(x).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        self.0 = h ^ (h >> 32);
+    }
+}
+
 /// Slots of the per-frame memo of nearest colours (2^12: 32 KB, cleared per frame).
 const MEMO_BITS: u32 = 12;
 const MEMO_SLOTS: usize = 1 << MEMO_BITS;
@@ -62,11 +85,24 @@ impl Palette {
             return None;
         }
         let max_colors = max_colors.clamp(1, 256);
-        let mut hist: HashMap<u32, u32> = HashMap::new();
+        // Counted run by run (flat backgrounds are long runs of one colour), hashed with a
+        // multiplicative hash: the histogram's order never matters, it is sorted below.
+        let mut hist: HashMap<u32, u32, BuildHasherDefault<ColorHasher>> = HashMap::default();
         for frame in samples {
+            let mut run: Option<(u32, u32)> = None;
             for px in frame.rgba.chunks_exact(4) {
                 let key = u32::from(px[0]) << 16 | u32::from(px[1]) << 8 | u32::from(px[2]);
-                *hist.entry(key).or_insert(0) += 1;
+                run = match run {
+                    Some((k, n)) if k == key => Some((k, n + 1)),
+                    Some((k, n)) => {
+                        *hist.entry(k).or_insert(0) += n;
+                        Some((key, 1))
+                    }
+                    None => Some((key, 1)),
+                };
+            }
+            if let Some((k, n)) = run {
+                *hist.entry(k).or_insert(0) += n;
             }
         }
         let mut colors: Vec<(u32, u64)> =
@@ -93,34 +129,28 @@ impl Palette {
         // h the bin's half-diagonal (|x - p*| <= |x - p_c| <= d + h, |c - p*| <= |x - p*| + h).
         // Work in doubled coordinates so the centre (8k + 3.5) is an integer.
         let half_diag2 = (3.0f64 * 7.0 * 7.0).sqrt(); // half-diagonal, doubled coordinates
-        let doubled: Vec<[i64; 3]> = colors
-            .iter()
-            .map(|c| {
-                [
-                    2 * i64::from(c[0]),
-                    2 * i64::from(c[1]),
-                    2 * i64::from(c[2]),
-                ]
-            })
-            .collect();
+                                                      // Channels apart (doubled coordinates, at most 510; a squared distance at most
+                                                      // 3 · 510² < 2³¹), so the distance loop over the palette vectorises.
+        let channel =
+            |k: usize| -> Vec<i32> { colors.iter().map(|c| 2 * i32::from(c[k])).collect() };
+        let (pr, pg, pb) = (channel(0), channel(1), channel(2));
         let mut offsets = Vec::with_capacity(BINS + 1);
         let mut candidates = Vec::new();
-        let mut d2 = vec![0i64; colors.len()];
+        let mut d2 = vec![0i32; colors.len()];
         for bin in 0..BINS {
             offsets.push(candidates.len() as u32);
             let c = [
-                ((bin >> 10) & 31) as i64 * 16 + 7,
-                ((bin >> 5) & 31) as i64 * 16 + 7,
-                (bin & 31) as i64 * 16 + 7,
+                ((bin >> 10) & 31) as i32 * 16 + 7,
+                ((bin >> 5) & 31) as i32 * 16 + 7,
+                (bin & 31) as i32 * 16 + 7,
             ];
-            let mut best = i64::MAX;
-            for (slot, p) in d2.iter_mut().zip(&doubled) {
-                let (dr, dg, db) = (c[0] - p[0], c[1] - p[1], c[2] - p[2]);
+            for (((slot, r), g), b) in d2.iter_mut().zip(&pr).zip(&pg).zip(&pb) {
+                let (dr, dg, db) = (c[0] - r, c[1] - g, c[2] - b);
                 *slot = dr * dr + dg * dg + db * db;
-                best = best.min(*slot);
             }
-            let limit = (best as f64).sqrt() + 2.0 * half_diag2 + 1.0;
-            let limit2 = (limit * limit).ceil() as i64;
+            let best = d2.iter().copied().min().unwrap_or(0);
+            let limit = f64::from(best).sqrt() + 2.0 * half_diag2 + 1.0;
+            let limit2 = (limit * limit).ceil().min(f64::from(i32::MAX)) as i32;
             for (i, &d) in d2.iter().enumerate() {
                 if d <= limit2 {
                     candidates.push(i as u8);

@@ -6,8 +6,10 @@
 //! * sinks that take frames in any order (PNG sequence, contact sheet) get them straight
 //!   from the rayon workers, one pixmap per worker;
 //! * in-order sinks (APNG, GIF, MP4) get them chunk by chunk: a chunk of frames renders in
-//!   parallel into a fixed set of pixmaps while the previous chunk is written in index
-//!   order, so memory stays flat however long the clip;
+//!   parallel into a fixed set of pixmaps while the previous chunk is written — from one
+//!   thread in index order (MP4), or from all threads nearly in order for sinks that
+//!   compress in the caller's thread (APNG, GIF) — so memory stays flat however long the
+//!   clip (two chunks of at most 256 MiB together);
 //! * the GIF palette is built from a handful of frames spread over the range, rendered
 //!   first.
 //!

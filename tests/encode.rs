@@ -683,6 +683,8 @@ fn open_sink_dispatches_by_format() {
         let path = dir.join(name);
         let format = OutputFormat::from_path_and_flag(&path, None).expect("format");
         let sink = open_sink(format, &path, &opts, &samples).expect("open");
+        // The format knows the order its sink asks for before the sink exists.
+        assert_eq!(format.order(), sink.order(), "{format:?}");
         for (i, f) in frames.iter().enumerate() {
             sink.write(i as u32, &Frame::from_pixmap(f)).expect("write");
         }

@@ -11,14 +11,16 @@
 //! | format | order | memory |
 //! |---|---|---|
 //! | [`PngSequenceSink`] | any order, fully parallel: each frame is its own file | one PNG buffer per thread |
-//! | [`ApngSink`] | streams **in index order** | out-of-order frames are copied and held until their turn |
-//! | [`GifSink`] | streams **in index order** (palette mapping runs in the caller's thread, in parallel) | the previous frame's indices + out-of-order frames |
-//! | [`Mp4Sink`] | streams **in index order** into ffmpeg's stdin | out-of-order frames |
+//! | [`ApngSink`] | compresses in the caller's thread (in parallel), writes **in index order** | out-of-order frames, compressed |
+//! | [`GifSink`] | maps colours and LZW-compresses in the caller's thread (in parallel), cuts each frame's changed rectangle and writes **in index order** | the previous frame's indices + out-of-order frames as indices |
+//! | [`Mp4Sink`] | streams **in index order** into ffmpeg's stdin | out-of-order frames, copied |
 //! | [`SheetSink`] | any order | **every frame, scaled down**, until `finish` |
 //!
 //! The in-order sinks accept frames in any order and buffer the early ones, so the output is
-//! byte-identical whatever the thread count; feed them in index order (for example render a
-//! chunk in parallel, then write the chunk sequentially) to keep that buffer empty.
+//! byte-identical whatever the thread count. [`FrameSink::order`] says how to feed them:
+//! [`FrameOrder::InOrder`] (MP4) from one thread in index order, which keeps that buffer
+//! empty; [`FrameOrder::InOrderConcurrent`] (APNG, GIF) from several threads, nearly in
+//! order, so their compression runs in parallel.
 //!
 //! # Atomic output
 //!
@@ -336,9 +338,9 @@ pub enum FrameOrder {
     /// so more threads would only make frames wait as copies.
     InOrder,
     /// Frames are streamed in index order, but most of a frame's work is done in the
-    /// calling thread before its turn (GIF: palette mapping and LZW compression), so feed
-    /// them from several threads at once, nearly in order; early ones wait in a compact
-    /// form (GIF: one byte a pixel).
+    /// calling thread before its turn (APNG: filtering and compression; GIF: palette
+    /// mapping and LZW compression), so feed them from several threads at once, nearly in
+    /// order; early ones wait in a compact form (compressed; GIF: one byte a pixel).
     InOrderConcurrent,
 }
 
@@ -482,8 +484,8 @@ impl OutputFormat {
     pub fn order(self) -> FrameOrder {
         match self {
             OutputFormat::PngSequence | OutputFormat::Sheet => FrameOrder::Any,
-            OutputFormat::Apng | OutputFormat::Mp4 => FrameOrder::InOrder,
-            OutputFormat::Gif => FrameOrder::InOrderConcurrent,
+            OutputFormat::Mp4 => FrameOrder::InOrder,
+            OutputFormat::Apng | OutputFormat::Gif => FrameOrder::InOrderConcurrent,
         }
     }
 }

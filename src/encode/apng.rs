@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::Instant;
 
-use super::png::{chunk, encode_png_with, idat_data, PngFilter};
+use super::png::{encode_png_with, idat_data, write_chunk, PngFilter};
 use super::util::{
     check_size, commit_temp, create_file, io_err, prepare_file_output, remove_quietly,
     temp_path_for, Reorder, SinkCounters, TimedWriter,
@@ -27,8 +27,6 @@ struct ApngState {
     written: u32,
     /// The next APNG sequence number (fcTL and fdAT chunks share one count).
     sequence: u32,
-    /// Chunk scratch, reused.
-    chunk: Vec<u8>,
 }
 
 /// One animated PNG (`.apng`, or `.png` with `--format apng`).
@@ -93,7 +91,6 @@ impl ApngSink {
                 clip: None,
                 written: 0,
                 sequence: 0,
-                chunk: Vec::new(),
             }),
             counters: SinkCounters::default(),
         })
@@ -101,19 +98,6 @@ impl ApngSink {
 
     fn lock(&self) -> std::sync::MutexGuard<'_, ApngState> {
         self.state.lock().unwrap_or_else(|p| p.into_inner())
-    }
-
-    /// Writes `st.chunk` (whole chunks) to the file.
-    fn flush_chunks(&self, st: &mut ApngState) -> Result<(), EncodeError> {
-        let ApngState { file, chunk, .. } = st;
-        let Some(file) = file.as_mut() else {
-            return Err(EncodeError::Closed {
-                path: self.path.clone(),
-            });
-        };
-        file.write_all(chunk).map_err(|e| io_err(&self.tmp, e))?;
-        chunk.clear();
-        Ok(())
     }
 
     /// Writes the next frame of the clip, `data` its zlib stream: its frame control and its
@@ -125,21 +109,28 @@ impl ApngSink {
                 path: self.path.clone(),
             });
         };
-        if st.file.is_none() {
-            let file = create_file(&self.tmp)?;
-            st.file = Some(self.counters.timed(BufWriter::with_capacity(1 << 16, file)));
-            st.chunk.extend_from_slice(b"\x89PNG\r\n\x1a\n");
-            let mut ihdr = [0u8; 13];
-            ihdr[..4].copy_from_slice(&width.to_be_bytes());
-            ihdr[4..8].copy_from_slice(&height.to_be_bytes());
-            // 8 bits, RGBA; deflate, adaptive filtering, no interlace.
-            ihdr[8..].copy_from_slice(&[8, 6, 0, 0, 0]);
-            chunk(&mut st.chunk, b"IHDR", &ihdr);
-            let mut actl = [0u8; 8];
-            actl[..4].copy_from_slice(&self.frame_count.to_be_bytes());
-            // Plays: 0, loop forever.
-            chunk(&mut st.chunk, b"acTL", &actl);
-        }
+        let io = |e| io_err(&self.tmp, e);
+        let file = match &mut st.file {
+            Some(file) => file,
+            None => {
+                let file = create_file(&self.tmp)?;
+                let file = st
+                    .file
+                    .insert(self.counters.timed(BufWriter::with_capacity(1 << 16, file)));
+                file.write_all(b"\x89PNG\r\n\x1a\n").map_err(io)?;
+                let mut ihdr = [0u8; 13];
+                ihdr[..4].copy_from_slice(&width.to_be_bytes());
+                ihdr[4..8].copy_from_slice(&height.to_be_bytes());
+                // 8 bits, RGBA; deflate, adaptive filtering, no interlace.
+                ihdr[8..].copy_from_slice(&[8, 6, 0, 0, 0]);
+                write_chunk(file, b"IHDR", &[&ihdr]).map_err(io)?;
+                let mut actl = [0u8; 8];
+                actl[..4].copy_from_slice(&self.frame_count.to_be_bytes());
+                // Plays: 0, loop forever.
+                write_chunk(file, b"acTL", &[&actl]).map_err(io)?;
+                file
+            }
+        };
         let mut fctl = [0u8; 26];
         fctl[..4].copy_from_slice(&st.sequence.to_be_bytes());
         fctl[4..8].copy_from_slice(&width.to_be_bytes());
@@ -148,18 +139,14 @@ impl ApngSink {
         fctl[20..22].copy_from_slice(&self.delay.0.to_be_bytes());
         fctl[22..24].copy_from_slice(&self.delay.1.to_be_bytes());
         // Dispose: none; blend: source.
-        chunk(&mut st.chunk, b"fcTL", &fctl);
+        write_chunk(file, b"fcTL", &[&fctl]).map_err(io)?;
         st.sequence += 1;
         if st.written == 0 {
-            chunk(&mut st.chunk, b"IDAT", data);
+            write_chunk(file, b"IDAT", &[data]).map_err(io)?;
         } else {
-            let mut fdat = Vec::with_capacity(4 + data.len());
-            fdat.extend_from_slice(&st.sequence.to_be_bytes());
-            fdat.extend_from_slice(data);
-            chunk(&mut st.chunk, b"fdAT", &fdat);
+            write_chunk(file, b"fdAT", &[&st.sequence.to_be_bytes(), data]).map_err(io)?;
             st.sequence += 1;
         }
-        self.flush_chunks(st)?;
         st.written += 1;
         Ok(())
     }
@@ -236,15 +223,14 @@ impl FrameSink for ApngSink {
                 first,
             });
         }
-        chunk(&mut st.chunk, b"IEND", &[]);
-        let result = self
-            .flush_chunks(&mut st)
-            .and_then(|()| match st.file.take() {
-                Some(mut file) => file.flush().map_err(|e| io_err(&self.tmp, e)),
-                None => Err(EncodeError::NoFrames {
-                    path: self.path.clone(),
-                }),
-            });
+        let result = match st.file.take() {
+            Some(mut file) => write_chunk(&mut file, b"IEND", &[])
+                .and_then(|()| file.flush())
+                .map_err(|e| io_err(&self.tmp, e)),
+            None => Err(EncodeError::NoFrames {
+                path: self.path.clone(),
+            }),
+        };
         drop(st);
         let t = Instant::now();
         let result = commit_temp(&self.tmp, &self.path, result);

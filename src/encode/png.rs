@@ -195,14 +195,33 @@ impl PngRows {
 }
 
 /// Appends a PNG chunk: length, type, data, CRC of type and data.
-pub(crate) fn chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
-    let len = u32::try_from(data.len()).unwrap_or(u32::MAX);
-    out.extend_from_slice(&len.to_be_bytes());
-    let start = out.len();
-    out.extend_from_slice(kind);
-    out.extend_from_slice(data);
-    let crc = crc32fast::hash(&out[start..]);
-    out.extend_from_slice(&crc.to_be_bytes());
+fn chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
+    // Writing into a Vec cannot fail; a length past u32 (never built here) saturates.
+    let _ = write_chunk(out, kind, &[data]);
+}
+
+/// Writes a PNG chunk whose data is `parts` joined (APNG's `fdAT` is a sequence number
+/// and then the image data): length, type, the parts, CRC of type and data — straight to
+/// `out`, without joining the parts first. A chunk over 2³¹ − 1 bytes is an error.
+pub(crate) fn write_chunk(
+    out: &mut impl Write,
+    kind: &[u8; 4],
+    parts: &[&[u8]],
+) -> std::io::Result<()> {
+    let len = parts.iter().map(|p| p.len()).sum::<usize>();
+    let len = u32::try_from(len)
+        .ok()
+        .filter(|&l| l <= i32::MAX as u32)
+        .ok_or_else(|| std::io::Error::other("a PNG chunk is over 2 GB"))?;
+    out.write_all(&len.to_be_bytes())?;
+    out.write_all(kind)?;
+    let mut crc = crc32fast::Hasher::new();
+    crc.update(kind);
+    for p in parts {
+        out.write_all(p)?;
+        crc.update(p);
+    }
+    out.write_all(&crc.finalize().to_be_bytes())
 }
 
 /// The image data of the PNG file `png`: its `IDAT` chunks' contents, joined (one zlib

@@ -610,17 +610,21 @@ impl LimbRig {
             }
             _ => None,
         };
-        // Aim and direction goals: the end segment's axis (rest, model space) and where it
-        // should point — at a point, or along a direction.
+        // Aim and direction goals: the end segment's axis (rest, model space, unit) and where
+        // it should point — at a point, or along a direction. An aim with a zero axis leaves
+        // the end joint as it is: the rigid end.
         let aim = match goal.orientation {
-            EndOrientation::Aim { axis, target } => Some((
-                finite(axis, "aim axis")?,
-                Pointing::At(finite(target, "aim target")?),
-            )),
+            EndOrientation::Aim { axis, target } => {
+                let axis = finite(axis, "aim axis")?;
+                let target = finite(target, "aim target")?;
+                robust_len_dir(axis)
+                    .1
+                    .map(|axis| (axis, Pointing::At(target)))
+            }
             EndOrientation::Direction { axis, direction } => {
                 let axis = finite(axis, "orientation axis")?;
                 let direction = finite(direction, "orientation direction")?;
-                let (Some(_), Some(d)) = (robust_len_dir(axis).1, robust_len_dir(direction).1)
+                let (Some(axis), Some(d)) = (robust_len_dir(axis).1, robust_len_dir(direction).1)
                 else {
                     return Err(IkError::BadDirection("the orientation axis and direction"));
                 };
@@ -715,7 +719,8 @@ impl LimbRig {
         let root_at = |psi: f64| {
             let (sp, cp) = psi.sin_cos();
             let b = u * cp + v * sp;
-            DQuat::from_mat3(&(DMat3::from_cols(n, b, n.cross(b)) * f0t)).normalize()
+            let q = DQuat::from_mat3(&(DMat3::from_cols(n, b, n.cross(b)) * f0t)).normalize();
+            (q, b)
         };
         let use_limits = goal.apply_limits
             && (self.limits.root.is_some()
@@ -762,7 +767,7 @@ impl LimbRig {
                 if let (Some(_), Some(end_limits)) = (aim, self.limits.end.as_ref()) {
                     // The aimed end rotation is no trigonometric form in ψ: search.
                     limits::restrict(&mut out.feasible, END_SEARCH_STEP, |psi| {
-                        let root_q = root_at(psi);
+                        let (root_q, _) = root_at(psi);
                         end_limits.contains(self.end_rot_for(root_q, root_q * mid_q, aim))
                     });
                 }
@@ -775,9 +780,7 @@ impl LimbRig {
         }
 
         // --- 8. rotations and forward kinematics.
-        let (sp, cp) = psi.sin_cos();
-        let b = u * cp + v * sp;
-        let root_q = root_at(psi);
+        let (root_q, b) = root_at(psi);
         let low_q = root_q * mid_q;
         let end_q = match orient_q {
             Some(q) => (low_q.conjugate() * q).normalize(),
@@ -814,9 +817,10 @@ impl LimbRig {
         Ok(())
     }
 
-    /// The end joint's local rotation for an aim or direction goal (`aim`; `None`: rigid,
-    /// the identity) when the root and lower segment have world rotations `root_q` and
-    /// `low_q` (limb frame): the minimal rotation taking the axis where it should point.
+    /// The end joint's local rotation for an aim or direction goal (`aim`: the unit axis
+    /// and where it points; `None`: rigid, the identity) when the root and lower segment
+    /// have world rotations `root_q` and `low_q` (limb frame): the minimal rotation taking
+    /// the axis where it should point (the identity when an aim target is at the end joint).
     fn end_rot_for(&self, root_q: DQuat, low_q: DQuat, aim: Option<(DVec3, Pointing)>) -> DQuat {
         let Some((axis, pointing)) = aim else {
             return DQuat::IDENTITY;
@@ -828,14 +832,11 @@ impl LimbRig {
             }
             Pointing::Along(d) => Some(d),
         };
-        match (robust_len_dir(axis).1, want) {
-            (Some(ax), Some(want)) => {
-                let cur = low_q * ax;
-                let r = DQuat::from_rotation_arc(cur, want);
-                (low_q.conjugate() * r * low_q).normalize()
-            }
-            _ => DQuat::IDENTITY,
-        }
+        let Some(want) = want else {
+            return DQuat::IDENTITY;
+        };
+        let r = DQuat::from_rotation_arc(low_q * axis, want);
+        (low_q.conjugate() * r * low_q).normalize()
     }
 
     /// The swivel reference `u(n)` (unit, ⟂ n).

@@ -739,15 +739,19 @@ mod tests {
         best
     }
 
-    #[test]
-    fn frame_mapping_with_its_memo_is_the_nearest_colour_of_every_pixel() {
-        let colors: Vec<[u8; 3]> = (0..256u32)
+    /// `n` colours spread over the RGB cube (a multiplicative hash of the index).
+    fn scattered_colors(n: u32) -> Vec<[u8; 3]> {
+        (0..n)
             .map(|i| {
                 let h = i.wrapping_mul(2_654_435_761);
                 [(h >> 8) as u8, (h >> 16) as u8, (h >> 24) as u8]
             })
-            .collect();
-        let p = Palette::from_colors(colors);
+            .collect()
+    }
+
+    #[test]
+    fn frame_mapping_with_its_memo_is_the_nearest_colour_of_every_pixel() {
+        let p = Palette::from_colors(scattered_colors(256));
         // 20 000 pixels drawn from 6000 colours: every colour repeats, runs break often,
         // and the 4096-slot memo sees collisions and evictions.
         let pool: Vec<[u8; 3]> = (0..6000u32)
@@ -778,13 +782,7 @@ mod tests {
 
     #[test]
     fn lookup_matches_brute_force() {
-        let colors: Vec<[u8; 3]> = (0..200u32)
-            .map(|i| {
-                let h = i.wrapping_mul(2_654_435_761);
-                [(h >> 8) as u8, (h >> 16) as u8, (h >> 24) as u8]
-            })
-            .collect();
-        let p = Palette::from_colors(colors);
+        let p = Palette::from_colors(scattered_colors(200));
         let mut s = 12345u32;
         for _ in 0..200_000 {
             s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);

@@ -58,7 +58,7 @@ fn bench(c: &mut Criterion) {
             let src = FrameSource::for_range(&scene, 0..FRAMES).expect("default scene");
             let mut scratch = src.scratch().expect("scratch");
             (0..FRAMES)
-                .map(|i| src.render(i, &mut scratch).data().to_vec())
+                .map(|i| src.render(i, &mut scratch).expect("frame").data().to_vec())
                 .collect()
         };
         let frame = |i: usize| Frame::new(w, h, &frames[i]).expect("frame");
@@ -102,6 +102,7 @@ fn bench(c: &mut Criterion) {
                         output: &out,
                         format: OutputFormat::PngSequence,
                         sheet_frames: 12,
+                        cancel: Default::default(),
                     };
                     black_box(strider::pipeline::run(&job, &Silent).expect("render"))
                 },

@@ -22,7 +22,7 @@ fn bench(c: &mut Criterion) {
         scene.image.height = h;
         let src = FrameSource::new(&scene).expect("default scene");
         let mut scratch = src.scratch().expect("scratch");
-        let frame = src.render(120, &mut scratch).clone();
+        let frame = src.render(120, &mut scratch).expect("frame").clone();
         let mut buf = Vec::new();
         let size = format!("{w}x{h}");
         g.bench_function(BenchmarkId::new("png_encode_only", &size), |b| {
@@ -35,13 +35,13 @@ fn bench(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("raster_only", &size), |b| {
             b.iter(|| {
                 i = (i + 1) % scene.frame_count;
-                black_box(src.render(i, &mut scratch).data()[0])
+                black_box(src.render(i, &mut scratch).expect("frame").data()[0])
             })
         });
         g.bench_function(BenchmarkId::new("render_and_encode", &size), |b| {
             b.iter(|| {
                 i = (i + 1) % scene.frame_count;
-                let p = src.render(i, &mut scratch);
+                let p = src.render(i, &mut scratch).expect("frame");
                 encode_png(p, &mut buf).expect("encode");
                 black_box(buf.len())
             })

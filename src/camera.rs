@@ -2,7 +2,7 @@
 
 use glam::{DMat3, DVec3};
 
-use crate::scene::{CameraSpec, ImageSpec, View};
+use crate::scene::{CameraSpec, Eye, Framing, ImageSpec, View};
 
 /// A point projected into the image.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -34,33 +34,23 @@ pub struct Camera {
 }
 
 impl Camera {
-    /// Places the camera for a frame. `figure_height` (m) sets the default framing;
-    /// `follow` is the smoothed pelvis position (world, m) when the camera follows.
-    pub fn new(
-        spec: &CameraSpec,
-        image: &ImageSpec,
-        figure_height: f64,
-        follow: Option<DVec3>,
-    ) -> Camera {
+    /// Places the camera for a frame. `follow` is the smoothed pelvis position (world, m)
+    /// a following camera follows.
+    pub fn new(spec: &CameraSpec, image: &ImageSpec, follow: Option<DVec3>) -> Camera {
         let h = f64::from(image.height);
         let w = f64::from(image.width);
-        let mut target = spec
-            .target
-            .unwrap_or(DVec3::new(0.0, 0.48 * figure_height, 0.0));
+        let mut target = spec.target;
         if let (true, Some(p)) = (spec.follow, follow) {
             // Follow horizontally only: the ground stays put on screen.
             target.x += p.x;
             target.z += p.z;
         }
-        // The default three-quarter eye: front-right of the figure and a little above,
-        // scaled with its height.
-        let default_offset = DVec3::new(-2.6, 0.9, 3.2) * figure_height / 1.75;
         let perspective = spec.view == View::ThreeQuarter;
-        let eye = match (spec.position, follow) {
+        let eye = match (spec.eye, follow) {
             // A followed eye moves with the pelvis, like the target, so the view angle stays.
-            (Some(p), Some(f)) if spec.follow => p + DVec3::new(f.x, 0.0, f.z),
-            (Some(p), _) => p,
-            (None, _) => target + default_offset,
+            (Eye::At(p), Some(f)) if spec.follow => p + DVec3::new(f.x, 0.0, f.z),
+            (Eye::At(p), _) => p,
+            (Eye::FromTarget(offset), _) => target + offset,
         };
         let (forward, up) = match spec.view {
             View::Side => (DVec3::X, DVec3::Y),
@@ -85,9 +75,10 @@ impl Camera {
         let scale = if perspective {
             (h / 2.0) / (spec.fov.to_radians() / 2.0).tan()
         } else {
-            spec.scale
-                .map(|s| s * h / 480.0)
-                .unwrap_or(0.62 * h / figure_height.max(0.5))
+            match spec.framing {
+                Framing::Scale(s) => s * h / 480.0,
+                Framing::FitFigure(figure_height) => 0.62 * h / figure_height.max(0.5),
+            }
         };
         Camera {
             basis,
@@ -131,6 +122,8 @@ impl Camera {
     /// Projects a camera-space point (see [`to_camera`](Self::to_camera)).
     pub fn project_camera(&self, c: DVec3) -> Projected {
         if self.perspective {
+            // Points behind the eye are pushed to a tiny positive depth instead of
+            // flipping through infinity.
             let z = c.z.max(1e-3);
             let f = self.scale / z;
             Projected {
@@ -167,29 +160,10 @@ impl Camera {
         Some((self.project_camera(ca), self.project_camera(cb)))
     }
 
-    /// Projects a world point into the image.
+    /// Projects a world point into the image. Points behind the perspective eye are
+    /// pushed to a tiny positive depth instead of flipping through infinity.
     pub fn project(&self, p: DVec3) -> Projected {
-        if self.perspective {
-            let c = self.basis * (p - self.eye);
-            // Points behind the eye are pushed to a tiny positive depth instead of
-            // flipping through infinity.
-            let z = c.z.max(1e-3);
-            let f = self.scale / z;
-            Projected {
-                x: (self.centre.0 + c.x * f) as f32,
-                y: (self.centre.1 - c.y * f) as f32,
-                depth: c.z,
-                px_per_m: f as f32,
-            }
-        } else {
-            let c = self.basis * (p - self.target);
-            Projected {
-                x: (self.centre.0 + c.x * self.scale) as f32,
-                y: (self.centre.1 - c.y * self.scale) as f32,
-                depth: c.z,
-                px_per_m: self.scale as f32,
-            }
-        }
+        self.project_camera(self.to_camera(p))
     }
 
     /// The world direction the camera looks along.
@@ -215,16 +189,16 @@ mod tests {
         CameraSpec {
             view,
             follow: false,
-            target: None,
-            position: None,
-            scale: None,
+            target: DVec3::new(0.0, 0.48 * 1.75, 0.0),
+            eye: Eye::FromTarget(DVec3::new(-2.6, 0.9, 3.2)),
+            framing: Framing::FitFigure(1.75),
             fov: 40.0,
         }
     }
 
     #[test]
     fn side_view_walks_left_to_right_with_up_up() {
-        let cam = Camera::new(&spec(View::Side), &image(), 1.75, None);
+        let cam = Camera::new(&spec(View::Side), &image(), None);
         let a = cam.project(DVec3::new(0.0, 0.0, 0.0));
         let b = cam.project(DVec3::new(0.0, 1.0, 1.0));
         assert!(b.x > a.x && b.y < a.y);
@@ -234,13 +208,13 @@ mod tests {
 
     #[test]
     fn front_view_shows_the_figures_left_on_the_right() {
-        let cam = Camera::new(&spec(View::Front), &image(), 1.75, None);
+        let cam = Camera::new(&spec(View::Front), &image(), None);
         assert!(cam.project(DVec3::X).x > cam.project(DVec3::ZERO).x);
     }
 
     #[test]
     fn top_view_walks_up_the_image_with_the_figures_left_on_the_left() {
-        let cam = Camera::new(&spec(View::Top), &image(), 1.75, None);
+        let cam = Camera::new(&spec(View::Top), &image(), None);
         let o = cam.project(DVec3::ZERO);
         assert!(cam.project(DVec3::Z).y < o.y);
         assert!(cam.project(DVec3::X).x < o.x);
@@ -251,9 +225,9 @@ mod tests {
     #[test]
     fn target_and_scale_are_honoured() {
         let mut s = spec(View::Side);
-        s.target = Some(DVec3::new(0.0, 1.0, 2.0));
-        s.scale = Some(100.0);
-        let cam = Camera::new(&s, &image(), 1.75, None);
+        s.target = DVec3::new(0.0, 1.0, 2.0);
+        s.framing = Framing::Scale(100.0);
+        let cam = Camera::new(&s, &image(), None);
         let c = cam.project(DVec3::new(0.0, 1.0, 2.0));
         assert_eq!((c.x, c.y), (320.0, 240.0));
         let d = cam.project(DVec3::new(0.0, 1.0, 3.0));
@@ -264,7 +238,7 @@ mod tests {
     fn following_moves_the_target_horizontally_only() {
         let mut s = spec(View::Side);
         s.follow = true;
-        let cam = Camera::new(&s, &image(), 1.75, Some(DVec3::new(0.0, 0.9, 5.0)));
+        let cam = Camera::new(&s, &image(), Some(DVec3::new(0.0, 0.9, 5.0)));
         let p = cam.project(DVec3::new(0.0, 0.48 * 1.75, 5.0));
         assert!((p.x - 320.0).abs() < 1e-3 && (p.y - 240.0).abs() < 1e-3);
     }
@@ -272,9 +246,9 @@ mod tests {
     #[test]
     fn three_quarter_looks_from_position_at_target() {
         let mut s = spec(View::ThreeQuarter);
-        s.position = Some(DVec3::new(-3.0, 1.5, 3.0));
-        s.target = Some(DVec3::new(0.0, 1.0, 0.0));
-        let cam = Camera::new(&s, &image(), 1.75, None);
+        s.eye = Eye::At(DVec3::new(-3.0, 1.5, 3.0));
+        s.target = DVec3::new(0.0, 1.0, 0.0);
+        let cam = Camera::new(&s, &image(), None);
         let t = cam.project(DVec3::new(0.0, 1.0, 0.0));
         assert!((t.x - 320.0).abs() < 1e-3 && (t.y - 240.0).abs() < 1e-3);
         let expect = (DVec3::new(-3.0, 1.5, 3.0) - DVec3::new(0.0, 1.0, 0.0)).length();
@@ -282,13 +256,13 @@ mod tests {
         // A narrower field of view magnifies.
         let wide = cam.project(DVec3::new(0.0, 2.0, 0.0));
         s.fov = 20.0;
-        let narrow = Camera::new(&s, &image(), 1.75, None).project(DVec3::new(0.0, 2.0, 0.0));
+        let narrow = Camera::new(&s, &image(), None).project(DVec3::new(0.0, 2.0, 0.0));
         assert!((narrow.y - 240.0).abs() > (wide.y - 240.0).abs());
     }
 
     #[test]
     fn segments_behind_the_eye_are_clipped() {
-        let cam = Camera::new(&spec(View::ThreeQuarter), &image(), 1.75, None);
+        let cam = Camera::new(&spec(View::ThreeQuarter), &image(), None);
         let eye_side = DVec3::new(-20.0, 0.0, 20.0);
         assert!(cam.project_segment(eye_side, eye_side * 1.1).is_none());
         let (a, _) = cam
@@ -299,7 +273,7 @@ mod tests {
 
     #[test]
     fn perspective_shrinks_with_distance() {
-        let cam = Camera::new(&spec(View::ThreeQuarter), &image(), 1.75, None);
+        let cam = Camera::new(&spec(View::ThreeQuarter), &image(), None);
         let near = cam.project(DVec3::new(-0.5, 0.8, 0.5));
         let far = cam.project(DVec3::new(0.5, 0.8, -0.5));
         assert!(near.px_per_m > far.px_per_m && near.depth < far.depth);

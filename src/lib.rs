@@ -11,6 +11,7 @@ pub mod curves;
 pub mod encode;
 pub mod export;
 pub mod figure;
+pub mod frame;
 pub mod gait;
 pub mod hanim;
 pub mod ik;

@@ -96,7 +96,7 @@ fn write_diff(name: &str, expected: &image::RgbaImage, actual: &image::RgbaImage
 
 fn render_frame_png(src: &FrameSource, index: usize) -> Vec<u8> {
     let mut scratch = src.scratch().expect("scratch");
-    let pixmap = src.render(index, &mut scratch);
+    let pixmap = src.render(index, &mut scratch).expect("frame");
     let mut buf = Vec::new();
     strider::pipeline::encode_png(pixmap, &mut buf).expect("encode");
     buf
@@ -322,6 +322,7 @@ fn the_contact_sheet_matches_its_golden() {
         output: &out,
         format: OutputFormat::Sheet,
         sheet_frames: 6,
+        cancel: Default::default(),
     };
     pipeline::run(&job, &Silent).expect("sheet renders");
     let actual_png = std::fs::read(&out).expect("sheet written");

@@ -1,19 +1,18 @@
 //! An interrupted render (the SIGINT/SIGTERM flag set) stops, removes its partial output and
-//! reports the interruption. Its own test binary: the flag is process-wide.
+//! reports the interruption. The flag travels in the job ([`Cancel`]).
 
 use std::path::PathBuf;
-use std::sync::atomic::Ordering;
 
 use strider::encode::OutputFormat;
-use strider::pipeline::{self, Job, PipelineError, Progress, Silent, INTERRUPTED};
+use strider::pipeline::{self, Cancel, Job, PipelineError, Progress, Silent};
 
 /// Raises the interrupt flag once `n` frames are done, as a SIGINT would mid-run.
-struct StopAfter(usize);
+struct StopAfter(usize, Cancel);
 
 impl Progress for StopAfter {
     fn tick(&self, done: usize, _total: usize) {
         if done >= self.0 {
-            INTERRUPTED.store(true, Ordering::SeqCst);
+            self.1.cancel();
         }
     }
 }
@@ -26,7 +25,8 @@ fn an_interrupted_render_leaves_nothing() {
     let mut scene = strider::scene::builtin();
     scene.image.width = 64;
     scene.image.height = 48;
-    INTERRUPTED.store(true, Ordering::SeqCst);
+    let cancelled = Cancel::new();
+    cancelled.cancel();
     for (name, format) in [
         ("seq", OutputFormat::PngSequence),
         ("a.apng", OutputFormat::Apng),
@@ -39,6 +39,7 @@ fn an_interrupted_render_leaves_nothing() {
             output: &out,
             format,
             sheet_frames: 12,
+            cancel: cancelled.clone(),
         };
         let r = pipeline::run(&job, &Silent);
         assert!(
@@ -46,7 +47,6 @@ fn an_interrupted_render_leaves_nothing() {
             "{name}: {r:?}"
         );
     }
-    INTERRUPTED.store(false, Ordering::SeqCst);
     // Mid-run: some frames are written, then the flag rises.
     for (name, format) in [
         ("mid-seq", OutputFormat::PngSequence),
@@ -60,9 +60,9 @@ fn an_interrupted_render_leaves_nothing() {
             output: &out,
             format,
             sheet_frames: 12,
+            cancel: Cancel::new(),
         };
-        let r = pipeline::run(&job, &StopAfter(3));
-        INTERRUPTED.store(false, Ordering::SeqCst);
+        let r = pipeline::run(&job, &StopAfter(3, job.cancel.clone()));
         assert!(
             matches!(r, Err(PipelineError::Interrupted)),
             "{name}: {r:?}"

@@ -247,13 +247,14 @@ fn streamed_png_frames_are_the_whole_frames_to_the_byte() {
             output: &dir,
             format: OutputFormat::PngSequence,
             sheet_frames: 12,
+            cancel: Default::default(),
         };
         strider::pipeline::run(&job, &Silent).expect("render");
         let src = FrameSource::for_range(&scene, 0..6).expect("source");
         let mut scratch = src.scratch().expect("scratch");
         let mut whole = Vec::new();
         for i in 0..6 {
-            encode_png(src.render(i, &mut scratch), &mut whole).expect("encode");
+            encode_png(src.render(i, &mut scratch).expect("frame"), &mut whole).expect("encode");
             let file = std::fs::read(dir.join(format!("frame_{i:04}.png"))).expect("frame");
             assert!(
                 file == whole,

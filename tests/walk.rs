@@ -19,8 +19,7 @@ fn load(name: &str) -> scene::Scene {
 #[test]
 fn timing_follows_the_laws_on_the_default_walk() {
     let sc = scene::builtin();
-    let p =
-        GaitParams::resolve(sc.walk.as_ref().expect("walk"), sc.skeleton.height()).expect("laws");
+    let p = sc.walk.as_ref().expect("walk").params;
     let r = analyze(&sc, 1).expect("analysis");
     let frame_pct = 100.0 / (sc.fps * p.t_cycle);
     assert!(
@@ -125,8 +124,8 @@ fn start_stop_and_steady() -> (scene::Scene, scene::Scene) {
     let sc = load("walk_start_stop.xml");
     let mut steady = sc.clone();
     if let Some(w) = steady.walk.as_mut() {
-        w.start_at = None;
-        w.stop_at = None;
+        w.params.start_at = None;
+        w.params.stop_at = None;
     }
     (sc, steady)
 }
@@ -135,7 +134,10 @@ fn start_stop_and_steady() -> (scene::Scene, scene::Scene) {
 fn a_standing_start_and_a_stop_are_still_then_walk_then_still() {
     let (sc, _) = start_stop_and_steady();
     let w = sc.walk.clone().expect("walk");
-    let (start_at, stop_at) = (w.start_at.expect("start"), w.stop_at.expect("stop"));
+    let (start_at, stop_at) = (
+        w.params.start_at.expect("start"),
+        w.params.stop_at.expect("stop"),
+    );
     let r = analyze(&sc, 1).expect("analysis");
     // Exactly still (every joint within 0.1 mm) until start-at, to the frame.
     assert!(
@@ -146,7 +148,7 @@ fn a_standing_start_and_a_stop_are_still_then_walk_then_still() {
     // Standing still again within 2¾ cycles of stop-at (up to half a cycle to the next
     // heel strike, three steps, the pelvis settling and the arms coming to rest), and to
     // the end.
-    let p = GaitParams::resolve(&w, sc.skeleton.height()).expect("laws");
+    let p = w.params;
     let still_from = sc.duration - r.still_at_end;
     assert!(
         still_from > stop_at && still_from < stop_at + 2.75 * p.t_cycle,
@@ -250,8 +252,8 @@ fn between_the_transitions_the_walk_is_the_steady_walk() {
 fn a_figure_that_never_starts_is_measured_without_infinities() {
     let mut sc = load("walk_start_stop.xml");
     if let Some(w) = sc.walk.as_mut() {
-        w.start_at = Some(3000.0);
-        w.stop_at = None;
+        w.params.start_at = Some(3000.0);
+        w.params.stop_at = None;
     }
     let r = analyze(&sc, 1).expect("analysis");
     assert!(r.feet.iter().all(|f| f.toe_rise.is_none()));

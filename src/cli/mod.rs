@@ -5,7 +5,6 @@ pub mod ik;
 use std::io::IsTerminal;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::Ordering;
 
 use anyhow::{bail, Context};
 use clap::{Parser, Subcommand};
@@ -78,7 +77,7 @@ fn export(args: &ExportArgs) -> anyhow::Result<()> {
     }
     match args.format {
         ExportFormat::Csv => write_file_atomically(&args.output, |out| {
-            crate::export::csv::write_csv_with(&scene, &animator, range.clone(), out)
+            crate::export::csv::write_csv_with(&scene, &animator, range.clone(), cancel(), out)
                 .map_err(anyhow::Error::from)
         })?,
         ExportFormat::Bvh => write_file_atomically(&args.output, |out| {
@@ -328,6 +327,7 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         output: &args.output,
         format,
         sheet_frames: args.sheet_frames,
+        cancel: cancel().clone(),
     };
     let progress = TermProgress::new(pipeline::job_indices(&job).len());
     // No context wrapper: pipeline errors already start with the file (and line:column)
@@ -350,12 +350,19 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The flag the signal handler sets and every command's work polls.
+fn cancel() -> &'static pipeline::Cancel {
+    static CANCEL: std::sync::OnceLock<pipeline::Cancel> = std::sync::OnceLock::new();
+    CANCEL.get_or_init(pipeline::Cancel::new)
+}
+
 /// SIGINT/SIGTERM while rendering: stop starting frames; frames in flight finish their
 /// atomic write, temporaries are removed and the exit code is 130. A second signal exits
 /// at once. Only `render` installs it: the other commands keep the default (die at once).
 fn install_interrupt_handler() {
+    let _ = cancel();
     let _ = ctrlc::set_handler(|| {
-        if pipeline::INTERRUPTED.swap(true, Ordering::SeqCst) {
+        if cancel().cancel() {
             eprintln!("error: interrupted twice; exiting now");
             std::process::exit(130);
         }
@@ -420,7 +427,7 @@ pub fn main() -> i32 {
         Ok(()) => 0,
         Err(e) => {
             eprintln!("error: {}", error_chain(&e));
-            if pipeline::INTERRUPTED.load(Ordering::SeqCst) {
+            if cancel().is_cancelled() {
                 130
             } else {
                 1

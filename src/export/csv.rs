@@ -12,7 +12,6 @@
 
 use std::io::{self, Write};
 use std::ops::Range;
-use std::sync::atomic::Ordering;
 
 use crate::motion::{Animator, MotionError};
 use crate::pipeline::{self, PipelineError};
@@ -50,7 +49,7 @@ pub fn write_csv(
     out: &mut impl Write,
 ) -> Result<(), ExportError> {
     let animator = Animator::new(scene)?;
-    write_csv_with(scene, &animator, frames, out)
+    write_csv_with(scene, &animator, frames, &pipeline::Cancel::new(), out)
 }
 
 /// As [`write_csv`], with the motion already built.
@@ -58,6 +57,7 @@ pub fn write_csv_with(
     scene: &Scene,
     animator: &Animator,
     frames: Range<usize>,
+    cancel: &pipeline::Cancel,
     out: &mut impl Write,
 ) -> Result<(), ExportError> {
     pipeline::check_range(&frames, scene.frame_count).map_err(ExportError::Frames)?;
@@ -70,7 +70,7 @@ pub fn write_csv_with(
     let mut world = WorldPose::default();
     writeln!(out, "{HEADER}")?;
     for f in frames {
-        if pipeline::INTERRUPTED.load(Ordering::Relaxed) {
+        if cancel.is_cancelled() {
             return Err(ExportError::Interrupted);
         }
         let t = f as f64 / scene.fps;

@@ -8,5 +8,14 @@ pub mod params;
 pub mod plan;
 pub mod transition;
 
-pub use params::{GaitError, GaitParams};
-pub use plan::{Contact, FootTarget, PelvisTarget, PlanError, WalkPlan};
+pub use params::{GaitError, GaitParams, WalkAttributes};
+
+/// Resolves a `<walk>` for a figure `body_height` metres tall: the laws
+/// ([`GaitParams::resolve`]), then the footstep timeline of a start and a stop
+/// ([`transition::Timeline::check`]).
+pub fn resolve(attrs: &WalkAttributes, body_height: f64) -> Result<GaitParams, GaitError> {
+    let p = GaitParams::resolve(attrs, body_height)?;
+    transition::Timeline::check(&p)?;
+    Ok(p)
+}
+pub use plan::{Contact, FootTarget, PelvisTarget, PlanError, WalkPlan, WalkSample};

@@ -9,9 +9,6 @@
 //! t_ds         = (−0.0016 × step_frequency + 0.2908) × t_cycle   (steps/min)
 //! ```
 
-use super::transition::Timeline;
-use crate::scene::WalkSpec;
-
 /// The highest step frequency the laws allow, steps/min (paper: above it, not a walk).
 pub const MAX_STEP_FREQUENCY: f64 = 182.0;
 
@@ -65,21 +62,148 @@ pub struct GaitParams {
     pub stop_at: Option<f64>,
 }
 
-/// A walk that the laws cannot produce. The message names the parameters and the range.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{0}")]
-pub struct GaitError(pub String);
+/// The `<walk>` attributes as given (each validated on its own by the scene loader; the
+/// laws resolve them together in [`GaitParams::resolve`]). Units as in the scene format.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct WalkAttributes {
+    /// Mean speed, m/s.
+    pub velocity: Option<f64>,
+    /// Step length, m.
+    pub step_length: Option<f64>,
+    /// Step frequency, steps/min.
+    pub step_frequency: Option<f64>,
+    /// Double-support time, s.
+    pub double_support: Option<f64>,
+    /// Pelvic rotation amplitude, degrees.
+    pub pelvic_rotation: Option<f64>,
+    /// Pelvic tilt (list) amplitude, degrees.
+    pub pelvic_tilt: Option<f64>,
+    /// Lateral pelvic displacement amplitude, m.
+    pub lateral_displacement: Option<f64>,
+    /// `start="standing"`: the scene time (s) the figure starts to walk from standing
+    /// still (`start-at`, default 0); `None` walks steadily from frame 0.
+    pub start_at: Option<f64>,
+    /// `stop-at`: the scene time (s) from which the figure comes to a stop (it slows from
+    /// the next heel strike on and stands still about one and a half cycles later).
+    pub stop_at: Option<f64>,
+}
 
-fn fmt(v: f64) -> String {
-    let s = format!("{v:.4}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    s.to_string()
+/// Which of velocity, step length and step frequency a walk gave (the others follow from
+/// the laws); for messages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Given {
+    /// `velocity` was given.
+    pub velocity: bool,
+    /// `step-length` was given.
+    pub step_length: bool,
+    /// `step-frequency` was given.
+    pub step_frequency: bool,
+}
+
+impl std::fmt::Display for Given {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let names: Vec<&str> = [
+            (self.velocity, "velocity"),
+            (self.step_length, "step-length"),
+            (self.step_frequency, "step-frequency"),
+        ]
+        .into_iter()
+        .filter_map(|(on, n)| on.then_some(n))
+        .collect();
+        if names.is_empty() {
+            write!(f, "the default velocity {DEFAULT_VELOCITY} m/s")
+        } else {
+            f.write_str(&names.join(" and "))
+        }
+    }
+}
+
+/// A number as the messages print it: at most four decimals, no trailing zeros.
+struct Num(f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let s = format!("{:.4}", self.0);
+        f.write_str(s.trim_end_matches('0').trim_end_matches('.'))
+    }
+}
+
+/// A walk that the laws cannot produce. Each message names the parameters and the valid
+/// range. Speeds m/s, lengths m, frequencies steps/min, times s.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GaitError {
+    /// Velocity, step length and step frequency were all given and disagree.
+    #[error("walk parameters contradict each other: velocity = {} m/s, but step-length × step-frequency = {} m × {} steps/min = {} m/s (velocity = step-length × step-frequency / 60); give any two of velocity, step-length and step-frequency, or three that agree within {} %", Num(*velocity), Num(*step_length), Num(*step_frequency), Num(*implied), CONSISTENCY_TOLERANCE * 100.0)]
+    Contradiction {
+        /// The velocity given.
+        velocity: f64,
+        /// The step length given.
+        step_length: f64,
+        /// The step frequency given.
+        step_frequency: f64,
+        /// step length × step frequency / 60.
+        implied: f64,
+    },
+    /// The step frequency the walk implies is above the laws' maximum.
+    #[error("step frequency {} steps/min (from {given}, body height {} m) is above the maximum of {MAX_STEP_FREQUENCY} steps/min; valid: step-frequency > 0 and ≤ {MAX_STEP_FREQUENCY}", Num(*step_frequency), Num(*body_height))]
+    FrequencyTooHigh {
+        /// The step frequency implied.
+        step_frequency: f64,
+        /// What it came from.
+        given: Given,
+        /// The figure's height.
+        body_height: f64,
+    },
+    /// The step length the walk implies is longer than 0.9 × the body height.
+    #[error("step length {} m (from {given}) is longer than 0.9 × body height ({} m): not a walk; valid: step-length ≤ {} m for this figure", Num(*step_length), Num(*max), Num(*max))]
+    StepTooLong {
+        /// The step length implied.
+        step_length: f64,
+        /// What it came from.
+        given: Given,
+        /// 0.9 × body height.
+        max: f64,
+    },
+    /// The double-support time given leaves no swing.
+    #[error("double-support {} s leaves no swing: it must be shorter than the step time {} s (step-frequency {} steps/min); valid: 0 < double-support < {} s", Num(*double_support), Num(*t_step), Num(*step_frequency), Num(*t_step))]
+    NoSwing {
+        /// The double-support time given.
+        double_support: f64,
+        /// The step time.
+        t_step: f64,
+        /// The step frequency.
+        step_frequency: f64,
+    },
+    /// The double-support law gives a time that is not positive.
+    #[error("the derived double-support time (−0.0016 × {} + 0.2908) × {} s = {} s is not positive: step frequency {} steps/min is too high for a walk; valid: step-frequency < 181.75 steps/min, or give double-support", Num(*step_frequency), Num(*t_cycle), Num(*double_support), Num(*step_frequency))]
+    NoDoubleSupport {
+        /// The step frequency.
+        step_frequency: f64,
+        /// The cycle time.
+        t_cycle: f64,
+        /// The derived double-support time.
+        double_support: f64,
+    },
+    /// `stop-at` comes before the starting steps are taken.
+    #[error("stop-at = {} s is too early: starting from standing at start-at = {} s, the figure takes its two starting steps until {} s (step time {} s); valid: stop-at > {} s", Num(*stop_at), Num(*start_at), Num(*earliest), Num(*t_step), Num(*earliest))]
+    StopTooEarly {
+        /// The `stop-at` given.
+        stop_at: f64,
+        /// The `start-at` given.
+        start_at: f64,
+        /// The earliest `stop-at` (exclusive).
+        earliest: f64,
+        /// The step time.
+        t_step: f64,
+    },
 }
 
 impl GaitParams {
-    /// Resolves a `<walk>` for a figure `body_height` metres tall: any consistent subset of
-    /// velocity, step length and step frequency; the rest follows from the laws.
-    pub fn resolve(spec: &WalkSpec, body_height: f64) -> Result<GaitParams, GaitError> {
+    /// Applies the laws to a `<walk>` for a figure `body_height` metres tall: any
+    /// consistent subset of velocity, step length and step frequency; the rest follows.
+    /// (The footstep timeline of a start and a stop is checked by
+    /// [`super::resolve`], which is what a scene uses.)
+    pub fn resolve(spec: &WalkAttributes, body_height: f64) -> Result<GaitParams, GaitError> {
         let h = body_height;
         let (v, l, f) = match (spec.velocity, spec.step_length, spec.step_frequency) {
             (None, None, None) => {
@@ -106,72 +230,56 @@ impl GaitParams {
             (Some(v), Some(l), Some(f)) => {
                 let implied = l * f / 60.0;
                 if ((implied - v) / v).abs() > CONSISTENCY_TOLERANCE {
-                    return Err(GaitError(format!(
-                        "walk parameters contradict each other: velocity = {} m/s, but step-length × step-frequency = {} m × {} steps/min = {} m/s (velocity = step-length × step-frequency / 60); give any two of velocity, step-length and step-frequency, or three that agree within {} %",
-                        fmt(v),
-                        fmt(l),
-                        fmt(f),
-                        fmt(implied),
-                        CONSISTENCY_TOLERANCE * 100.0
-                    )));
+                    return Err(GaitError::Contradiction {
+                        velocity: v,
+                        step_length: l,
+                        step_frequency: f,
+                        implied,
+                    });
                 }
                 (v, l, f)
             }
         };
-        let given = |name: &str, o: Option<f64>| o.map(|_| name.to_string());
-        let sources: Vec<String> = [
-            given("velocity", spec.velocity),
-            given("step-length", spec.step_length),
-            given("step-frequency", spec.step_frequency),
-        ]
-        .into_iter()
-        .flatten()
-        .collect();
-        let from = if sources.is_empty() {
-            format!("the default velocity {DEFAULT_VELOCITY} m/s")
-        } else {
-            sources.join(" and ")
+        let given = Given {
+            velocity: spec.velocity.is_some(),
+            step_length: spec.step_length.is_some(),
+            step_frequency: spec.step_frequency.is_some(),
         };
         if f > MAX_STEP_FREQUENCY {
-            return Err(GaitError(format!(
-                "step frequency {} steps/min (from {from}, body height {} m) is above the maximum of {MAX_STEP_FREQUENCY} steps/min; valid: step-frequency > 0 and ≤ {MAX_STEP_FREQUENCY}",
-                fmt(f),
-                fmt(h)
-            )));
+            return Err(GaitError::FrequencyTooHigh {
+                step_frequency: f,
+                given,
+                body_height: h,
+            });
         }
         if l > 0.9 * h {
-            return Err(GaitError(format!(
-                "step length {} m (from {from}) is longer than 0.9 × body height ({} m): not a walk; valid: step-length ≤ {} m for this figure",
-                fmt(l),
-                fmt(0.9 * h),
-                fmt(0.9 * h)
-            )));
+            return Err(GaitError::StepTooLong {
+                step_length: l,
+                given,
+                max: 0.9 * h,
+            });
         }
         let t_step = 60.0 / f;
         let t_cycle = 2.0 * t_step;
         let t_ds = match spec.double_support {
             Some(ds) => {
                 if ds >= t_step {
-                    return Err(GaitError(format!(
-                        "double-support {} s leaves no swing: it must be shorter than the step time {} s (step-frequency {} steps/min); valid: 0 < double-support < {} s",
-                        fmt(ds),
-                        fmt(t_step),
-                        fmt(f),
-                        fmt(t_step)
-                    )));
+                    return Err(GaitError::NoSwing {
+                        double_support: ds,
+                        t_step,
+                        step_frequency: f,
+                    });
                 }
                 ds
             }
             None => {
                 let ds = (-0.0016 * f + 0.2908) * t_cycle;
                 if ds <= 0.0 {
-                    return Err(GaitError(format!(
-                        "the derived double-support time (−0.0016 × {} + 0.2908) × {} s = {} s is not positive: step frequency {} steps/min is too high for a walk; valid: step-frequency < 181.75 steps/min, or give double-support",
-                        fmt(f),
-                        fmt(t_cycle),
-                        fmt(ds),
-                        fmt(f)
-                    )));
+                    return Err(GaitError::NoDoubleSupport {
+                        step_frequency: f,
+                        t_cycle,
+                        double_support: ds,
+                    });
                 }
                 ds
             }
@@ -179,7 +287,7 @@ impl GaitParams {
         let lateral = spec
             .lateral_displacement
             .unwrap_or(DEFAULT_LATERAL_FRACTION * h);
-        let p = GaitParams {
+        Ok(GaitParams {
             body_height: h,
             velocity: v,
             step_length: l,
@@ -197,21 +305,7 @@ impl GaitParams {
             lateral_displacement: lateral,
             start_at: spec.start_at,
             stop_at: spec.stop_at,
-        };
-        if let (Some(start), Some(stop)) = (p.start_at, p.stop_at) {
-            let earliest = Timeline::earliest_stop(&p, start);
-            if stop <= earliest {
-                return Err(GaitError(format!(
-                    "stop-at = {} s is too early: starting from standing at start-at = {} s, the figure takes its two starting steps until {} s (step time {} s); valid: stop-at > {} s",
-                    fmt(stop),
-                    fmt(start),
-                    fmt(earliest),
-                    fmt(t_step),
-                    fmt(earliest)
-                )));
-            }
-        }
-        Ok(p)
+        })
     }
 }
 
@@ -219,14 +313,14 @@ impl GaitParams {
 mod tests {
     use super::*;
 
-    fn spec() -> WalkSpec {
-        WalkSpec::default()
+    fn spec() -> WalkAttributes {
+        WalkAttributes::default()
     }
 
     #[test]
     fn worked_example_of_gait_md() {
         let p = GaitParams::resolve(
-            &WalkSpec {
+            &WalkAttributes {
                 velocity: Some(1.3),
                 ..spec()
             },
@@ -250,7 +344,7 @@ mod tests {
     #[test]
     fn any_consistent_subset_resolves_to_the_same_walk() {
         let base = GaitParams::resolve(
-            &WalkSpec {
+            &WalkAttributes {
                 velocity: Some(1.3),
                 ..spec()
             },
@@ -258,25 +352,25 @@ mod tests {
         )
         .unwrap();
         let variants = [
-            WalkSpec {
+            WalkAttributes {
                 step_length: Some(base.step_length),
                 ..spec()
             },
-            WalkSpec {
+            WalkAttributes {
                 step_frequency: Some(base.step_frequency),
                 ..spec()
             },
-            WalkSpec {
+            WalkAttributes {
                 velocity: Some(1.3),
                 step_length: Some(base.step_length),
                 ..spec()
             },
-            WalkSpec {
+            WalkAttributes {
                 velocity: Some(1.3),
                 step_frequency: Some(base.step_frequency),
                 ..spec()
             },
-            WalkSpec {
+            WalkAttributes {
                 velocity: Some(1.3),
                 step_length: Some(base.step_length),
                 step_frequency: Some(base.step_frequency),
@@ -293,7 +387,7 @@ mod tests {
     #[test]
     fn contradictions_and_limits_are_errors_naming_the_parameters() {
         let e = GaitParams::resolve(
-            &WalkSpec {
+            &WalkAttributes {
                 velocity: Some(1.3),
                 step_length: Some(0.5),
                 step_frequency: Some(100.0),
@@ -302,33 +396,33 @@ mod tests {
             1.75,
         )
         .unwrap_err()
-        .0;
+        .to_string();
         assert!(
             e.contains("velocity") && e.contains("step-length") && e.contains("step-frequency"),
             "{e}"
         );
         let e = GaitParams::resolve(
-            &WalkSpec {
+            &WalkAttributes {
                 step_frequency: Some(190.0),
                 ..spec()
             },
             1.75,
         )
         .unwrap_err()
-        .0;
+        .to_string();
         assert!(e.contains("182"), "{e}");
         let e = GaitParams::resolve(
-            &WalkSpec {
+            &WalkAttributes {
                 velocity: Some(4.5),
                 ..spec()
             },
             1.75,
         )
         .unwrap_err()
-        .0;
+        .to_string();
         assert!(e.contains("182"), "{e}");
         let e = GaitParams::resolve(
-            &WalkSpec {
+            &WalkAttributes {
                 velocity: Some(1.3),
                 double_support: Some(0.9),
                 ..spec()
@@ -336,11 +430,11 @@ mod tests {
             1.75,
         )
         .unwrap_err()
-        .0;
+        .to_string();
         assert!(e.contains("double-support"), "{e}");
         // 181.9 steps/min passes the 182 cap, but the derived double support is negative.
         let e = GaitParams::resolve(
-            &WalkSpec {
+            &WalkAttributes {
                 step_frequency: Some(181.9),
                 step_length: Some(0.8),
                 ..spec()
@@ -348,7 +442,7 @@ mod tests {
             1.75,
         )
         .unwrap_err()
-        .0;
+        .to_string();
         assert!(e.contains("not positive"), "{e}");
     }
 }

@@ -112,6 +112,54 @@ impl PelvisTarget {
     }
 }
 
+/// Everything the walk gives at one instant, filled by [`WalkPlan::sample`]. World space
+/// (H-Anim axes, metres) except the leg solutions, which are in the pelvis (limb) frame.
+#[derive(Debug, Clone)]
+pub struct WalkSample {
+    /// Scene time sampled, s.
+    pub t: f64,
+    /// The pelvis.
+    pub pelvis: PelvisTarget,
+    /// Foot targets, indexed by [`Side::index`] (left, right).
+    pub feet: [FootTarget; 2],
+    /// Each leg solved for its foot (hip, knee and ankle rotations), by [`Side::index`].
+    pub legs: [LimbSolution; 2],
+}
+
+impl Default for WalkSample {
+    fn default() -> WalkSample {
+        let foot = FootTarget {
+            ankle: DVec3::ZERO,
+            rotation: None,
+            ankle_euler: DVec3::ZERO,
+            toe_bend: 0.0,
+            contact: Contact::Flat,
+        };
+        WalkSample {
+            t: 0.0,
+            pelvis: PelvisTarget {
+                position: DVec3::ZERO,
+                yaw: 0.0,
+                list: 0.0,
+            },
+            feet: [foot; 2],
+            legs: [LimbSolution::default(), LimbSolution::default()],
+        }
+    }
+}
+
+/// Counts of the expensive evaluations, per thread, for tests of the sampling job.
+#[cfg(test)]
+pub(crate) mod counts {
+    use std::cell::Cell;
+    thread_local! {
+        /// Calls of [`super::WalkPlan::pelvis`].
+        pub static PELVIS: Cell<u64> = const { Cell::new(0) };
+        /// Calls of [`super::WalkPlan::solve_leg`].
+        pub static LEG_SOLVES: Cell<u64> = const { Cell::new(0) };
+    }
+}
+
 /// Rest geometry of one leg, model space, metres.
 #[derive(Debug, Clone)]
 struct LegGeometry {
@@ -934,6 +982,19 @@ impl WalkPlan {
     /// the foot rolls further than nominal when the trailing leg needs it to keep its knee
     /// flexing towards toe off instead of being pulled straight by the advancing pelvis.
     fn stance_foot_adjusted(&self, side: Side, k: i64, tau: f64, t: f64) -> FootTarget {
+        self.stance_foot_with(side, k, tau, t, || self.pelvis(t))
+    }
+
+    /// [`stance_foot_adjusted`](Self::stance_foot_adjusted) with the pelvis at `t` given
+    /// (evaluated only when the pre-swing roll needs it).
+    fn stance_foot_with(
+        &self,
+        side: Side,
+        k: i64,
+        tau: f64,
+        t: f64,
+        pelvis: impl FnOnce() -> PelvisTarget,
+    ) -> FootTarget {
         let p = &self.params;
         let nominal = self.stance_foot(side, k, tau);
         let f = tau / p.t_stance;
@@ -943,7 +1004,7 @@ impl WalkPlan {
         if f < HEEL_OFF || nominal.contact != Contact::Ball {
             return nominal;
         }
-        let pelvis = self.pelvis(t);
+        let pelvis = pelvis();
         let hip = self.hip(side, &pelvis);
         let want = self.knee_distance(side, self.knee_target(side, k, f, t));
         let nominal_roll_f = nominal_roll(f);
@@ -1107,6 +1168,8 @@ impl WalkPlan {
     /// every derivative, and every leg target stays reachable. Around a start or a stop the
     /// same constraint height smoothed in time takes over, cross-faded over a cycle.
     pub fn pelvis(&self, t: f64) -> PelvisTarget {
+        #[cfg(test)]
+        counts::PELVIS.with(|c| c.set(c.get() + 1));
         let mut pelvis = self.pelvis_flat(t);
         let w = std::f64::consts::TAU / self.params.t_cycle;
         let phase = t - self.timeline.origin;
@@ -1161,22 +1224,62 @@ impl WalkPlan {
         pelvis.position + pelvis.rotation() * self.legs[side.index()].hip_from_root
     }
 
-    /// The foot of `side` at time `t`.
+    /// The foot of `side` at time `t` (for measuring; a frame uses [`WalkPlan::sample`],
+    /// which evaluates the pelvis and solves each leg once).
     pub fn foot(&self, side: Side, t: f64) -> FootTarget {
-        let p = &self.params;
         match self.phase(side, t) {
             Phase::Stance { k, tau } => self.stance_foot_adjusted(side, k, tau, t),
             Phase::Swing { k, since } => {
-                if let Some(sw) = self
-                    .transient
-                    .as_ref()
-                    .and_then(|tr| tr.swings[side.index()].get(&k))
-                {
-                    return self.swing_target(side, sw, since, t, DVec3::ZERO);
-                }
-                let shift = DVec3::new(0.0, 0.0, 2.0 * p.step_length * k as f64);
-                self.swing_target(side, &self.swing[side.index()], since, t, shift)
+                let (sw, shift) = self.swing_of(side, k);
+                self.swing_target(side, sw, since, t, shift)
             }
+        }
+    }
+
+    /// The swing that leaves the plant of cycle `k` of `side`, and how far it is moved
+    /// forward from the path it was built on.
+    fn swing_of(&self, side: Side, k: i64) -> (&SwingPath, DVec3) {
+        if let Some(sw) = self
+            .transient
+            .as_ref()
+            .and_then(|tr| tr.swings[side.index()].get(&k))
+        {
+            return (sw, DVec3::ZERO);
+        }
+        let shift = DVec3::new(0.0, 0.0, 2.0 * self.params.step_length * k as f64);
+        (&self.swing[side.index()], shift)
+    }
+
+    /// The sampling job of one instant: fills `out` with the pelvis, both feet and both
+    /// leg solutions at `t` seconds. The pelvis is evaluated once and each leg's IK solved
+    /// once (a swing foot's orientation depends on its own leg's solution, which is then
+    /// re-oriented, not solved again). Allocates nothing once `out` has been used.
+    pub fn sample(&self, t: f64, out: &mut WalkSample) {
+        out.t = t;
+        out.pelvis = self.pelvis(t);
+        let pelvis = out.pelvis;
+        for side in Side::BOTH {
+            let i = side.index();
+            let sol = &mut out.legs[i];
+            out.feet[i] = match self.phase(side, t) {
+                Phase::Stance { k, tau } => {
+                    let foot = self.stance_foot_with(side, k, tau, t, || pelvis);
+                    self.solve_leg(side, &pelvis, &foot, sol);
+                    foot
+                }
+                Phase::Swing { k, since } => {
+                    let (sw, shift) = self.swing_of(side, k);
+                    let foot = self.swing_target_with(side, sw, since, shift, &pelvis, sol);
+                    // The solution's position part is the foot's; its end rotation becomes
+                    // the foot's orientation (what a solve with that goal gives).
+                    if let Some(r) = foot.rotation {
+                        self.legs[i]
+                            .rig
+                            .orient_end(pelvis.rotation().inverse() * r, sol);
+                    }
+                    foot
+                }
+            };
         }
     }
 
@@ -1192,12 +1295,25 @@ impl WalkPlan {
         t: f64,
         shift: DVec3,
     ) -> FootTarget {
+        let mut sol = LimbSolution::default();
+        self.swing_target_with(side, sw, since, shift, &self.pelvis(t), &mut sol)
+    }
+
+    /// [`swing_target`](Self::swing_target) for a given pelvis; `sol` receives the leg's
+    /// solution for the ankle with the foot rigid on the shank.
+    fn swing_target_with(
+        &self,
+        side: Side,
+        sw: &SwingPath,
+        since: f64,
+        shift: DVec3,
+        pelvis: &PelvisTarget,
+        sol: &mut LimbSolution,
+    ) -> FootTarget {
         let p = &self.params;
         let s = sw.s0 + sw.timing.distance(since);
         let ankle = sw.table.spline().eval(sw.table.param_at(s)) + shift;
         let ankle_e = sw.ankle_euler.eval(since);
-        let pelvis = self.pelvis(t);
-        let mut sol = LimbSolution::default();
         let free = FootTarget {
             ankle,
             rotation: None,
@@ -1205,8 +1321,8 @@ impl WalkPlan {
             toe_bend: 0.0,
             contact: Contact::Swing,
         };
-        self.solve_leg(side, &pelvis, &free, &mut sol);
-        let relative = pelvis.rotation() * swing_foot_rotation(&sol, ankle_e);
+        self.solve_leg(side, pelvis, &free, sol);
+        let relative = pelvis.rotation() * swing_foot_rotation(sol, ankle_e);
         let sigma = since / p.t_swing;
         let leave = smoothstep(sigma / 0.3);
         let land = smoothstep((sigma - 0.8) / 0.2);
@@ -1245,6 +1361,8 @@ impl WalkPlan {
         foot: &FootTarget,
         out: &mut LimbSolution,
     ) {
+        #[cfg(test)]
+        counts::LEG_SOLVES.with(|c| c.set(c.get() + 1));
         let prot = pelvis.rotation();
         let hip = self.hip(side, pelvis);
         let inv = prot.inverse();
@@ -1664,4 +1782,65 @@ fn placeholder_swing() -> Result<SwingPath, PlanError> {
         foot_at_toe_off: DQuat::IDENTITY,
         foot_at_heel_strike: DQuat::IDENTITY,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene;
+
+    fn plan_of(xml: &str) -> WalkPlan {
+        let sc = scene::parse(
+            xml.as_bytes(),
+            std::path::Path::new("t.xml"),
+            std::path::Path::new("."),
+        )
+        .expect("scene");
+        WalkPlan::new(&sc.skeleton, sc.walk.expect("walk").params).expect("plan")
+    }
+
+    const STEADY: &str = r#"<scene duration="4"><walk velocity="1.3"/></scene>"#;
+    const START_STOP: &str = r#"<scene duration="8"><walk velocity="1.3" start="standing" start-at="0.5" stop-at="4"/></scene>"#;
+
+    #[test]
+    fn a_sample_evaluates_the_pelvis_once_and_solves_each_leg_once() {
+        for xml in [STEADY, START_STOP] {
+            let plan = plan_of(xml);
+            let mut s = WalkSample::default();
+            for i in 0..800 {
+                let t = i as f64 * 0.01;
+                let p0 = counts::PELVIS.with(|c| c.get());
+                let l0 = counts::LEG_SOLVES.with(|c| c.get());
+                plan.sample(t, &mut s);
+                assert_eq!(counts::PELVIS.with(|c| c.get()) - p0, 1, "t = {t}");
+                assert_eq!(counts::LEG_SOLVES.with(|c| c.get()) - l0, 2, "t = {t}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_sample_is_what_the_separate_queries_give() {
+        // The sampling job reuses one pelvis and re-orients the swing leg's solution instead
+        // of solving again: the results must be the separate evaluations' to the bit.
+        for xml in [STEADY, START_STOP] {
+            let plan = plan_of(xml);
+            let mut s = WalkSample::default();
+            for i in 0..800 {
+                let t = i as f64 * 0.01;
+                plan.sample(t, &mut s);
+                let pelvis = plan.pelvis(t);
+                assert_eq!(s.pelvis, pelvis);
+                for side in Side::BOTH {
+                    let foot = plan.foot(side, t);
+                    assert_eq!(s.feet[side.index()], foot, "t = {t} {side:?}");
+                    let mut sol = LimbSolution::default();
+                    plan.solve_leg(side, &pelvis, &foot, &mut sol);
+                    let got = &s.legs[side.index()];
+                    assert_eq!(got.root_rot, sol.root_rot, "t = {t} {side:?}");
+                    assert_eq!(got.mid_rot, sol.mid_rot, "t = {t} {side:?}");
+                    assert_eq!(got.end_rot, sol.end_rot, "t = {t} {side:?}");
+                }
+            }
+        }
+    }
 }

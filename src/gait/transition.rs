@@ -21,7 +21,7 @@
 //! Fritsch–Carlson monotone cubic through the pelvis positions at the heel strikes), so it
 //! speeds up and slows down smoothly and never moves backwards.
 
-use super::params::GaitParams;
+use super::params::{GaitError, GaitParams};
 
 /// Lengths of the first steps after standing, as fractions of the steady step length.
 pub const START_STEPS: [f64; 2] = [0.55, 0.85];
@@ -51,6 +51,13 @@ pub struct Timeline {
     pub stop_step: Option<i64>,
 }
 
+/// Time of step 0 after a standing start at `start_at` (s): the left foot toes off
+/// `START_LEAD × t_stance` after `start-at` and swings for `t_swing` to its first heel
+/// strike.
+fn origin_after_standing(p: &GaitParams, start_at: f64) -> f64 {
+    start_at + START_LEAD * p.t_stance + p.t_swing
+}
+
 fn smootherstep(u: f64) -> f64 {
     let u = u.clamp(0.0, 1.0);
     u * u * u * (u * (6.0 * u - 15.0) + 10.0)
@@ -61,10 +68,8 @@ impl Timeline {
     /// standing, `stop_at` (s) when it comes to a stop. The caller has checked that the
     /// stop leaves room for the start ([`Timeline::earliest_stop`]).
     pub fn new(p: &GaitParams, start_at: Option<f64>, stop_at: Option<f64>) -> Timeline {
-        // Step 0 is the first heel strike of the left foot, which toes off from standing
-        // `START_LEAD × t_stance` after `start-at` and swings for `t_swing`.
         let origin = match start_at {
-            Some(s) => s + START_LEAD * p.t_stance + p.t_swing,
+            Some(s) => origin_after_standing(p, s),
             None => 0.0,
         };
         let stop_step = stop_at.map(|s| {
@@ -83,8 +88,24 @@ impl Timeline {
     /// The earliest `stop-at` (exclusive) a standing start allows, s: the start's two short
     /// steps must be taken before the stop's first.
     pub fn earliest_stop(p: &GaitParams, start_at: f64) -> f64 {
-        let origin = start_at + START_LEAD * p.t_stance + p.t_swing;
-        origin + p.t_step
+        origin_after_standing(p, start_at) + p.t_step
+    }
+
+    /// Checks that the walk's stop leaves room for its start (the one constraint between
+    /// `start-at` and `stop-at`).
+    pub fn check(p: &GaitParams) -> Result<(), GaitError> {
+        if let (Some(start_at), Some(stop_at)) = (p.start_at, p.stop_at) {
+            let earliest = Timeline::earliest_stop(p, start_at);
+            if stop_at <= earliest {
+                return Err(GaitError::StopTooEarly {
+                    stop_at,
+                    start_at,
+                    earliest,
+                    t_step: p.t_step,
+                });
+            }
+        }
+        Ok(())
     }
 
     /// Heel-strike time of step `j`, s.
@@ -146,10 +167,10 @@ impl Timeline {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::WalkSpec;
+    use crate::gait::WalkAttributes;
 
     fn params() -> GaitParams {
-        GaitParams::resolve(&WalkSpec::default(), 1.75).unwrap()
+        GaitParams::resolve(&WalkAttributes::default(), 1.75).unwrap()
     }
 
     #[test]

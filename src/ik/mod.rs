@@ -817,6 +817,23 @@ impl LimbRig {
         Ok(())
     }
 
+    /// Re-orients the end of a solution `sol` of this rig for a full end orientation `q`
+    /// (limb frame, world rotation of the end segment relative to rest): sets its end
+    /// rotation (and limit check) to what [`solve`](Self::solve) gives for the same
+    /// position goal with [`EndOrientation::Full`]`(q)`, whose root and mid rotations do not
+    /// depend on the orientation. A non-finite or zero `q` leaves `sol` unchanged.
+    pub fn orient_end(&self, q: DQuat, sol: &mut LimbSolution) {
+        if !(q.is_finite() && q.length() > 1e-9) {
+            return;
+        }
+        let low_q = sol.root_rot * sol.mid_rot;
+        let end_q = (low_q.conjugate() * q.normalize()).normalize();
+        sol.end_rot = end_q;
+        sol.limits_ok = self.limits.root.is_none_or_ok(sol.root_rot)
+            && self.limits.mid.is_none_or_ok(sol.mid_rot)
+            && self.limits.end.is_none_or_ok(end_q);
+    }
+
     /// The end joint's local rotation for an aim or direction goal (`aim`: the unit axis
     /// and where it points; `None`: rigid, the identity) when the root and lower segment
     /// have world rotations `root_q` and `low_q` (limb frame): the minimal rotation taking

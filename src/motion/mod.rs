@@ -12,23 +12,14 @@ pub mod script;
 use glam::{DQuat, DVec3};
 
 use crate::curves::{CurveError, EulerKey, KeyframeTrack};
-use crate::gait::{GaitError, GaitParams, PlanError, WalkPlan};
+use crate::gait::{PlanError, WalkPlan, WalkSample};
 use crate::hanim::JointName;
-use crate::ik::LimbSolution;
 use crate::scene::Scene;
 use crate::skeleton::{Pose, Side, Skeleton, WorldPose};
 
 /// Errors building the motion of a scene.
 #[derive(Debug, thiserror::Error)]
 pub enum MotionError {
-    /// Walk parameters that contradict each other or the laws.
-    #[error("{loc}<walk>: {source}")]
-    Walk {
-        /// `file:line:col: ` of the `<walk>` element, or empty.
-        loc: String,
-        /// What is wrong.
-        source: GaitError,
-    },
     /// The figure cannot walk, or the plan failed.
     #[error("{loc}<walk>: {source}")]
     Plan {
@@ -48,6 +39,37 @@ pub enum MotionError {
         /// What is wrong.
         message: String,
     },
+}
+
+/// The state of one frame, filled by [`Animator::sample`]. Caller-owned and reused from
+/// frame to frame for its allocations; every field is overwritten by each sample.
+#[derive(Debug, Clone)]
+pub struct FrameState {
+    /// Scene time sampled, s.
+    pub t: f64,
+    /// The walk at `t` (pelvis, feet, leg solutions; world space and limb frames), when
+    /// the scene walks; left at its default otherwise.
+    pub walk: WalkSample,
+    /// Local joint rotations and root position (model space relative to rest, metres).
+    pub pose: Pose,
+    /// Joint positions and rotations, world space, metres.
+    pub world: WorldPose,
+    /// The point a following camera follows: the pelvis averaged over one gait cycle
+    /// centred on `t` (world, metres).
+    pub follow: DVec3,
+}
+
+impl FrameState {
+    /// A state for frames of `skeleton` (its rest pose until the first sample).
+    pub fn new(skeleton: &Skeleton) -> FrameState {
+        FrameState {
+            t: 0.0,
+            walk: WalkSample::default(),
+            pose: skeleton.rest_pose(),
+            world: WorldPose::default(),
+            follow: skeleton.rest()[0],
+        }
+    }
 }
 
 /// Arm joints of one side and their swing curves.
@@ -90,7 +112,10 @@ impl Animator {
         };
         if !scene.script.is_empty() {
             let sk = &scene.skeleton;
-            let base = |t: f64, pose: &mut Pose| a.walk_pose_at(sk, t, pose);
+            let sample = std::cell::RefCell::new(WalkSample::default());
+            let base = |t: f64, pose: &mut Pose| {
+                a.walk_pose_at(sk, t, &mut sample.borrow_mut(), pose);
+            };
             let s = script::ScriptMotion::new(sk, &scene.script, &base)?;
             let times = (0..scene.frame_count).map(|i| i as f64 / scene.fps);
             let warnings = s.reach_warnings(sk, times, &base);
@@ -107,12 +132,28 @@ impl Animator {
     }
 
     /// The pose at time `t` seconds, written into `pose` (resized as needed): the walk or
-    /// rest pose, then the scene's script.
+    /// rest pose, then the scene's script. (A frame uses [`Animator::sample`], which also
+    /// keeps the walk sample and the world pose.)
     pub fn pose_at(&self, skeleton: &Skeleton, t: f64, pose: &mut Pose) {
-        self.walk_pose_at(skeleton, t, pose);
+        let mut sample = WalkSample::default();
+        self.walk_pose_at(skeleton, t, &mut sample, pose);
         if let Some(s) = &self.script {
             s.apply(skeleton, t, pose, &mut |_, _, _| {});
         }
+    }
+
+    /// The sampling job of one frame: fills `out` with everything the frame shows at `t`
+    /// seconds — the walk sample (pelvis, feet, leg solutions, each evaluated once), the
+    /// local pose, the world pose and the camera's follow point. Nothing is kept between
+    /// calls: `out` is the caller's, reused only for its allocations.
+    pub fn sample(&self, skeleton: &Skeleton, t: f64, out: &mut FrameState) {
+        out.t = t;
+        self.walk_pose_at(skeleton, t, &mut out.walk, &mut out.pose);
+        if let Some(s) = &self.script {
+            s.apply(skeleton, t, &mut out.pose, &mut |_, _, _| {});
+        }
+        skeleton.forward(&out.pose, &mut out.world);
+        out.follow = self.smoothed_root(skeleton, t);
     }
 
     /// The walk, if the scene has one.
@@ -126,12 +167,7 @@ impl Animator {
             .map(|l| format!("{l}: "))
             .unwrap_or_default();
         let sk = &scene.skeleton;
-        let params =
-            GaitParams::resolve(spec, sk.height()).map_err(|source| MotionError::Walk {
-                loc: loc.clone(),
-                source,
-            })?;
-        let plan = WalkPlan::new(sk, params).map_err(|source| MotionError::Plan {
+        let plan = WalkPlan::new(sk, spec.params).map_err(|source| MotionError::Plan {
             loc: loc.clone(),
             source,
         })?;
@@ -183,8 +219,9 @@ impl Animator {
         self.walk.as_ref().map(|w| &w.plan)
     }
 
-    /// The walk (or rest) pose at `t` seconds, without the script.
-    fn walk_pose_at(&self, skeleton: &Skeleton, t: f64, pose: &mut Pose) {
+    /// The walk (or rest) pose at `t` seconds, without the script; `sample` receives the
+    /// walk's sample at `t` (untouched when the scene does not walk).
+    fn walk_pose_at(&self, skeleton: &Skeleton, t: f64, sample: &mut WalkSample, pose: &mut Pose) {
         pose.local.clear();
         pose.local.resize(skeleton.len(), DQuat::IDENTITY);
         pose.root_position = skeleton.rest()[0];
@@ -192,15 +229,15 @@ impl Animator {
             return;
         };
         let plan = &walk.plan;
-        let pelvis = plan.pelvis(t);
+        plan.sample(t, sample);
+        let pelvis = sample.pelvis;
         let prot = pelvis.rotation();
         pose.root_position = pelvis.position;
         pose.local[0] = prot;
-        let mut sol = LimbSolution::default();
         for side in Side::BOTH {
             let (hip, knee, ankle, toe) = walk.legs[side.index()];
-            let foot = plan.foot(side, t);
-            plan.solve_leg(side, &pelvis, &foot, &mut sol);
+            let foot = &sample.feet[side.index()];
+            let sol = &sample.legs[side.index()];
             // The hip's parent frame is the pelvis (the root, through an unrotated
             // sacroiliac where the figure has one), which is the IK's limb frame.
             pose.local[hip] = sol.root_rot;

@@ -589,7 +589,7 @@ mod tests {
             s.camera.view = view;
             let src = FrameSource::new(&s).expect("scene");
             let mut scratch = src.scratch().expect("scratch");
-            let px = src.render(45, &mut scratch).data().to_vec();
+            let px = src.render(45, &mut scratch).expect("frame").data().to_vec();
             let bg = [0xf4u8, 0xf1, 0xea, 0xff];
             let body = px
                 .chunks(4)
@@ -607,7 +607,10 @@ mod tests {
         let render = |s: &scene::Scene| {
             let src = FrameSource::new(s).expect("scene");
             let mut scratch = src.scratch().expect("scratch");
-            src.render(100, &mut scratch).data().to_vec()
+            src.render(100, &mut scratch)
+                .expect("frame")
+                .data()
+                .to_vec()
         };
         let reference = render(&base);
         let mut variants = Vec::new();
@@ -654,7 +657,8 @@ mod tests {
             let mut a = whole.scratch().expect("scratch");
             let mut b = part.scratch().expect("scratch");
             assert!(
-                whole.render(150, &mut a).data() == part.render(150, &mut b).data(),
+                whole.render(150, &mut a).expect("frame").data()
+                    == part.render(150, &mut b).expect("frame").data(),
                 "{trail:?}"
             );
         }
@@ -674,8 +678,8 @@ mod tests {
                 .unwrap_or(100);
             px[((y + 3) * 160) * 4..((y + 4) * 160) * 4].to_vec()
         };
-        let a = row(src.render(30, &mut scratch).data());
-        let b = row(src.render(31, &mut scratch).data());
+        let a = row(src.render(30, &mut scratch).expect("frame").data());
+        let b = row(src.render(31, &mut scratch).expect("frame").data());
         assert_ne!(
             a, b,
             "the ticks move with the world under a following camera"

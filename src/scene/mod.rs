@@ -10,6 +10,7 @@ pub mod look;
 pub use look::{GroundStyle, Hud, LookSpec, OverlaySpec, Trail};
 
 use crate::figure::{self, FigureError};
+use crate::gait::{self, GaitError, GaitParams, WalkAttributes};
 use crate::skeleton::Skeleton;
 use crate::xml::{self, Element, FileError, Loc, XmlError, XmlLimits};
 
@@ -88,20 +89,43 @@ pub enum View {
     ThreeQuarter,
 }
 
-/// The camera as the scene asks for it.
+/// Where the perspective camera's eye is, resolved at load.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Eye {
+    /// At this point (world, m); a following camera moves it with the pelvis's horizontal
+    /// travel, like the target.
+    At(DVec3),
+    /// This offset (world, m) from the target, wherever the target is: the default
+    /// three-quarter eye, front-right of the figure and a little above, scaled with its
+    /// height (`(−2.6, 0.9, 3.2) × height / 1.75`).
+    FromTarget(DVec3),
+}
+
+/// How big the orthographic views draw the world, resolved at load.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Framing {
+    /// `scale`: pixels per metre at the reference image height of 480 px (scaled with the
+    /// image height).
+    Scale(f64),
+    /// The default: a figure this tall (m) fills 62 % of the image height.
+    FitFigure(f64),
+}
+
+/// The camera, fully resolved at load: no defaults are left for the frame to work out.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CameraSpec {
     /// View direction.
     pub view: View,
     /// Follow the pelvis (smoothed over one gait cycle) instead of staying fixed.
     pub follow: bool,
-    /// Point the camera looks at (world, m); followed cameras add the pelvis travel.
-    pub target: Option<DVec3>,
-    /// Eye position (world, m) for the perspective view.
-    pub position: Option<DVec3>,
-    /// Orthographic scale, pixels per metre at the reference 480 px image height.
-    pub scale: Option<f64>,
-    /// Perspective vertical field of view, degrees.
+    /// Point the camera looks at (world, m); a following camera adds the pelvis's
+    /// horizontal travel. Default: 0.48 × the figure's height above the origin.
+    pub target: DVec3,
+    /// Eye of the perspective (three-quarter) view.
+    pub eye: Eye,
+    /// Scale of the orthographic views.
+    pub framing: Framing,
+    /// Perspective vertical field of view, degrees (1–170, default 40).
     pub fov: f64,
 }
 
@@ -116,31 +140,13 @@ pub struct ImageSpec {
     pub background: Rgba,
 }
 
-/// The `<walk>` attributes as given (validated individually; the gait laws resolve them
-/// together, see [`crate::motion`]).
-#[derive(Debug, Clone, Default, PartialEq)]
+/// The walk, resolved at load: the gait laws applied to the `<walk>` attributes for this
+/// figure (see [`crate::gait::resolve`]).
+#[derive(Debug, Clone, PartialEq)]
 pub struct WalkSpec {
-    /// Mean speed, m/s.
-    pub velocity: Option<f64>,
-    /// Step length, m.
-    pub step_length: Option<f64>,
-    /// Step frequency, steps/min.
-    pub step_frequency: Option<f64>,
-    /// Double-support time, s.
-    pub double_support: Option<f64>,
-    /// Pelvic rotation amplitude, degrees.
-    pub pelvic_rotation: Option<f64>,
-    /// Pelvic tilt (list) amplitude, degrees.
-    pub pelvic_tilt: Option<f64>,
-    /// Lateral pelvic displacement amplitude, m.
-    pub lateral_displacement: Option<f64>,
-    /// `start="standing"`: the scene time (s) the figure starts to walk from standing
-    /// still (`start-at`, default 0); `None` walks steadily from frame 0.
-    pub start_at: Option<f64>,
-    /// `stop-at`: the scene time (s) from which the figure comes to a stop (it slows from
-    /// the next heel strike on and stands still about one and a half cycles later).
-    pub stop_at: Option<f64>,
-    /// Where the element is, for errors the laws find.
+    /// The walk's parameters (seconds, metres, radians).
+    pub params: GaitParams,
+    /// Where the element is, for errors found when the walk is planned.
     pub loc: Option<Loc>,
 }
 
@@ -180,6 +186,14 @@ pub enum SceneError {
     /// A syntax or value error at a position.
     #[error(transparent)]
     Xml(#[from] XmlError),
+    /// The `<walk>` asks for a walk the gait laws cannot produce.
+    #[error("{loc}: <walk>: {source}")]
+    Walk {
+        /// The `<walk>` element.
+        loc: Loc,
+        /// Why.
+        source: GaitError,
+    },
     /// The figure the scene names could not be loaded.
     #[error("{loc}: figure: {source}")]
     Figure {
@@ -258,8 +272,22 @@ pub fn parse(src: &[u8], file: &Path, base: &Path) -> Result<Scene, SceneError> 
             .into());
     }
     let skeleton = Arc::new(parse_figure(root.single_child("figure")?, base, &root)?);
-    let walk = root.single_child("walk")?.map(parse_walk).transpose()?;
-    let camera = parse_camera(root.single_child("camera")?)?;
+    let walk = match root.single_child("walk")? {
+        Some(el) => {
+            let attrs = parse_walk(el)?;
+            let params =
+                gait::resolve(&attrs, skeleton.height()).map_err(|source| SceneError::Walk {
+                    loc: el.loc.clone(),
+                    source,
+                })?;
+            Some(WalkSpec {
+                params,
+                loc: Some(el.loc.clone()),
+            })
+        }
+        None => None,
+    };
+    let camera = parse_camera(root.single_child("camera")?, skeleton.height())?;
     let image = parse_image(root.single_child("image")?)?;
     let script = script::parse_script(&root, &skeleton)?;
     let look = look::parse_look(root.single_child("look")?)?;
@@ -308,7 +336,7 @@ fn parse_figure(el: Option<&Element>, base: &Path, root: &Element) -> Result<Ske
     }
 }
 
-fn parse_walk(el: &Element) -> Result<WalkSpec, XmlError> {
+fn parse_walk(el: &Element) -> Result<WalkAttributes, XmlError> {
     el.check_attrs(&[
         "velocity",
         "step-length",
@@ -336,7 +364,7 @@ fn parse_walk(el: &Element) -> Result<WalkSpec, XmlError> {
                     .to_string(),
         });
     }
-    Ok(WalkSpec {
+    Ok(WalkAttributes {
         velocity: el.positive("velocity", 5.0, "m/s")?,
         step_length: el.positive("step-length", 3.0, "m")?,
         // The 182 steps/min ceiling is checked where the laws are applied, so the message
@@ -348,7 +376,6 @@ fn parse_walk(el: &Element) -> Result<WalkSpec, XmlError> {
         lateral_displacement: el.f64_in("lateral-displacement", 0.0, 0.3, "m")?,
         start_at: standing.then_some(start_at.unwrap_or(0.0)),
         stop_at: el.f64_in("stop-at", 0.0, MAX_DURATION, "s")?,
-        loc: Some(el.loc.clone()),
     })
 }
 
@@ -369,34 +396,40 @@ fn parse_vec3(el: &Element, name: &str) -> Result<Option<DVec3>, XmlError> {
     Ok(Some(DVec3::from_array(v)))
 }
 
-fn parse_camera(el: Option<&Element>) -> Result<CameraSpec, XmlError> {
-    let mut cam = CameraSpec {
-        view: View::Side,
-        follow: true,
-        target: None,
-        position: None,
-        scale: None,
-        fov: 40.0,
-    };
-    let Some(el) = el else {
-        return Ok(cam);
-    };
-    el.check_attrs(&["view", "follow", "target", "position", "scale", "fov"])?;
-    el.check_children(&[])?;
-    if let Some(v) = el.choice("view", &["side", "front", "top", "three-quarter"])? {
-        cam.view = match v {
-            "side" => View::Side,
-            "front" => View::Front,
-            "top" => View::Top,
-            _ => View::ThreeQuarter,
-        };
+fn parse_camera(el: Option<&Element>, figure_height: f64) -> Result<CameraSpec, XmlError> {
+    let mut view = View::Side;
+    let (mut follow, mut target, mut position, mut scale, mut fov) = (true, None, None, None, 40.0);
+    if let Some(el) = el {
+        el.check_attrs(&["view", "follow", "target", "position", "scale", "fov"])?;
+        el.check_children(&[])?;
+        if let Some(v) = el.choice("view", &["side", "front", "top", "three-quarter"])? {
+            view = match v {
+                "side" => View::Side,
+                "front" => View::Front,
+                "top" => View::Top,
+                _ => View::ThreeQuarter,
+            };
+        }
+        follow = el.bool("follow")?.unwrap_or(true);
+        target = parse_vec3(el, "target")?;
+        position = parse_vec3(el, "position")?;
+        scale = el.positive("scale", 100_000.0, "pixels per metre")?;
+        fov = el.f64_in("fov", 1.0, 170.0, "degrees")?.unwrap_or(40.0);
     }
-    cam.follow = el.bool("follow")?.unwrap_or(true);
-    cam.target = parse_vec3(el, "target")?;
-    cam.position = parse_vec3(el, "position")?;
-    cam.scale = el.positive("scale", 100_000.0, "pixels per metre")?;
-    cam.fov = el.f64_in("fov", 1.0, 170.0, "degrees")?.unwrap_or(40.0);
-    Ok(cam)
+    Ok(CameraSpec {
+        view,
+        follow,
+        target: target.unwrap_or(DVec3::new(0.0, 0.48 * figure_height, 0.0)),
+        eye: match position {
+            Some(p) => Eye::At(p),
+            None => Eye::FromTarget(DVec3::new(-2.6, 0.9, 3.2) * figure_height / 1.75),
+        },
+        framing: match scale {
+            Some(s) => Framing::Scale(s),
+            None => Framing::FitFigure(figure_height),
+        },
+        fov,
+    })
 }
 
 fn parse_image(el: Option<&Element>) -> Result<ImageSpec, XmlError> {
@@ -454,7 +487,7 @@ mod tests {
         let s = builtin();
         assert_eq!(s.frame_count, 300);
         assert_eq!((s.image.width, s.image.height), (640, 480));
-        assert_eq!(s.walk.as_ref().and_then(|w| w.velocity), Some(1.3));
+        assert_eq!(s.walk.as_ref().map(|w| w.params.velocity), Some(1.3));
     }
 
     #[test]

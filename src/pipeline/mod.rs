@@ -17,32 +17,60 @@
 //! ([`INTERRUPTED`], set by the command line's SIGINT/SIGTERM handler) the sink is aborted:
 //! no temporary or partial file is left.
 
+mod stats;
+
 use std::ops::Range;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
-use std::sync::Mutex;
-use std::time::Instant;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 
-use glam::DVec3;
 use rayon::prelude::*;
 use tiny_skia::Pixmap;
 
-use crate::camera::Camera;
+pub use self::stats::{peak_memory, Stats};
+pub use crate::frame::{FrameError, FrameSource, FrameTimes, Scratch};
+
 use crate::encode::{self, EncodeError, Frame, FrameOrder, FrameSink, OutputFormat, SinkOptions};
-use crate::gait::plan::Contact;
-use crate::gait::WalkPlan;
-use crate::motion::{Animator, MotionError};
-use crate::render::hud::HudCurves;
-use crate::render::{legs_of, ClipData, Footprint, FrameInput, Renderer, Samples};
-use crate::scene::{Hud, Scene, Trail};
-use crate::skeleton::{Pose, Side, WorldPose};
+use crate::scene::Scene;
+
+/// A cancellation flag shared between a run and whoever may stop it (a signal handler, a
+/// UI): cheap to clone, checked by the run before each frame and before finishing.
+#[derive(Debug, Clone, Default)]
+pub struct Cancel(Arc<AtomicBool>);
+
+impl Cancel {
+    /// A flag that is not set.
+    pub fn new() -> Cancel {
+        Cancel::default()
+    }
+
+    /// Asks the run to stop; returns whether it had been asked already.
+    pub fn cancel(&self) -> bool {
+        self.0.swap(true, Ordering::SeqCst)
+    }
+
+    /// Whether the run has been asked to stop.
+    pub fn is_cancelled(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+
+    /// `Err(Interrupted)` once cancelled.
+    pub fn check(&self) -> Result<(), PipelineError> {
+        if self.is_cancelled() {
+            Err(PipelineError::Interrupted)
+        } else {
+            Ok(())
+        }
+    }
+}
 
 /// Errors of a render run.
 #[derive(Debug, thiserror::Error)]
 pub enum PipelineError {
-    /// The motion could not be built.
+    /// The motion could not be built, or a frame could not be allocated.
     #[error(transparent)]
-    Motion(#[from] MotionError),
+    Frame(#[from] FrameError),
     /// The requested frame range is not inside the scene.
     #[error("--frames {start}..{end}: {why}; the scene has frames 0..{count}")]
     Range {
@@ -58,392 +86,9 @@ pub enum PipelineError {
     /// The output could not be opened, encoded or written.
     #[error(transparent)]
     Encode(#[from] EncodeError),
-    /// A pixmap of the requested size could not be made.
-    #[error("cannot allocate a {0}×{1} frame")]
-    Alloc(u32, u32),
     /// The run was interrupted (SIGINT/SIGTERM); the partial output was removed.
     #[error("interrupted; the partial output was removed")]
     Interrupted,
-}
-
-/// Timings of one run, for the final line and `--stats`.
-#[derive(Debug, Clone, Default)]
-pub struct Stats {
-    /// Frames written.
-    pub frames: usize,
-    /// Image width, pixels.
-    pub width: u32,
-    /// Image height, pixels.
-    pub height: u32,
-    /// Output format (`png`, `apng`, `gif`, `mp4`, `sheet`).
-    pub format: &'static str,
-    /// Wall-clock time, seconds.
-    pub wall: f64,
-    /// CPU time spent posing (summed over workers), seconds.
-    pub pose: f64,
-    /// CPU time spent rasterising, seconds.
-    pub raster: f64,
-    /// CPU time spent encoding, seconds.
-    pub encode: f64,
-    /// Time spent writing files (or piping to ffmpeg), seconds.
-    pub write: f64,
-    /// Bytes of output written.
-    pub bytes: u64,
-    /// Peak resident memory of the process (`VmHWM`), bytes; 0 where unknown.
-    pub peak_memory: u64,
-}
-
-impl Stats {
-    /// Frames per second, end to end.
-    pub fn fps(&self) -> f64 {
-        self.frames as f64 / self.wall.max(1e-9)
-    }
-
-    /// One line of JSON.
-    pub fn to_json(&self) -> String {
-        format!(
-            "{{\"frames\":{},\"width\":{},\"height\":{},\"format\":\"{}\",\"wall_s\":{:.6},\
-             \"frames_per_s\":{:.1},\"pose_s\":{:.6},\"raster_s\":{:.6},\"encode_s\":{:.6},\
-             \"write_s\":{:.6},\"bytes\":{},\"peak_memory_bytes\":{},\"threads\":{}}}",
-            self.frames,
-            self.width,
-            self.height,
-            self.format,
-            self.wall,
-            self.fps(),
-            self.pose,
-            self.raster,
-            self.encode,
-            self.write,
-            self.bytes,
-            self.peak_memory,
-            rayon::current_num_threads()
-        )
-    }
-}
-
-/// Peak resident set size of this process (`VmHWM` in `/proc/self/status`), bytes.
-pub fn peak_memory() -> u64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find_map(|l| l.strip_prefix("VmHWM:"))
-                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
-        })
-        .map_or(0, |kb| kb * 1024)
-}
-
-/// Set by the signal handler; checked before each frame.
-pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
-
-/// Everything needed to evaluate frames of one scene.
-pub struct FrameSource<'a> {
-    scene: &'a Scene,
-    animator: Animator,
-    clip: ClipData,
-}
-
-/// Per-worker scratch: reused across frames so a frame allocates nothing new.
-pub struct Scratch {
-    pixmap: Option<Pixmap>,
-    pose: Pose,
-    world: WorldPose,
-    renderer: Renderer,
-}
-
-/// Step of the trajectory and contact samples, s (a 60 Hz grid, finer for faster clips).
-fn sample_step(fps: f64) -> f64 {
-    (1.0 / fps).min(1.0 / 60.0)
-}
-
-/// Knee flexion of `side` at `t` from the plan's targets, degrees: the law of cosines on
-/// the hip–ankle distance (what the leg's IK solves exactly).
-fn knee_flexion(plan: &WalkPlan, side: Side, t: f64) -> f64 {
-    let hip = plan.hip(side, &plan.pelvis(t));
-    let d = hip.distance(plan.foot(side, t).ankle);
-    let rig = plan.rig(side);
-    let (a, b) = (rig.upper_length(), rig.lower_length());
-    let inner = ((a * a + b * b - d * d) / (2.0 * a * b))
-        .clamp(-1.0, 1.0)
-        .acos();
-    180.0 - inner.to_degrees()
-}
-
-/// The curve HUD's values at the sample times, and an axis that fits one cycle of the
-/// walk's steady stretch (its fastest and most flexed part), so it does not depend on the
-/// frames rendered.
-fn hud_curves(plan: &WalkPlan, s: &Samples, hud: Hud) -> HudCurves {
-    let n = s.pelvis.len();
-    let speed = |pts: &[DVec3], k: usize| -> f64 {
-        let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
-        if b == a {
-            return 0.0;
-        }
-        pts[a].distance(pts[b]) / ((b - a) as f64 * s.dt)
-    };
-    let values: Vec<[f64; 2]> = match hud {
-        Hud::None => return HudCurves::default(),
-        Hud::AnkleSpeed => (0..n)
-            .map(|k| [speed(&s.left, k), speed(&s.right, k)])
-            .collect(),
-        Hud::Knee => (0..n)
-            .map(|k| {
-                let t = s.time(k);
-                [
-                    knee_flexion(plan, Side::Left, t),
-                    knee_flexion(plan, Side::Right, t),
-                ]
-            })
-            .collect(),
-    };
-    let p = plan.params();
-    let (s0, _) = plan.steady_span();
-    let t0 = if s0.is_finite() { s0 } else { plan.origin() };
-    let steps = 200;
-    let dt = p.t_cycle / steps as f64;
-    let peak = (0..=steps)
-        .map(|i| {
-            let t = t0 + i as f64 * dt;
-            match hud {
-                Hud::AnkleSpeed => Side::BOTH
-                    .iter()
-                    .map(|&side| {
-                        let a = plan.foot(side, t - 0.5 * s.dt).ankle;
-                        let b = plan.foot(side, t + 0.5 * s.dt).ankle;
-                        a.distance(b) / s.dt
-                    })
-                    .fold(0.0f64, f64::max),
-                _ => Side::BOTH
-                    .iter()
-                    .map(|&side| knee_flexion(plan, side, t))
-                    .fold(0.0f64, f64::max),
-            }
-        })
-        .fold(0.0f64, f64::max);
-    let (axis_max, grid_step) = HudCurves::axis_for(peak);
-    HudCurves {
-        values,
-        axis_max,
-        grid_step,
-    }
-}
-
-/// Builds the per-clip render data for frames `range` of `scene`.
-fn clip_data(scene: &Scene, animator: &Animator, range: &Range<usize>) -> ClipData {
-    let sk = &scene.skeleton;
-    let legs = legs_of(sk);
-    let hip_width = match legs {
-        [Some(l), Some(r)] => (sk.rest()[l.hip] - sk.rest()[r.hip]).length(),
-        _ => 0.0,
-    }
-    .max(0.05 * sk.height());
-    let mut clip = ClipData {
-        legs,
-        hip_width,
-        ..ClipData::default()
-    };
-    let Some(plan) = animator.plan() else {
-        return clip;
-    };
-    let fps = scene.fps;
-    let t_a = range.start as f64 / fps;
-    let t_b = range.end.saturating_sub(1) as f64 / fps;
-    let o = &scene.overlay;
-    let mut back: f64 = 0.0;
-    let mut fwd: f64 = 0.0;
-    let mut want = false;
-    match o.trail {
-        Trail::None => {}
-        Trail::Seconds(s) => {
-            back = back.max(s);
-            want = true;
-        }
-        Trail::All => {
-            back = back.max(t_a);
-            want = true;
-        }
-    }
-    if o.phase_strip || o.hud != Hud::None {
-        back = back.max(0.5 * o.phase_window);
-        fwd = fwd.max(0.5 * o.phase_window);
-        want = true;
-    }
-    if want {
-        let dt = sample_step(fps);
-        let k0 = ((t_a - back) / dt).floor() as i64;
-        let k1 = ((t_b + fwd) / dt).ceil() as i64;
-        let n = (k1 - k0 + 1).max(0) as usize;
-        let mut s = Samples {
-            t0: k0 as f64 * dt,
-            dt,
-            left: Vec::with_capacity(n),
-            right: Vec::with_capacity(n),
-            pelvis: Vec::with_capacity(n),
-            stance: Vec::with_capacity(n),
-        };
-        for k in k0..=k1 {
-            let t = k as f64 * dt;
-            let l = plan.foot(Side::Left, t);
-            let r = plan.foot(Side::Right, t);
-            s.left.push(l.ankle);
-            s.right.push(r.ankle);
-            s.pelvis.push(plan.pelvis(t).position);
-            s.stance
-                .push([l.contact != Contact::Swing, r.contact != Contact::Swing]);
-        }
-        clip.hud = hud_curves(plan, &s, o.hud);
-        clip.samples = s;
-    }
-    if scene.look.footprints {
-        for side in Side::BOTH {
-            let [heel, _, toe] = plan.foot_points(side);
-            // Every plant from the one the foot stands on at t = 0 to the last one that has
-            // begun (a standing position before a start shows from the first frame).
-            for (t_hs, t_flat) in plan.plants_between(side, 0.0, t_b) {
-                let foot = plan.foot(side, t_flat);
-                let (Contact::Flat, Some(q)) = (foot.contact, foot.rotation) else {
-                    continue;
-                };
-                let flat = |v: DVec3| DVec3::new(v.x, 0.0, v.z);
-                clip.footprints.push(Footprint {
-                    t: t_hs,
-                    side,
-                    heel: flat(foot.ankle + q * heel),
-                    toe: flat(foot.ankle + q * toe),
-                });
-            }
-        }
-        clip.footprints.sort_by(|a, b| a.t.total_cmp(&b.t));
-    }
-    clip
-}
-
-impl<'a> FrameSource<'a> {
-    /// Builds the motion for `scene`, with overlay data for all its frames.
-    pub fn new(scene: &'a Scene) -> Result<FrameSource<'a>, PipelineError> {
-        FrameSource::for_range(scene, 0..scene.frame_count)
-    }
-
-    /// Builds the motion for `scene`, with overlay data for frames `range` only.
-    pub fn for_range(
-        scene: &'a Scene,
-        range: Range<usize>,
-    ) -> Result<FrameSource<'a>, PipelineError> {
-        let animator = Animator::new(scene)?;
-        let clip = clip_data(scene, &animator, &range);
-        Ok(FrameSource {
-            scene,
-            animator,
-            clip,
-        })
-    }
-
-    /// The scene.
-    pub fn scene(&self) -> &Scene {
-        self.scene
-    }
-
-    /// The motion.
-    pub fn animator(&self) -> &Animator {
-        &self.animator
-    }
-
-    /// The per-clip render data.
-    pub fn clip(&self) -> &ClipData {
-        &self.clip
-    }
-
-    /// Fresh scratch buffers for one worker (the pixmap is made on first use).
-    pub fn scratch(&self) -> Result<Scratch, PipelineError> {
-        Ok(self.fresh_scratch())
-    }
-
-    fn fresh_scratch(&self) -> Scratch {
-        Scratch {
-            pixmap: None,
-            pose: self.scene.skeleton.rest_pose(),
-            world: WorldPose::default(),
-            renderer: Renderer::new(),
-        }
-    }
-
-    /// A pixmap of the scene's image size.
-    pub fn new_pixmap(&self) -> Result<Pixmap, PipelineError> {
-        let img = &self.scene.image;
-        Pixmap::new(img.width, img.height).ok_or(PipelineError::Alloc(img.width, img.height))
-    }
-
-    /// Poses the figure for frame `index` (time `index / fps`), into `scratch`.
-    pub fn pose(&self, index: usize, scratch: &mut Scratch) {
-        let t = index as f64 / self.scene.fps;
-        let sk = &self.scene.skeleton;
-        self.animator.pose_at(sk, t, &mut scratch.pose);
-        sk.forward(&scratch.pose, &mut scratch.world);
-    }
-
-    /// Calls `draw` with the renderer and the frame input of frame `index` as posed in
-    /// `scratch`.
-    fn with_input<R>(
-        &self,
-        index: usize,
-        scratch: &mut Scratch,
-        draw: impl FnOnce(&mut Renderer, &FrameInput<'_>) -> R,
-    ) -> R {
-        let t = index as f64 / self.scene.fps;
-        let sk = &self.scene.skeleton;
-        let follow = self.animator.smoothed_root(sk, t);
-        let camera = Camera::new(
-            &self.scene.camera,
-            &self.scene.image,
-            sk.height(),
-            Some(follow),
-        );
-        let input = FrameInput {
-            index,
-            t,
-            image: &self.scene.image,
-            look: &self.scene.look,
-            overlay: &self.scene.overlay,
-            camera: &camera,
-            skeleton: sk,
-            world: &scratch.world,
-            clip: &self.clip,
-        };
-        draw(&mut scratch.renderer, &input)
-    }
-
-    /// Rasterises the frame posed in `scratch` into `pixmap` (of the image's size).
-    pub fn raster_into(&self, index: usize, scratch: &mut Scratch, pixmap: &mut Pixmap) {
-        self.with_input(index, scratch, |r, input| r.draw(pixmap, input));
-    }
-
-    /// Rasterises the frame posed in `scratch` band by band, calling `emit(y0, rows)` with
-    /// each band from the top (see [`Renderer::draw_bands`]); the bands together are the
-    /// bytes [`raster_into`](Self::raster_into) gives. Stops at `emit`'s first error.
-    pub fn raster_bands<E>(
-        &self,
-        index: usize,
-        scratch: &mut Scratch,
-        emit: impl FnMut(u32, &[u8]) -> Result<(), E>,
-    ) -> Result<(), E> {
-        self.with_input(index, scratch, |r, input| r.draw_bands(input, emit))
-    }
-
-    /// Renders frame `index` completely; the pixels are in the returned pixmap.
-    ///
-    /// # Panics
-    /// If a pixmap of the image's size cannot be allocated (the scene limits make this an
-    /// out-of-memory condition).
-    pub fn render<'s>(&self, index: usize, scratch: &'s mut Scratch) -> &'s Pixmap {
-        let mut pixmap = match scratch.pixmap.take() {
-            Some(p) => p,
-            None => self.new_pixmap().expect("a frame-sized pixmap"),
-        };
-        self.pose(index, scratch);
-        self.raster_into(index, scratch, &mut pixmap);
-        scratch.pixmap.insert(pixmap)
-    }
 }
 
 /// Checks a `--frames` range against the scene.
@@ -494,6 +139,9 @@ pub struct Job<'a> {
     pub format: OutputFormat,
     /// Frames on a contact sheet, spread evenly over the range (including both ends).
     pub sheet_frames: usize,
+    /// Stops the run (it then returns [`PipelineError::Interrupted`] and leaves nothing
+    /// partial behind).
+    pub cancel: Cancel,
 }
 
 /// The frame indices a job renders: the whole range, or for a contact sheet
@@ -532,11 +180,16 @@ struct Timers {
     raster: AtomicU64,
 }
 
-fn add(c: &AtomicU64, since: Instant) -> Instant {
-    let now = Instant::now();
-    let n = u64::try_from((now - since).as_nanos()).unwrap_or(u64::MAX);
+impl Timers {
+    fn add(&self, times: FrameTimes) {
+        add(&self.pose, times.pose);
+        add(&self.raster, times.raster);
+    }
+}
+
+fn add(c: &AtomicU64, d: Duration) {
+    let n = u64::try_from(d.as_nanos()).unwrap_or(u64::MAX);
     c.fetch_add(n, Ordering::Relaxed);
-    now
 }
 
 /// A pool of worker scratch, so rayon's per-split initialisation reuses buffers (and
@@ -576,20 +229,13 @@ impl Drop for Lease<'_, '_, '_> {
     }
 }
 
-fn check_interrupt() -> Result<(), PipelineError> {
-    if INTERRUPTED.load(Ordering::Relaxed) {
-        Err(PipelineError::Interrupted)
-    } else {
-        Ok(())
-    }
-}
-
 /// Renders a job through its encode sink. On any error or interrupt the sink is aborted
 /// (nothing partial is left) and the error returned.
 pub fn run(job: &Job<'_>, progress: &dyn Progress) -> Result<Stats, PipelineError> {
     let scene = job.scene;
+    let cancel = &job.cancel;
     check_range(&job.range, scene.frame_count)?;
-    check_interrupt()?;
+    cancel.check()?;
     let started = Instant::now();
     let source = FrameSource::for_range(scene, job.range.clone())?;
     let indices = job_indices(job);
@@ -607,8 +253,8 @@ pub fn run(job: &Job<'_>, progress: &dyn Progress) -> Result<Stats, PipelineErro
         picks
             .par_iter()
             .map(|&i| {
-                let mut pix = source.new_pixmap()?;
-                render_one(&pool, &timers, i, &mut pix)?;
+                let mut pix = source.new_pixmap().map_err(PipelineError::from)?;
+                render_one(&pool, &timers, cancel, i, &mut pix)?;
                 Ok::<_, PipelineError>(pix)
             })
             .collect::<Result<_, _>>()?
@@ -638,7 +284,7 @@ pub fn run(job: &Job<'_>, progress: &dyn Progress) -> Result<Stats, PipelineErro
                 item: Some(pool.take()),
             },
             |lease, &i| -> Result<(), PipelineError> {
-                check_interrupt()?;
+                cancel.check()?;
                 let Some((scratch, pixmap)) = lease.item.as_mut() else {
                     return Ok(());
                 };
@@ -657,13 +303,9 @@ pub fn run(job: &Job<'_>, progress: &dyn Progress) -> Result<Stats, PipelineErro
                 }
                 let mut pix = match pixmap.take() {
                     Some(p) => p,
-                    None => source.new_pixmap()?,
+                    None => source.new_pixmap().map_err(PipelineError::from)?,
                 };
-                let t = Instant::now();
-                source.pose(i, scratch);
-                let t = add(&timers.pose, t);
-                source.raster_into(i, scratch, &mut pix);
-                add(&timers.raster, t);
+                timers.add(source.render_into(i, scratch, &mut pix));
                 let written = sink.write(frame_index(i), &Frame::from_pixmap(&pix));
                 *pixmap = Some(pix);
                 written?;
@@ -678,11 +320,12 @@ pub fn run(job: &Job<'_>, progress: &dyn Progress) -> Result<Stats, PipelineErro
             &indices,
             sink.as_ref(),
             &tick,
+            cancel,
             order == FrameOrder::InOrderConcurrent,
         ),
     };
     let result = result.and_then(|()| {
-        check_interrupt()?;
+        cancel.check()?;
         Ok(sink.finish()?)
     });
     let sink_stats = match result {
@@ -726,7 +369,7 @@ struct BandPainter<'p, 's, 'a> {
 
 impl encode::BandSource for BandPainter<'_, '_, '_> {
     fn size(&self) -> (u32, u32) {
-        let img = &self.source.scene.image;
+        let img = &self.source.scene().image;
         (img.width, img.height)
     }
 
@@ -734,22 +377,20 @@ impl encode::BandSource for BandPainter<'_, '_, '_> {
         &mut self,
         emit: &mut dyn FnMut(&[u8]) -> Result<(), EncodeError>,
     ) -> Result<(), EncodeError> {
-        let t = Instant::now();
-        self.source.pose(self.index, self.scratch);
-        let t = add(&self.timers.pose, t);
-        let mut emitting = std::time::Duration::ZERO;
-        let result = self
+        let mut emitting = Duration::ZERO;
+        let times = self
             .source
-            .raster_bands(self.index, self.scratch, |_, rows| {
+            .render_bands(self.index, self.scratch, |_, rows| {
                 let e = Instant::now();
                 let r = emit(rows);
                 emitting += e.elapsed();
                 r
-            });
-        let raster = t.elapsed().saturating_sub(emitting);
-        let n = u64::try_from(raster.as_nanos()).unwrap_or(u64::MAX);
-        self.timers.raster.fetch_add(n, Ordering::Relaxed);
-        result
+            })?;
+        self.timers.add(FrameTimes {
+            pose: times.pose,
+            raster: times.raster.saturating_sub(emitting),
+        });
+        Ok(())
     }
 }
 
@@ -761,20 +402,17 @@ fn frame_index(i: usize) -> u32 {
 fn render_one(
     pool: &Pool<'_, '_>,
     timers: &Timers,
+    cancel: &Cancel,
     index: usize,
     pix: &mut Pixmap,
 ) -> Result<(), PipelineError> {
-    check_interrupt()?;
+    cancel.check()?;
     let mut lease = Lease {
         pool,
         item: Some(pool.take()),
     };
     if let Some((scratch, _)) = lease.item.as_mut() {
-        let t = Instant::now();
-        pool.source.pose(index, scratch);
-        let t = add(&timers.pose, t);
-        pool.source.raster_into(index, scratch, pix);
-        add(&timers.raster, t);
+        timers.add(pool.source.render_into(index, scratch, pix));
     }
     Ok(())
 }
@@ -803,12 +441,13 @@ fn in_order(
     indices: &[usize],
     sink: &dyn FrameSink,
     tick: &(dyn Fn() + Sync),
+    cancel: &Cancel,
     concurrent: bool,
 ) -> Result<(), PipelineError> {
     let image = &source.scene().image;
     let chunk = in_order_chunk(rayon::current_num_threads(), image.width, image.height);
     let alloc = |n: usize| -> Result<Vec<Pixmap>, PipelineError> {
-        (0..n).map(|_| source.new_pixmap()).collect()
+        (0..n).map(|_| Ok(source.new_pixmap()?)).collect()
     };
     let n0 = chunk.min(indices.len());
     let mut front = alloc(n0)?;
@@ -817,10 +456,10 @@ fn in_order(
         slots
             .par_iter_mut()
             .zip(idx.par_iter())
-            .try_for_each(|(slot, &i)| render_one(pool, timers, i, slot))
+            .try_for_each(|(slot, &i)| render_one(pool, timers, cancel, i, slot))
     };
     let write_one = |pix: &Pixmap, i: usize| -> Result<(), PipelineError> {
-        check_interrupt()?;
+        cancel.check()?;
         sink.write(frame_index(i), &Frame::from_pixmap(pix))?;
         tick();
         Ok(())

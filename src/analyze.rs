@@ -158,6 +158,15 @@ fn flexion(a: DVec3, b: DVec3, c: DVec3) -> f64 {
 /// Analyses the scene's walk, sampling it at `samples_per_frame` × the scene's frame rate.
 pub fn analyze(scene: &Scene, samples_per_frame: usize) -> Result<GaitReport, AnalyzeError> {
     let animator = Animator::new(scene).map_err(|_| AnalyzeError::NoWalk)?;
+    analyze_with(scene, &animator, samples_per_frame)
+}
+
+/// As [`analyze`], with the scene's motion already built.
+pub fn analyze_with(
+    scene: &Scene,
+    animator: &Animator,
+    samples_per_frame: usize,
+) -> Result<GaitReport, AnalyzeError> {
     let plan = animator.plan().ok_or(AnalyzeError::NoWalk)?;
     let tc = plan.params().t_cycle;
     if scene.duration < 2.0 * tc {

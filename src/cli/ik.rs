@@ -4,10 +4,10 @@
 //! (mid at `(0, −L1, 0)`, end at `(0, −L1−L2, 0)`), bending so the mid joint goes toward +Z
 //! (revolute axis +X). All positions are in that frame (the limb frame), metres.
 
-use crate::ik::{EndOrientation, LimbGoal, LimbRig, LimbSolution, Swivel, Target};
 use anyhow::Context;
 use clap::Args;
 use glam::DVec3;
+use strider::ik::{EndOrientation, LimbGoal, LimbRig, LimbSolution, Swivel, Target};
 
 fn parse_numbers(s: &str, count: usize, form: &str) -> Result<Vec<f64>, String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();

@@ -9,9 +9,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context};
 use clap::{Parser, Subcommand};
 
-use crate::encode::OutputFormat;
-use crate::pipeline::{self, Progress};
-use crate::scene::{self, Scene};
+use strider::encode::OutputFormat;
+use strider::pipeline::{self, Progress};
+use strider::scene::{self, Scene};
 
 /// strider: realistic human walking from a few locomotion parameters, rendered headless.
 #[derive(Debug, Parser)]
@@ -71,18 +71,18 @@ fn export(args: &ExportArgs) -> anyhow::Result<()> {
         None => 0..scene.frame_count,
     };
     pipeline::check_range(&range, scene.frame_count)?;
-    let animator = crate::motion::Animator::new(&scene)?;
+    let animator = strider::motion::Animator::new(&scene)?;
     for w in animator.warnings() {
         eprintln!("{w}");
     }
     match args.format {
         ExportFormat::Csv => write_file_atomically(&args.output, |out| {
-            crate::export::csv::write_csv_with(&scene, &animator, range.clone(), cancel(), out)
+            strider::export::csv::write_csv_with(&scene, &animator, range.clone(), cancel(), out)
                 .map_err(anyhow::Error::from)
         })?,
         ExportFormat::Bvh => write_file_atomically(&args.output, |out| {
             let sk = &scene.skeleton;
-            let poses: Vec<crate::skeleton::Pose> = range
+            let poses: Vec<strider::skeleton::Pose> = range
                 .clone()
                 .map(|i| {
                     let mut pose = sk.rest_pose();
@@ -90,7 +90,7 @@ fn export(args: &ExportArgs) -> anyhow::Result<()> {
                     pose
                 })
                 .collect();
-            crate::export::bvh::write_bvh(sk, &poses, scene.fps, out).map_err(anyhow::Error::from)
+            strider::export::bvh::write_bvh(sk, &poses, scene.fps, out).map_err(anyhow::Error::from)
         })?,
     }
     eprintln!(
@@ -150,9 +150,9 @@ pub struct AnalyzeArgs {
 
 fn analyze(args: &AnalyzeArgs) -> anyhow::Result<()> {
     let scene = load_scene(args.scene.as_deref())?;
-    // Validate the motion first so walk errors keep their own message.
-    crate::motion::Animator::new(&scene)?;
-    let report = crate::analyze::analyze(&scene, 1)?;
+    // The motion first, so walk errors keep their own message.
+    let animator = strider::motion::Animator::new(&scene)?;
+    let report = strider::analyze::analyze_with(&scene, &animator, 1)?;
     if args.json {
         println!("{}", report.to_json());
     } else {
@@ -174,7 +174,7 @@ pub struct PlotArgs {
 
 fn plot(args: &PlotArgs) -> anyhow::Result<()> {
     let scene = load_scene(args.scene.as_deref())?;
-    let written = crate::plot::plot_scene(&scene, &args.output)
+    let written = strider::plot::plot_scene(&scene, &args.output)
         .with_context(|| format!("plotting {}", scene.source))?;
     for path in &written {
         eprintln!("wrote {}", path.display());
@@ -317,8 +317,10 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         bail!("--sheet-frames 0: a contact sheet needs at least one frame");
     }
     let format = OutputFormat::from_path_and_flag(&args.output, args.format.as_deref())?;
-    // Unreachable goals and paths are warnings: say them, then render anyway.
-    for w in crate::motion::Animator::new(&scene)?.warnings() {
+    // The motion, built once: unreachable goals and paths are warnings; say them, then
+    // render anyway.
+    let source = pipeline::FrameSource::for_range(&scene, range.clone())?;
+    for w in source.animator().warnings() {
         eprintln!("{w}");
     }
     let job = pipeline::Job {
@@ -332,7 +334,7 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     let progress = TermProgress::new(pipeline::job_indices(&job).len());
     // No context wrapper: pipeline errors already start with the file (and line:column)
     // they are about, which is what a reader of a CI log looks for first.
-    let stats = pipeline::run(&job, &progress)?;
+    let stats = pipeline::run_with(&job, &source, &progress)?;
     drop(progress);
     eprintln!(
         "rendered {} frames in {:.3} s ({:.0} frames/s) to {}",

@@ -353,3 +353,30 @@ fn arm_tracks(
     }
     Ok((KeyframeTrack::new(&sh, 0.0)?, KeyframeTrack::new(&el, 0.0)?))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gait::plan::counts;
+
+    #[test]
+    fn a_frame_sample_evaluates_the_pelvis_once_for_the_pose_and_each_leg_once() {
+        let scene = crate::scene::builtin();
+        let animator = Animator::new(&scene).expect("motion");
+        let mut state = FrameState::new(&scene.skeleton);
+        for i in 0..scene.frame_count {
+            let t = i as f64 / scene.fps;
+            let p0 = counts::PELVIS.with(|c| c.get());
+            let l0 = counts::LEG_SOLVES.with(|c| c.get());
+            animator.sample(&scene.skeleton, t, &mut state);
+            // One for the pose, eight for the camera's follow point (its one-cycle average).
+            assert_eq!(counts::PELVIS.with(|c| c.get()) - p0, 1 + 8, "frame {i}");
+            assert_eq!(counts::LEG_SOLVES.with(|c| c.get()) - l0, 2, "frame {i}");
+            // The state is the frame's, whatever was sampled before.
+            let mut fresh = FrameState::new(&scene.skeleton);
+            animator.sample(&scene.skeleton, t, &mut fresh);
+            assert_eq!(fresh.world, state.world, "frame {i}");
+            assert_eq!(fresh.follow, state.follow, "frame {i}");
+        }
+    }
+}

@@ -232,16 +232,38 @@ impl Drop for Lease<'_, '_, '_> {
 /// Renders a job through its encode sink. On any error or interrupt the sink is aborted
 /// (nothing partial is left) and the error returned.
 pub fn run(job: &Job<'_>, progress: &dyn Progress) -> Result<Stats, PipelineError> {
+    check_range(&job.range, job.scene.frame_count)?;
+    job.cancel.check()?;
+    let started = Instant::now();
+    let source = FrameSource::for_range(job.scene, job.range.clone())?;
+    run_from(job, &source, progress, started)
+}
+
+/// As [`run`], with the frame source already built (for `job.scene`, with overlay data
+/// covering `job.range`), so a caller that wanted the motion's warnings does not build it
+/// twice.
+pub fn run_with(
+    job: &Job<'_>,
+    source: &FrameSource<'_>,
+    progress: &dyn Progress,
+) -> Result<Stats, PipelineError> {
+    check_range(&job.range, job.scene.frame_count)?;
+    job.cancel.check()?;
+    run_from(job, source, progress, Instant::now())
+}
+
+fn run_from(
+    job: &Job<'_>,
+    source: &FrameSource<'_>,
+    progress: &dyn Progress,
+    started: Instant,
+) -> Result<Stats, PipelineError> {
     let scene = job.scene;
     let cancel = &job.cancel;
-    check_range(&job.range, scene.frame_count)?;
-    cancel.check()?;
-    let started = Instant::now();
-    let source = FrameSource::for_range(scene, job.range.clone())?;
     let indices = job_indices(job);
     let timers = Timers::default();
     let pool = Pool {
-        source: &source,
+        source,
         free: Mutex::new(Vec::new()),
     };
     // GIF: the palette comes from a few frames spread over the clip.
@@ -292,7 +314,7 @@ pub fn run(job: &Job<'_>, progress: &dyn Progress) -> Result<Stats, PipelineErro
                     // Each band goes from the raster to the encoder while it is in cache;
                     // the frame never exists whole.
                     let mut painter = BandPainter {
-                        source: &source,
+                        source,
                         index: i,
                         scratch,
                         timers: &timers,
@@ -314,7 +336,7 @@ pub fn run(job: &Job<'_>, progress: &dyn Progress) -> Result<Stats, PipelineErro
             },
         ),
         order @ (FrameOrder::InOrder | FrameOrder::InOrderConcurrent) => in_order(
-            &source,
+            source,
             &pool,
             &timers,
             &indices,

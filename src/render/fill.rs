@@ -1,5 +1,5 @@
-//! Direct pixel fills on the frame's opaque RGBA pixmap, for shapes so simple that a
-//! tiny-skia pipeline costs more than the pixels themselves.
+//! Direct pixel fills of a [`Band`] of the frame (opaque RGBA), for shapes so simple that
+//! a tiny-skia pipeline costs more than the pixels themselves.
 //!
 //! [`rect`] reproduces tiny-skia's non-anti-aliased rectangle fill bit for bit: the colour
 //! premultiplied and rounded to 0–255 as its low-precision pipeline holds it, blended
@@ -8,60 +8,12 @@
 
 use tiny_skia::Color;
 
-use super::canvas::Band;
+use super::band::Band;
+use super::pixel::{over, premultiplied};
 
-/// `c` premultiplied by its alpha, 0–255 per channel, as tiny-skia's pipeline holds it.
-pub(crate) fn premultiplied(c: Color) -> [u16; 4] {
-    let p = c.premultiply();
-    [p.red(), p.green(), p.blue(), p.alpha()].map(|v| (v * 255.0 + 0.5) as u16)
-}
-
-/// Source-over of the premultiplied colour `src` onto the pixel `px` (tiny-skia's
-/// `source_over_rgba`, low precision).
-#[inline(always)]
-pub(crate) fn over(px: &mut [u8], src: [u16; 4]) {
-    let inv = 255 - src[3];
-    for (d, s) in px.iter_mut().zip(src) {
-        *d = (s + ((u16::from(*d) * inv + 255) >> 8)) as u8;
-    }
-}
-
-/// A pixel's four bytes as one little-endian `u32` (R in the low byte).
-#[inline(always)]
-pub(crate) fn load_px(px: &[u8]) -> u32 {
-    u32::from_le_bytes([px[0], px[1], px[2], px[3]])
-}
-
-/// Premultiplied channels 0–255 packed into a pixel.
-#[inline(always)]
-pub(crate) fn pack(c: [u16; 4]) -> u32 {
-    u32::from_le_bytes(c.map(|v| v as u8))
-}
-
-/// Bytes 0 and 2 of a packed pixel, each in its own 16-bit half.
-const LOW: u32 = 0x00ff_00ff;
-
-/// [`over`] on a packed pixel: the four channels two at a time, each in a 16-bit half of a
-/// `u32` (`d · inv + 255` is at most 65 280, so nothing carries into the other half), and
-/// each result cut to its low byte as `over`'s cast does — the same bytes.
-#[inline(always)]
-pub(crate) fn over_px(dst: u32, src: u32) -> u32 {
-    let inv = 255 - (src >> 24);
-    let half = |d: u32, s: u32| ((((d * inv + LOW) >> 8) & LOW) + s) & LOW;
-    half(dst & LOW, src & LOW) | half((dst >> 8) & LOW, (src >> 8) & LOW) << 8
-}
-
-/// A packed premultiplied colour scaled by the coverage byte `k` (0–255), each channel
-/// `(s · k + 255) >> 8` as tiny-skia's low-precision pipeline scales it.
-#[inline(always)]
-pub(crate) fn scale_px(src: u32, k: u32) -> u32 {
-    let half = |s: u32| ((s * k + LOW) >> 8) & LOW;
-    half(src & LOW) | half((src >> 8) & LOW) << 8
-}
-
-/// Sets the rows `[0, end)` (clipped to the pixmap) to `c`, replacing what was there, with
-/// the bytes [`Pixmap::fill`] writes (the premultiplied colour rounded to 0–255); sixteen
-/// pixels per store loop step.
+/// Sets the image rows `[0, end)` (clipped to the band's rows) to `c`, replacing what was
+/// there, with the bytes [`tiny_skia::Pixmap::fill`] writes (the premultiplied colour
+/// rounded to 0–255); sixteen pixels per store loop step.
 pub(crate) fn clear_rows(band: &mut Band<'_>, end: u32, c: Color) {
     let px = premultiplied(c).map(|v| v as u8);
     let pattern: [u8; 64] = std::array::from_fn(|i| px[i % 4]);
@@ -77,7 +29,8 @@ pub(crate) fn clear_rows(band: &mut Band<'_>, end: u32, c: Color) {
     }
 }
 
-/// Fills the pixels `[l, r) × [t, b)` (clipped to the pixmap) with `c`, source-over.
+/// Fills the pixels `[l, r) × [t, b)` (clipped to the image's columns and the band's rows)
+/// with `c`, source-over.
 pub(crate) fn rect(band: &mut Band<'_>, l: i32, t: i32, r: i32, b: i32, c: Color) {
     let w = band.width() as i32;
     let (l, r) = (l.clamp(0, w) as usize, r.clamp(0, w) as usize);
@@ -174,34 +127,6 @@ pub(crate) fn rect_aa(band: &mut Band<'_>, l: f32, t: f32, r: f32, b: f32, c: Co
         } else {
             for px in inside.chunks_exact_mut(4) {
                 blend(px, cy);
-            }
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn packed_over_and_scale_are_the_channel_arithmetic() {
-        // Premultiplied sources (each channel at most the alpha) over every destination
-        // byte, the channels in all four places.
-        for a in 0..=255u16 {
-            for v in (0..=a).step_by(7).chain([a]) {
-                let src = [v, a - v / 2, v / 3, a];
-                for d in 0..=255u8 {
-                    let dst = [d, 255 - d, d / 2, d ^ 0x55];
-                    let mut want = dst;
-                    over(&mut want, src);
-                    let got = over_px(u32::from_le_bytes(dst), pack(src)).to_le_bytes();
-                    assert_eq!(got, want, "src {src:?} dst {dst:?}");
-                }
-                for k in 0..=255u16 {
-                    let want = src.map(|s| ((s * k + 255) >> 8) as u8);
-                    let got = scale_px(pack(src), u32::from(k)).to_le_bytes();
-                    assert_eq!(got, want, "src {src:?} k {k}");
-                }
             }
         }
     }

@@ -7,10 +7,11 @@
 //! keep a small height so they still read.
 
 use glam::DVec3;
-use tiny_skia::Transform;
+use tiny_skia::{PathBuilder, Transform};
 
-use super::canvas::DisplayList;
-use super::{color, shaded, smoothstep, FrameInput, Renderer};
+use super::colour::{color, shaded, smoothstep};
+use super::display_list::DisplayList;
+use super::input::FrameInput;
 use crate::camera::Camera;
 use crate::scene::GroundStyle;
 
@@ -41,7 +42,7 @@ pub(crate) fn opaque_from(f: &FrameInput<'_>) -> u32 {
 }
 
 /// Draws the ground plane and its lines.
-pub(crate) fn draw_ground(r: &mut Renderer, list: &mut DisplayList, f: &FrameInput<'_>) {
+pub(crate) fn draw_ground(list: &mut DisplayList, f: &FrameInput<'_>) {
     let look = f.look;
     if look.ground == GroundStyle::None {
         return;
@@ -116,7 +117,7 @@ pub(crate) fn draw_ground(r: &mut Renderer, list: &mut DisplayList, f: &FrameInp
     };
     let centre = DVec3::new(target.x, 0.0, target.z);
     if cam.is_perspective() {
-        let mut pb = r.builder();
+        let mut pb = PathBuilder::new();
         let n = 64;
         let mut started = false;
         for i in 0..=n {
@@ -145,7 +146,7 @@ pub(crate) fn draw_ground(r: &mut Renderer, list: &mut DisplayList, f: &FrameInp
     let last = |c: f64| ((c + radius) / g).floor() as i64;
     match look.ground {
         GroundStyle::Checker => {
-            let mut pb = r.builder();
+            let mut pb = PathBuilder::new();
             for i in first(centre.x) - 1..=last(centre.x) {
                 for j in first(centre.z) - 1..=last(centre.z) {
                     if (i + j).rem_euclid(2) != 0 {
@@ -210,7 +211,7 @@ pub(crate) fn draw_ground(r: &mut Renderer, list: &mut DisplayList, f: &FrameInp
                     } else {
                         1.0
                     };
-                    let mut pb = r.builder();
+                    let mut pb = PathBuilder::new();
                     pb.move_to(pa.x, pa.y);
                     pb.line_to(pb_.x, pb_.y);
                     if let Some(path) = pb.finish() {

@@ -8,45 +8,18 @@
 
 use std::fmt::Write as _;
 
-use super::canvas::DisplayList;
-use super::overlay::{dot, fill_rect, rgba_u8, trail};
+use super::colour::{color, rgba_u8, tint};
+use super::display_list::DisplayList;
+use super::input::FrameInput;
+use super::marks::{dot, fill_rect, trail, OverlayScratch};
 use super::text::{Anchor, HAlign, VAlign};
-use super::{color, tint, FrameInput, Renderer};
 use crate::scene::Hud;
 
-/// The HUD's curves, computed once per clip.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct HudCurves {
-    /// Value of the left and right leg at each sample time (m/s or degrees).
-    pub values: Vec<[f64; 2]>,
-    /// Top of the value axis (the bottom is 0), in the values' unit.
-    pub axis_max: f64,
-    /// Spacing of the axis's grid lines, in the values' unit.
-    pub grid_step: f64,
-}
-
-impl HudCurves {
-    /// A value axis from 0 that holds `peak` with a little headroom, on a 1–2–5 grid of
-    /// about four lines.
-    pub fn axis_for(peak: f64) -> (f64, f64) {
-        let peak = if peak.is_finite() && peak > 0.0 {
-            peak * 1.08
-        } else {
-            1.0
-        };
-        let raw = peak / 4.0;
-        let mag = 10f64.powf(raw.log10().floor());
-        let step = [1.0, 2.0, 5.0, 10.0]
-            .iter()
-            .map(|m| m * mag)
-            .find(|&s| s >= raw)
-            .unwrap_or(10.0 * mag);
-        ((peak / step).ceil() * step, step)
-    }
-}
+// The HUD's per-clip curves, at their path here (they are defined with the clip data).
+pub use super::input::HudCurves;
 
 /// Draws the HUD (only called when the scene asks for one and the clip has its values).
-pub(crate) fn draw_hud(r: &mut Renderer, list: &mut DisplayList, f: &FrameInput<'_>) {
+pub(crate) fn draw_hud(r: &mut OverlayScratch, list: &mut DisplayList, f: &FrameInput<'_>) {
     let o = f.overlay;
     let s = &f.clip.samples;
     let hud = &f.clip.hud;
@@ -146,7 +119,7 @@ pub(crate) fn draw_hud(r: &mut Renderer, list: &mut DisplayList, f: &FrameInput<
             let value = hud.values[k][side];
             r.points.push((to_x(s.time(k)), to_y(value)));
         }
-        trail(r, list, col, false, 1.6 * ui);
+        trail(&mut r.points, list, col, false, 1.6 * ui);
         if let Some(k) = now.clone().next() {
             dot(
                 list,
@@ -167,26 +140,4 @@ pub(crate) fn draw_hud(r: &mut Renderer, list: &mut DisplayList, f: &FrameInput<
         py1 - py0,
         color(o.text_color, 0.8),
     );
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn axes_hold_the_peak_on_a_round_grid() {
-        for (peak, max, step) in [
-            (2.3, 3.0, 1.0),
-            (1.0, 1.5, 0.5),
-            (63.0, 80.0, 20.0),
-            (0.0, 1.0, 0.5),
-            (f64::NAN, 1.0, 0.5),
-        ] {
-            let (m, s) = HudCurves::axis_for(peak);
-            assert!(
-                (m - max).abs() < 1e-9 && (s - step).abs() < 1e-9,
-                "{peak}: {m} {s}"
-            );
-        }
-    }
 }

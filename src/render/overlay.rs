@@ -9,77 +9,19 @@ use std::fmt::Write as _;
 
 use glam::DVec3;
 
-use super::canvas::DisplayList;
-use super::text::Anchor;
-use super::{color, tint, FrameInput, Renderer};
+use super::colour::{color, rgba_u8, tint};
+use super::display_list::DisplayList;
+use super::hud;
+use super::input::FrameInput;
+use super::marks::{dot, fill_rect, trail, OverlayScratch};
+use super::text::{Anchor, HAlign, VAlign};
 use crate::scene::Trail;
-use crate::skeleton::{Leg, Side};
 
-/// Trajectory and contact samples at times `t0 + k · dt`.
-#[derive(Debug, Clone, Default)]
-pub struct Samples {
-    /// Time of sample 0, s (a multiple of `dt`).
-    pub t0: f64,
-    /// Sample spacing, s.
-    pub dt: f64,
-    /// Left ankle centre, world, m.
-    pub left: Vec<DVec3>,
-    /// Right ankle centre, world, m.
-    pub right: Vec<DVec3>,
-    /// Pelvis (HumanoidRoot) centre, world, m.
-    pub pelvis: Vec<DVec3>,
-    /// Whether each foot (left, right) is on the ground.
-    pub stance: Vec<[bool; 2]>,
-}
-
-impl Samples {
-    /// Index range of the samples with times in `[a, b]`, clamped to what exists.
-    pub fn range(&self, a: f64, b: f64) -> std::ops::Range<usize> {
-        let n = self.pelvis.len();
-        if n == 0 || self.dt <= 0.0 {
-            return 0..0;
-        }
-        let i = ((a - self.t0) / self.dt).ceil().clamp(0.0, n as f64) as usize;
-        let j = (((b - self.t0) / self.dt).floor() + 1.0).clamp(0.0, n as f64) as usize;
-        i..j.max(i)
-    }
-
-    /// Time of sample `k`, s.
-    pub fn time(&self, k: usize) -> f64 {
-        self.t0 + k as f64 * self.dt
-    }
-}
-
-/// One planted foot, on the ground plane.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Footprint {
-    /// Heel strike, s: the print appears then.
-    pub t: f64,
-    /// Which foot.
-    pub side: Side,
-    /// Heel contact point, world, m (y = 0).
-    pub heel: DVec3,
-    /// Toe tip, world, m (y = 0).
-    pub toe: DVec3,
-}
-
-/// What the renderer needs about a whole clip, computed once before its frames.
-#[derive(Debug, Clone, Default)]
-pub struct ClipData {
-    /// Leg indices of each side (left, right), when the figure has legs.
-    pub legs: [Option<Leg>; 2],
-    /// Distance between the hip centres at rest, m (for far-side shading).
-    pub hip_width: f64,
-    /// Trajectory and contact samples; empty when the figure does not walk.
-    pub samples: Samples,
-    /// Footprints in heel-strike order.
-    pub footprints: Vec<Footprint>,
-    /// The curve HUD's values (left, right) at the sample times, and its axis.
-    pub hud: super::hud::HudCurves,
-}
+// The per-clip data, also at its older path here (it is defined with the frame input).
+pub use super::input::{ClipData, Footprint, Samples};
 
 /// Draws all overlays the scene asks for.
-pub(crate) fn draw_overlays(r: &mut Renderer, list: &mut DisplayList, f: &FrameInput<'_>) {
+pub(crate) fn draw_overlays(r: &mut OverlayScratch, list: &mut DisplayList, f: &FrameInput<'_>) {
     let o = f.overlay;
     if o.trail != Trail::None && !f.clip.samples.pelvis.is_empty() {
         let s = &f.clip.samples;
@@ -124,7 +66,7 @@ pub(crate) fn draw_overlays(r: &mut Renderer, list: &mut DisplayList, f: &FrameI
             }
             let cur = f.camera.project(now(which));
             r.points.push((cur.x, cur.y));
-            trail(r, list, col, fade, 2.0 * ui);
+            trail(&mut r.points, list, col, fade, 2.0 * ui);
             dot(list, cur.x, cur.y, 3.2 * ui, col);
         }
     }
@@ -132,77 +74,16 @@ pub(crate) fn draw_overlays(r: &mut Renderer, list: &mut DisplayList, f: &FrameI
         phase_strip(r, list, f);
     }
     if o.hud != crate::scene::Hud::None && !f.clip.hud.values.is_empty() {
-        super::hud::draw_hud(r, list, f);
+        hud::draw_hud(r, list, f);
     }
     if o.label {
         label(r, list, f);
     }
 }
 
-/// Draws the polyline in `r.points` as a line `width` pixels wide, fading in from its
-/// oldest point when `fade` (rasterised from its distance field, see
-/// [`super::capsule::polyline`]: a tiny-skia stroke of these thin anti-aliased lines was a
-/// fifth of the frame).
-pub(super) fn trail(
-    r: &mut Renderer,
-    list: &mut DisplayList,
-    col: crate::scene::Rgba,
-    fade: bool,
-    width: f32,
-) {
-    // Drop steps under ~2 px: they cost edges and add nothing visible.
-    let mut n = 0;
-    for i in 0..r.points.len() {
-        let p = r.points[i];
-        let keep = n == 0 || i + 1 == r.points.len() || {
-            let q = r.points[n - 1];
-            (p.0 - q.0).abs() + (p.1 - q.1).abs() >= 2.0
-        };
-        if keep {
-            r.points[n] = p;
-            n += 1;
-        }
-    }
-    r.points.truncate(n);
-    if n < 2 {
-        return;
-    }
-    let rgb = [f32::from(col.r), f32::from(col.g), f32::from(col.b)];
-    let fade = fade && {
-        let (a, b) = (r.points[0], r.points[n - 1]);
-        (b.0 - a.0).hypot(b.1 - a.1) > 2.0
-    };
-    let alpha = if fade { 0.9 } else { 0.85 };
-    list.polyline(&r.points, width, rgb, alpha, fade);
-}
-
-/// A filled dot with a light rim, marking where a trajectory is now.
-pub(super) fn dot(list: &mut DisplayList, x: f32, y: f32, rad: f32, col: crate::scene::Rgba) {
-    list.disc(x, y, rad, color(col, 1.0));
-    list.ring(x, y, rad, 1.2, tint(col, 0.85, 1.0));
-}
-
-/// A rectangle snapped to whole pixels: crisp edges, filled directly (see
-/// [`super::fill::rect`]; tiny-skia's pipeline for these few translucent rows was a tenth
-/// of the frame).
-pub(super) fn fill_rect(
-    list: &mut DisplayList,
-    x: f32,
-    y: f32,
-    w: f32,
-    h: f32,
-    c: tiny_skia::Color,
-) {
-    let (l, t) = (x.round(), y.round());
-    let (r, b) = ((x + w).round().max(l + 1.0), (y + h).round().max(t + 1.0));
-    if [l, t, r, b].iter().all(|v| v.is_finite()) {
-        list.rect(l as i32, t as i32, r as i32, b as i32, c);
-    }
-}
-
 /// The gait-phase strip along the bottom: one row per foot, solid where it is on the
 /// ground (stance), light where it swings, over a window centred on now (the marker).
-fn phase_strip(r: &mut Renderer, list: &mut DisplayList, f: &FrameInput<'_>) {
+fn phase_strip(r: &mut OverlayScratch, list: &mut DisplayList, f: &FrameInput<'_>) {
     let o = f.overlay;
     let s = &f.clip.samples;
     let (w, h) = (f.image.width as f32, f.image.height as f32);
@@ -283,8 +164,8 @@ fn phase_strip(r: &mut Renderer, list: &mut DisplayList, f: &FrameInput<'_>) {
             font,
             rgba_u8(o.text_color),
             Anchor {
-                h: super::text::HAlign::Right,
-                v: super::text::VAlign::Middle,
+                h: HAlign::Right,
+                v: VAlign::Middle,
             },
         );
     }
@@ -300,12 +181,8 @@ fn phase_strip(r: &mut Renderer, list: &mut DisplayList, f: &FrameInput<'_>) {
     );
 }
 
-pub(super) fn rgba_u8(c: crate::scene::Rgba) -> tiny_skia::ColorU8 {
-    tiny_skia::ColorU8::from_rgba(c.r, c.g, c.b, c.a)
-}
-
 /// `frame 0123   4.10 s` in the top-left corner.
-fn label(r: &mut Renderer, list: &mut DisplayList, f: &FrameInput<'_>) {
+fn label(r: &mut OverlayScratch, list: &mut DisplayList, f: &FrameInput<'_>) {
     let ui = f.image.height as f32 / 480.0;
     let font = (13.0 * ui).round().max(10.0);
     let margin = (10.0 * ui).round().max(5.0);

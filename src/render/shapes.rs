@@ -7,38 +7,20 @@
 //! pixels). Colours are blended the way tiny-skia's low-precision pipeline does — the
 //! colour premultiplied and rounded to 0–255, scaled by the coverage and composited with
 //! its `(v + 255) >> 8` division — so the inside of a solid shape has the bytes a tiny-skia
-//! fill gave it (gradients agree up to the rounding of their parameter). Image space, pixels, +y down; an ellipse is the image of the unit circle under
-//! an affine [`Transform`] (`x' = sx·x + kx·y + tx`, `y' = ky·x + sy·y + ty`).
+//! fill gave it (gradients agree up to the rounding of their parameter); the pixel
+//! arithmetic is [`super::pixel`]'s.
+//!
+//! Each shape paints the pixels of one [`Band`], clipped to its rows. Image space, pixels,
+//! +y down; an ellipse is the image of the unit circle under an affine [`Transform`]
+//! (`x' = sx·x + kx·y + tx`, `y' = ky·x + sy·y + ty`).
 
 use tiny_skia::{Color, Transform};
 
-use super::canvas::Band;
+use super::band::Band;
+use super::pixel::{load_px, over_cov, over_px, pack, premultiplied, round_byte, scale_px};
 
 /// Pixels evaluated together by the vectorised fields.
 const LANES: usize = 8;
-
-/// `v` (0–255) rounded to the nearest integer (halves to even) with float operations
-/// only, which vectorise where a float-to-integer cast does not: adding 2²³ leaves the
-/// integer in the low mantissa bits. Clamps first.
-#[inline(always)]
-fn round_byte(v: f32) -> u16 {
-    const MAGIC: f32 = 8_388_608.0;
-    ((v.clamp(0.0, 255.0) + MAGIC).to_bits() & 0xff) as u16
-}
-
-use super::fill::{load_px, over_px, pack, premultiplied, scale_px};
-
-/// Source-over of the premultiplied packed `src` scaled by the coverage `cov` (0–1).
-#[inline(always)]
-fn over_cov(px: &mut [u8], src: u32, cov: f32) {
-    let dst = load_px(px);
-    if cov >= 1.0 {
-        px.copy_from_slice(&over_px(dst, src).to_le_bytes());
-    } else if cov > 0.0 {
-        let c = (cov * 255.0 + 0.5) as u32;
-        px.copy_from_slice(&over_px(dst, scale_px(src, c)).to_le_bytes());
-    }
-}
 
 /// Integer pixel rows and columns `[x0, x1) × [y0, y1)` whose centres may lie within the
 /// image of the unit circle under `ts` grown by `pad` pixels, clipped to the band.

@@ -1,4 +1,9 @@
-//! Text labels on a tiny-skia pixmap, with fontdue and the embedded DejaVu Sans.
+//! Text labels with fontdue and the embedded DejaVu Sans.
+//!
+//! [`TextRenderer::draw`] lays a line out and records its glyphs, placed in the image,
+//! into a [`DisplayList`]; rasterising the list blends them into each band they reach.
+//! [`TextRenderer::draw_on`] does both for a whole pixmap (the charts of
+//! [`crate::plot`]).
 //!
 //! Glyphs are rasterised once per (character, pixel size) and kept in the [`TextRenderer`]'s
 //! cache, which the caller owns: keep one renderer per worker (clone it; clones share the
@@ -10,7 +15,8 @@ use std::sync::Arc;
 
 use tiny_skia::{ColorU8, Pixmap};
 
-use super::canvas::{Band, DisplayList, PlacedGlyph};
+use super::display_list::{DisplayList, RasterScratch};
+use super::glyph::{Glyph, PlacedGlyph};
 
 /// DejaVu Sans, subset to ASCII, Latin-1 and a few signs (Bitstream Vera licence, see
 /// `assets/fonts/LICENSE-DejaVu.txt`; how the subset was made: `assets/fonts/README.md`).
@@ -79,7 +85,7 @@ impl Anchor {
     };
 }
 
-/// Pixel rectangle covered by a drawn label (may extend outside the pixmap, which clips).
+/// Pixel rectangle covered by a drawn label (may extend outside the image, which clips).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TextBox {
     /// Left edge, pixels.
@@ -90,19 +96,6 @@ pub struct TextBox {
     pub width: u32,
     /// Height, pixels.
     pub height: u32,
-}
-
-/// A rasterised glyph: coverage bitmap and metrics, pixels.
-#[derive(Debug)]
-pub(crate) struct Glyph {
-    /// Offset of the bitmap's left edge from the pen position, pixels.
-    left: i32,
-    /// Offset of the bitmap's top edge from the baseline (negative = above), pixels.
-    top: i32,
-    width: usize,
-    height: usize,
-    coverage: Vec<u8>,
-    advance: f32,
 }
 
 /// A glyph placed on a line: bitmap origin relative to the line's origin on the baseline.
@@ -253,18 +246,15 @@ impl TextRenderer {
     ) -> TextBox {
         let mut list = DisplayList::default();
         let bx = self.draw(&mut list, text, x, y, px, colour, anchor);
-        list.raster_pixmap(
-            pixmap,
-            &mut super::canvas::RasterScratch::default(),
-            &mut Vec::new(),
-        );
+        list.raster_pixmap(pixmap, &mut RasterScratch::default(), &mut Vec::new());
         bx
     }
 
     /// Draws `text` (one line; control characters are skipped) at `px` pixels in `colour`
-    /// (its alpha is honoured), with `anchor`'s point of the text box at `(x, y)`, blended
-    /// source-over onto the premultiplied pixmap. Returns the box (same size as
-    /// [`measure`](Self::measure)). Parts outside the pixmap are clipped.
+    /// (its alpha is honoured), with `anchor`'s point of the text box at `(x, y)`: records
+    /// its glyphs into `list`, which blends them source-over onto the premultiplied pixels
+    /// of the bands it is rasterised into. Returns the box (same size as
+    /// [`measure`](Self::measure)). Parts outside the image are clipped.
     #[allow(clippy::too_many_arguments)]
     pub fn draw(
         &mut self,
@@ -309,47 +299,6 @@ impl TextRenderer {
             y: box_y,
             width: w as u32,
             height: h as u32,
-        }
-    }
-}
-
-/// Blends `glyphs` in `colour` (its alpha honoured) source-over into `band`, clipped to its
-/// rows and the image's columns.
-pub(crate) fn blit(band: &mut Band<'_>, glyphs: &[PlacedGlyph], colour: ColorU8) {
-    let pw = band.width() as i32;
-    let (top, end) = band.rows();
-    let ca = u32::from(colour.alpha());
-    let src = [
-        u32::from(colour.red()),
-        u32::from(colour.green()),
-        u32::from(colour.blue()),
-    ];
-    for placed in glyphs {
-        let g = &placed.glyph;
-        let (gx, gy) = (placed.x, placed.y);
-        let (r0, r1) = band.clip_rows(gy, gy.saturating_add(g.height as i32));
-        debug_assert!(r0 >= top as i32 && r1 <= end as i32);
-        for py in r0..r1 {
-            let row_index = (py - gy) as usize;
-            let cov_row = &g.coverage[row_index * g.width..(row_index + 1) * g.width];
-            let row = band.row_mut(py as usize);
-            for (col, &cov) in cov_row.iter().enumerate() {
-                let px_x = gx + col as i32;
-                if cov == 0 || px_x < 0 || px_x >= pw {
-                    continue;
-                }
-                // Source alpha = coverage × colour alpha; premultiplied source-over.
-                let a = (u32::from(cov) * ca + 127) / 255;
-                if a == 0 {
-                    continue;
-                }
-                let inv = 255 - a;
-                let d = &mut row[px_x as usize * 4..px_x as usize * 4 + 4];
-                for c in 0..3 {
-                    d[c] = ((src[c] * a + u32::from(d[c]) * inv + 127) / 255) as u8;
-                }
-                d[3] = ((255 * a + u32::from(d[3]) * inv + 127) / 255) as u8;
-            }
         }
     }
 }

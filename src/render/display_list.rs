@@ -5,13 +5,11 @@
 //! text layout) into a [`DisplayList`] of raster operations in painter's order, all in
 //! image pixels. The list is then *rasterised* into [`Band`]s: horizontal strips of
 //! [`BAND_ROWS`] rows, each painted by every operation that reaches it, clipped to its
-//! rows.
+//! rows (why bands: see [`super::band`]).
 //!
-//! Why bands: a PNG sequence never needs the whole frame at once. A band of 64 rows
-//! (330 KB at 1280 pixels wide) stays in the core's cache from the moment it is cleared
-//! until the PNG encoder has filtered and compressed it, where a whole frame (3.7 MB at
-//! 1280×720) is written out to memory by the raster and read back by the encoder. Other
-//! outputs paint the same bands into a whole frame.
+//! The list sits above the raster primitives — fills, shapes, capsules and glyphs, which
+//! paint into a band and know nothing of the list — and dispatches each operation to one
+//! of them; the recording side (figure, ground, overlays, text layout) sits above the list.
 //!
 //! Every operation computes each pixel from the image coordinates of its centre, exactly
 //! as if the band were the whole image, so a pixel does not depend on which band it is in.
@@ -19,150 +17,12 @@
 //! band, which rounds differently by a few millionths of a pixel; the band layout is fixed,
 //! so a frame's bytes are still the same on every run and thread count.)
 
-use std::sync::Arc;
+use tiny_skia::{Color, FillRule, Paint, Path, Stroke, Transform};
 
-use tiny_skia::{Color, FillRule, Paint, Path, PixmapMut, Stroke, Transform};
-
+use super::band::{Band, BAND_ROWS, TINY_MARGIN};
 use super::capsule::{self, CapsulePlan, LineScratch, Shade};
-use super::{fill, shapes, text};
-
-/// Rows in a band: the unit of rasterisation (see the module documentation).
-pub const BAND_ROWS: u32 = 64;
-
-/// Rows tiny-skia may draw above and below a band, in buffers that have them.
-///
-/// tiny-skia clips a path to its pixmap, and where a clipped anti-aliased hairline ends it
-/// fades as a real end would: drawn into the band alone, a line crossing from one band to
-/// the next had a faint gap at the seam. Drawn into the band grown by these rows, the
-/// clipped ends fall outside the rows that are kept.
-pub const TINY_MARGIN: u32 = 4;
-
-/// Rows `[y0, y1)` of an image `width` × `height` pixels, RGBA8 (premultiplied, opaque),
-/// row-major, whole rows, possibly with [`TINY_MARGIN`] scratch rows above and below
-/// (whose content is never kept). Raster functions take image coordinates and touch only
-/// the rows of the band; tiny-skia paths may also draw into the margins.
-pub struct Band<'a> {
-    data: &'a mut [u8],
-    width: u32,
-    height: u32,
-    y0: u32,
-    y1: u32,
-    /// Scratch rows in `data` before row `y0`.
-    margin: u32,
-    /// Whether `data` has `margin` scratch rows after row `y1 - 1` too.
-    margins: bool,
-}
-
-impl<'a> Band<'a> {
-    /// The band of `data.len() / (4 · width)` rows starting at image row `y0`, of an image
-    /// `width` × `height`, without margins. `None` when `data` is not whole rows or runs
-    /// past the image.
-    pub fn new(data: &'a mut [u8], width: u32, height: u32, y0: u32) -> Option<Band<'a>> {
-        let stride = width as usize * 4;
-        if stride == 0 || data.len() % stride != 0 {
-            return None;
-        }
-        let rows = u32::try_from(data.len() / stride).ok()?;
-        let y1 = y0.checked_add(rows)?;
-        (y1 <= height).then_some(Band {
-            data,
-            width,
-            height,
-            y0,
-            y1,
-            margin: 0,
-            margins: false,
-        })
-    }
-
-    /// The band of image rows `[y0, y0 + rows)` in a buffer of `TINY_MARGIN + rows +
-    /// TINY_MARGIN` whole rows (resized to that). `None` when the rows run past the image.
-    pub fn with_margins(
-        buf: &'a mut Vec<u8>,
-        width: u32,
-        height: u32,
-        y0: u32,
-        rows: u32,
-    ) -> Option<Band<'a>> {
-        let y1 = y0.checked_add(rows).filter(|&y1| y1 <= height)?;
-        let stride = width as usize * 4;
-        buf.resize((rows + 2 * TINY_MARGIN) as usize * stride, 0);
-        Some(Band {
-            data: buf.as_mut_slice(),
-            width,
-            height,
-            y0,
-            y1,
-            margin: TINY_MARGIN,
-            margins: true,
-        })
-    }
-
-    /// Image width, pixels.
-    pub fn width(&self) -> u32 {
-        self.width
-    }
-
-    /// Image height, pixels (not the band's).
-    pub fn height(&self) -> u32 {
-        self.height
-    }
-
-    /// The band's image rows `[y0, y1)`.
-    pub fn rows(&self) -> (u32, u32) {
-        (self.y0, self.y1)
-    }
-
-    /// Image rows `[t, b)` clipped to the band, as `i32` (empty when `t >= b`).
-    pub(crate) fn clip_rows(&self, t: i32, b: i32) -> (i32, i32) {
-        let (y0, y1) = (self.y0 as i32, self.y1 as i32);
-        (t.clamp(y0, y1), b.clamp(y0, y1))
-    }
-
-    fn stride(&self) -> usize {
-        self.width as usize * 4
-    }
-
-    /// Image row `y`, which must be one of the band's.
-    pub(crate) fn row_mut(&mut self, y: usize) -> &mut [u8] {
-        let stride = self.stride();
-        let i = (y - self.y0 as usize + self.margin as usize) * stride;
-        &mut self.data[i..i + stride]
-    }
-
-    /// The band's rows (without margins).
-    pub fn data(&self) -> &[u8] {
-        let stride = self.stride();
-        let start = self.margin as usize * stride;
-        &self.data[start..start + (self.y1 - self.y0) as usize * stride]
-    }
-
-    /// The band's rows (without margins), for pixel indices relative to its first row.
-    pub(crate) fn data_mut(&mut self) -> &mut [u8] {
-        let stride = self.stride();
-        let start = self.margin as usize * stride;
-        let len = (self.y1 - self.y0) as usize * stride;
-        &mut self.data[start..start + len]
-    }
-
-    /// The band with its margins as a tiny-skia pixmap, and the transform from image to
-    /// pixmap pixels.
-    fn tiny(&mut self) -> Option<(PixmapMut<'_>, Transform)> {
-        let extra = if self.margins { 2 * self.margin } else { 0 };
-        let rows = self.y1 - self.y0 + extra;
-        let top = self.y0 as f32 - self.margin as f32;
-        let ts = Transform::from_translate(0.0, -top);
-        PixmapMut::from_bytes(self.data, self.width, rows).map(|p| (p, ts))
-    }
-}
-
-/// A glyph bitmap placed in the image: its top-left pixel.
-#[derive(Debug, Clone)]
-pub(crate) struct PlacedGlyph {
-    pub glyph: Arc<text::Glyph>,
-    pub x: i32,
-    pub y: i32,
-}
+use super::glyph::{self, PlacedGlyph};
+use super::{fill, shapes};
 
 /// One raster operation, image pixels (+y down).
 #[derive(Debug, Clone)]
@@ -507,7 +367,7 @@ impl DisplayList {
                 Op::Rect { l, t, r, b, c } => fill::rect(band, *l, *t, *r, *b, *c),
                 Op::RectAa { l, t, r, b, c } => fill::rect_aa(band, *l, *t, *r, *b, *c),
                 Op::Glyphs { range, colour } => {
-                    text::blit(band, &self.glyphs[range.clone()], *colour)
+                    glyph::blit(band, &self.glyphs[range.clone()], *colour)
                 }
                 Op::FillPath { index, c } => {
                     let path = &self.paths[*index];

@@ -4,7 +4,6 @@
 use std::path::Path;
 
 use strider::analyze::analyze;
-use strider::gait::GaitParams;
 use strider::scene;
 
 fn load(name: &str) -> scene::Scene {

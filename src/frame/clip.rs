@@ -132,11 +132,14 @@ pub(crate) fn clip_data(scene: &Scene, animator: &Animator, range: &Range<usize>
     }
     if want {
         let dt = sample_step(fps);
-        let k0 = ((t_a - back) / dt).floor() as i64;
-        let k1 = ((t_b + fwd) / dt).ceil() as i64;
+        // One sample more at either end than any frame of the range reads: the HUD's
+        // ankle speed is a central difference, which would turn one-sided at the ends and
+        // make a frame depend on the range it was rendered in.
+        let k0 = ((t_a - back) / dt).floor() as i64 - 1;
+        let k1 = ((t_b + fwd) / dt).ceil() as i64 + 1;
         let n = (k1 - k0 + 1).max(0) as usize;
         let mut s = Samples {
-            t0: k0 as f64 * dt,
+            first: k0,
             dt,
             left: Vec::with_capacity(n),
             right: Vec::with_capacity(n),

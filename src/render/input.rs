@@ -33,11 +33,14 @@ pub struct FrameInput<'a> {
     pub clip: &'a ClipData,
 }
 
-/// Trajectory and contact samples at times `t0 + k · dt`.
+/// Trajectory and contact samples on the absolute time grid `k · dt`, for the indices
+/// `k = first, first + 1, …`. Everything is indexed on that grid, never from the first
+/// sample's time, so a frame reads the same samples whichever range of frames they were
+/// made for (shards of a render are the frames of one render).
 #[derive(Debug, Clone, Default)]
 pub struct Samples {
-    /// Time of sample 0, s (a multiple of `dt`).
-    pub t0: f64,
+    /// Grid index of sample 0: its time is `first · dt`.
+    pub first: i64,
     /// Sample spacing, s.
     pub dt: f64,
     /// Left ankle centre, world, m.
@@ -54,17 +57,20 @@ impl Samples {
     /// Index range of the samples with times in `[a, b]`, clamped to what exists.
     pub fn range(&self, a: f64, b: f64) -> std::ops::Range<usize> {
         let n = self.pelvis.len();
-        if n == 0 || self.dt <= 0.0 {
+        if n == 0 || self.dt <= 0.0 || !(a.is_finite() && b.is_finite()) {
             return 0..0;
         }
-        let i = ((a - self.t0) / self.dt).ceil().clamp(0.0, n as f64) as usize;
-        let j = (((b - self.t0) / self.dt).floor() + 1.0).clamp(0.0, n as f64) as usize;
+        // Grid indices first (the same for every range the samples were made for), then
+        // positions in the arrays.
+        let to_pos = |k: f64| (k - self.first as f64).clamp(0.0, n as f64) as usize;
+        let i = to_pos((a / self.dt).ceil());
+        let j = to_pos((b / self.dt).floor() + 1.0);
         i..j.max(i)
     }
 
     /// Time of sample `k`, s.
     pub fn time(&self, k: usize) -> f64 {
-        self.t0 + k as f64 * self.dt
+        (self.first + k as i64) as f64 * self.dt
     }
 }
 
@@ -134,7 +140,7 @@ mod tests {
     #[test]
     fn sample_ranges_hold_the_times_in_the_interval() {
         let s = Samples {
-            t0: 0.5,
+            first: 2,
             dt: 0.25,
             pelvis: vec![DVec3::ZERO; 9], // times 0.5, 0.75, …, 2.5
             ..Samples::default()

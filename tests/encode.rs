@@ -695,3 +695,376 @@ fn open_sink_dispatches_by_format() {
         OutputFormat::from_path_and_flag(&dir.join("s.png"), Some("sheet")).expect("sheet");
     assert_eq!(format, OutputFormat::Sheet);
 }
+
+/// A stand-in for ffmpeg (a shell script): `-version` succeeds; otherwise it copies its
+/// stdin to its last argument (the sink's temporary) or, with `fail`, reads a little and
+/// exits 1 with a message on stderr. Returns its path, after one run (see below).
+#[cfg(unix)]
+fn fake_ffmpeg(dir: &Path, fail: bool) -> String {
+    use std::os::unix::fs::PermissionsExt;
+    let path = dir.join(if fail {
+        "ffmpeg-fails"
+    } else {
+        "ffmpeg-copies"
+    });
+    let body = if fail {
+        "head -c 100 >/dev/null; echo 'fake ffmpeg: encoder exploded' >&2; exit 1"
+    } else {
+        "cat > \"$last\""
+    };
+    let script = format!(
+        "#!/bin/sh\nfor last; do :; done\nif [ \"$1\" = \"-version\" ]; then exit 0; fi\n{body}\n"
+    );
+    std::fs::write(&path, script).expect("write script");
+    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755)).expect("chmod");
+    // A child forked by another test thread while the script was open for writing holds it
+    // open until it execs ("text file busy"): wait for one clean run.
+    for _ in 0..100 {
+        match Command::new(&path).arg("-version").status() {
+            Ok(s) if s.success() => break,
+            Ok(s) => panic!("fake ffmpeg -version: {s}"),
+            Err(e) if e.raw_os_error() == Some(26) => {
+                std::thread::sleep(std::time::Duration::from_millis(20))
+            }
+            Err(e) => panic!("fake ffmpeg: {e}"),
+        }
+    }
+    path.display().to_string()
+}
+
+/// Sink options for a clip `first .. first + count`, MP4 through `ffmpeg`.
+fn clip_options(first: u32, count: u32, ffmpeg: &str) -> SinkOptions {
+    SinkOptions {
+        fps: 10.0,
+        frame_count: count,
+        first_index: first,
+        mp4: strider::encode::Mp4Options {
+            ffmpeg: ffmpeg.to_string(),
+            ..Default::default()
+        },
+        ..Default::default()
+    }
+}
+
+/// The in-order formats with a way to run them here: MP4 through real ffmpeg if it is
+/// installed, else through the stand-in (Unix), else not at all.
+fn in_order_formats(dir: &Path) -> Vec<(&'static str, String)> {
+    let mut v = vec![("x.apng", String::new()), ("x.gif", String::new())];
+    if have("ffmpeg") {
+        v.push(("x.mp4", "ffmpeg".into()));
+    } else {
+        #[cfg(unix)]
+        v.push(("x.mp4", fake_ffmpeg(dir, false)));
+    }
+    let _ = dir;
+    v
+}
+
+#[test]
+fn in_order_sinks_report_the_same_missing_frames() {
+    let base = scratch("in-order-missing");
+    let tools = base.join("tools");
+    std::fs::create_dir_all(&tools).expect("tools");
+    let frames = clip(6, 16, 16);
+    let samples = [Frame::from_pixmap(&frames[0])];
+    for (name, ffmpeg) in in_order_formats(&tools) {
+        let dir = base.join(format!("{name}-open"));
+        let path = dir.join(name);
+        let format = OutputFormat::from_path_and_flag(&path, None).expect("format");
+        // Frames 10..16, and 12, 14 and 15 never come: three missing, the first is 12.
+        let sink = open_sink(format, &path, &clip_options(10, 6, &ffmpeg), &samples).expect("open");
+        for i in [10u32, 11, 13] {
+            sink.write(i, &Frame::from_pixmap(&frames[(i - 10) as usize]))
+                .expect("write");
+        }
+        let err = sink.finish().expect_err("frames missing");
+        assert!(
+            matches!(
+                err,
+                EncodeError::MissingFrames {
+                    missing: 3,
+                    first: 12,
+                    ..
+                }
+            ),
+            "{name}: {err}"
+        );
+        assert!(listing(&dir).is_empty(), "{name}: {:?}", listing(&dir));
+        // Outside the clip: refused at once, the same way.
+        let sink = open_sink(format, &path, &clip_options(10, 6, &ffmpeg), &samples).expect("open");
+        let err = sink
+            .write(16, &Frame::from_pixmap(&frames[0]))
+            .expect_err("past the clip");
+        assert!(
+            matches!(err, EncodeError::BadFrameIndex { index: 16, .. }),
+            "{name}: {err}"
+        );
+        sink.abort();
+    }
+
+    // The constructors: a gap of one frame is one missing frame for every format (the
+    // APNG used to count the frame waiting behind the gap as missing too).
+    let dir = base.join("constructors");
+    let f = |i: usize| Frame::from_pixmap(&frames[i]);
+    let mut sinks: Vec<(&str, Box<dyn FrameSink>)> = vec![
+        (
+            "apng",
+            Box::new(ApngSink::new(dir.join("x.apng"), 10.0, 0, 4).expect("apng")),
+        ),
+        (
+            "gif",
+            Box::new(GifSink::new(dir.join("x.gif"), 10.0, &[f(0)]).expect("gif")),
+        ),
+        (
+            "gif with count",
+            Box::new(
+                GifSink::new(dir.join("y.gif"), 10.0, &[f(0)])
+                    .expect("gif")
+                    .with_frame_count(4),
+            ),
+        ),
+    ];
+    for (name, ffmpeg) in in_order_formats(&tools) {
+        if name == "x.mp4" {
+            let opts = strider::encode::Mp4Options {
+                ffmpeg,
+                ..Default::default()
+            };
+            sinks.push((
+                "mp4",
+                Box::new(Mp4Sink::with_options(dir.join("x.mp4"), 10.0, 0, &opts).expect("mp4")),
+            ));
+        }
+    }
+    for (name, sink) in &sinks {
+        for i in [0, 1, 3] {
+            sink.write(i as u32, &f(i)).expect("write");
+        }
+        let err = sink.finish().expect_err("frame 2 missing");
+        assert!(
+            matches!(
+                err,
+                EncodeError::MissingFrames {
+                    missing: 1,
+                    first: 2,
+                    ..
+                }
+            ),
+            "{name}: {err}"
+        );
+    }
+    assert!(listing(&dir).is_empty(), "{:?}", listing(&dir));
+}
+
+#[cfg(unix)]
+#[test]
+fn mp4_through_a_stand_in_ffmpeg_is_renamed_into_place_and_cleaned_up_on_failure() {
+    let dir = scratch("mp4-stand-in");
+    let tools = dir.join("tools");
+    std::fs::create_dir_all(&tools).expect("tools");
+    let out = dir.join("out");
+    let frames = clip(3, 15, 9);
+    // Frames in any order: the stand-in receives them in index order, padded to 16×10.
+    let copies = fake_ffmpeg(&tools, false);
+    let opts = strider::encode::Mp4Options {
+        ffmpeg: copies,
+        ..Default::default()
+    };
+    let sink = Mp4Sink::with_options(out.join("walk.mp4"), 10.0, 0, &opts)
+        .expect("sink")
+        .with_frame_count(3);
+    for i in [2usize, 0, 1] {
+        sink.write(i as u32, &Frame::from_pixmap(&frames[i]))
+            .expect("write");
+    }
+    let stats = sink.finish().expect("finish");
+    assert_eq!(stats.frames, 3);
+    let raw = std::fs::read(out.join("walk.mp4")).expect("output");
+    assert_eq!(raw.len(), 3 * 16 * 10 * 4);
+    for (i, f) in frames.iter().enumerate() {
+        let first_row = &raw[i * 640..i * 640 + 15 * 4];
+        assert_eq!(first_row, &f.data()[..15 * 4], "frame {i} in order");
+    }
+    assert_eq!(listing(&out), ["walk.mp4"]);
+
+    // ffmpeg fails: its message is the error, the previous file stays, no temporary.
+    let fails = fake_ffmpeg(&tools, true);
+    let opts = strider::encode::Mp4Options {
+        ffmpeg: fails,
+        ..Default::default()
+    };
+    let sink = Mp4Sink::with_options(out.join("walk.mp4"), 10.0, 0, &opts).expect("sink");
+    let mut result = Ok(());
+    for (i, f) in frames.iter().enumerate() {
+        result = sink.write(i as u32, &Frame::from_pixmap(f));
+        if result.is_err() {
+            break;
+        }
+    }
+    let err = match result {
+        Err(e) => e,
+        Ok(()) => sink.finish().expect_err("ffmpeg fails"),
+    };
+    sink.abort();
+    assert!(err.to_string().contains("encoder exploded"), "{err}");
+    assert_eq!(std::fs::read(out.join("walk.mp4")).expect("kept"), raw);
+    assert_eq!(listing(&out), ["walk.mp4"]);
+}
+
+/// Writes `frames` to a new sink of `format` at `path` (GIF palette from the first frame).
+fn write_clip(format: OutputFormat, path: &Path, frames: &[Pixmap]) -> Result<(), EncodeError> {
+    let samples = [Frame::from_pixmap(&frames[0])];
+    let opts = SinkOptions {
+        fps: 12.0,
+        frame_count: frames.len() as u32,
+        ..Default::default()
+    };
+    let sink = open_sink(format, path, &opts, &samples)?;
+    for (i, f) in frames.iter().enumerate() {
+        sink.write(i as u32, &Frame::from_pixmap(f))?;
+    }
+    sink.finish().map(drop)
+}
+
+#[cfg(unix)]
+#[test]
+fn planted_temporaries_are_never_followed_or_touched() {
+    use std::os::unix::fs::symlink;
+    let dir = scratch("planted");
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).expect("out");
+    let victim = dir.join("victim.txt");
+    std::fs::write(&victim, "precious").expect("victim");
+    let frames = clip(3, 40, 30);
+    let outputs = [
+        ("a.apng", OutputFormat::Apng, ".a.apng.tmp"),
+        ("a.gif", OutputFormat::Gif, ".a.gif.tmp"),
+        ("sheet.png", OutputFormat::Sheet, ".sheet.png.tmp"),
+        ("seq", OutputFormat::PngSequence, ".frame_0001.png.tmp"),
+    ];
+    // At each output's old fixed temporary name: a link to the victim (or, for the
+    // sequence, also a plain file of someone else's, and a link at the old probe name).
+    for (name, _, old) in &outputs {
+        let at = if *name == "seq" {
+            out.join(name)
+        } else {
+            out.clone()
+        };
+        std::fs::create_dir_all(&at).expect("dir");
+        symlink(&victim, at.join(old)).expect("link");
+    }
+    std::fs::write(out.join("seq/.frame_0002.png.tmp"), "theirs").expect("file");
+    symlink(&victim, out.join("seq/.strider-write-probe.tmp")).expect("link");
+    for (name, format, _) in &outputs {
+        write_clip(*format, &out.join(name), &frames).expect(name);
+    }
+    assert_eq!(
+        std::fs::read_to_string(&victim).expect("victim"),
+        "precious"
+    );
+    // The outputs are complete and correct.
+    let apng = std::fs::read(out.join("a.apng")).expect("apng");
+    assert_eq!(decode_png(&apng).2, frames[0].data(), "APNG default image");
+    assert_eq!(decode_gif(&out.join("a.gif")).0.len(), 3);
+    assert!(decode_png(&std::fs::read(out.join("sheet.png")).expect("sheet")).0 > 40);
+    for (i, f) in frames.iter().enumerate() {
+        let png = std::fs::read(out.join(format!("seq/frame_{i:04}.png"))).expect("frame");
+        assert_eq!(decode_png(&png).2, f.data(), "frame {i}");
+    }
+    // Every planted entry is still there, as it was.
+    for (name, _, old) in &outputs {
+        let at = if *name == "seq" {
+            out.join(name)
+        } else {
+            out.clone()
+        };
+        let meta = std::fs::symlink_metadata(at.join(old)).expect("planted link");
+        assert!(meta.file_type().is_symlink(), "{old}");
+    }
+    assert_eq!(
+        std::fs::read_to_string(out.join("seq/.frame_0002.png.tmp")).expect("theirs"),
+        "theirs"
+    );
+    assert_eq!(
+        listing(&out),
+        [
+            ".a.apng.tmp",
+            ".a.gif.tmp",
+            ".sheet.png.tmp",
+            "a.apng",
+            "a.gif",
+            "seq",
+            "sheet.png"
+        ]
+    );
+}
+
+#[test]
+fn parallel_sinks_writing_one_output_each_leave_a_complete_file() {
+    let dir = scratch("parallel-sinks");
+    let refs = dir.join("refs");
+    let out = dir.join("out");
+    std::fs::create_dir_all(&refs).expect("refs");
+    std::fs::create_dir_all(&out).expect("out");
+    let a: Vec<Pixmap> = (0..6)
+        .map(|i| figure(120, 90, i as f32 / 6.0, true))
+        .collect();
+    let b: Vec<Pixmap> = (0..6).map(|i| gradient(120, 90, i as f32 / 6.0)).collect();
+    for (name, format) in [
+        ("x.apng", OutputFormat::Apng),
+        ("x.gif", OutputFormat::Gif),
+        ("x.png", OutputFormat::Sheet),
+    ] {
+        write_clip(format, &refs.join(format!("a-{name}")), &a).expect("reference a");
+        write_clip(format, &refs.join(format!("b-{name}")), &b).expect("reference b");
+        let ref_a = std::fs::read(refs.join(format!("a-{name}"))).expect("a");
+        let ref_b = std::fs::read(refs.join(format!("b-{name}"))).expect("b");
+        assert_ne!(ref_a, ref_b);
+        let target = out.join(name);
+        for round in 0..4 {
+            // Two clips into one output at once, frame by frame in lockstep.
+            std::thread::scope(|s| {
+                for frames in [&a, &b] {
+                    let target = &target;
+                    s.spawn(move || write_clip(format, target, frames).expect("write"));
+                }
+            });
+            let got = std::fs::read(&target).expect("output");
+            assert!(
+                got == ref_a || got == ref_b,
+                "{name} round {round}: neither clip ({} bytes)",
+                got.len()
+            );
+            assert_eq!(listing(&out), [name], "{name} round {round}");
+        }
+        std::fs::remove_file(&target).expect("remove");
+    }
+}
+
+#[test]
+fn a_failed_output_keeps_the_previous_file_and_leaves_no_temporary() {
+    let dir = scratch("failed-keeps");
+    let frames = clip(4, 24, 16);
+    let f = |i: usize| Frame::from_pixmap(&frames[i]);
+    for name in ["x.apng", "x.gif"] {
+        let path = dir.join(name);
+        std::fs::write(&path, "previous").expect("previous");
+        let sink: Box<dyn FrameSink> = if name == "x.apng" {
+            Box::new(ApngSink::new(&path, 10.0, 0, 4).expect("apng"))
+        } else {
+            Box::new(GifSink::new(&path, 10.0, &[f(0)]).expect("gif"))
+        };
+        // Written up to a gap (the temporary exists meanwhile), then finished: refused.
+        for i in [0, 1, 3] {
+            sink.write(i as u32, &f(i)).expect("write");
+        }
+        assert!(
+            listing(&dir).len() > 1,
+            "{name}: the temporary is being written"
+        );
+        assert!(sink.finish().is_err(), "{name}");
+        assert_eq!(std::fs::read_to_string(&path).expect("kept"), "previous");
+        assert_eq!(listing(&dir), [name], "{name}");
+        std::fs::remove_file(&path).expect("remove");
+    }
+}

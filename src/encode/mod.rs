@@ -17,7 +17,11 @@
 //! | [`SheetSink`] | any order | **every frame, scaled down**, until `finish` |
 //!
 //! The in-order sinks accept frames in any order and buffer the early ones, so the output is
-//! byte-identical whatever the thread count. [`FrameSink::order`] says how to feed them:
+//! byte-identical whatever the thread count. They share one skeleton (`in_order`): the
+//! reorder buffer, the frame range, the check at `finish` that every frame arrived (one
+//! count of [`EncodeError::MissingFrames`] for all of them), the temporary and the closed
+//! state; each format only supplies its "start / write frame k / end" steps.
+//! [`FrameSink::order`] says how to feed them:
 //! [`FrameOrder::InOrder`] (MP4) from one thread in index order, which keeps that buffer
 //! empty; [`FrameOrder::InOrderConcurrent`] (APNG, GIF) from several threads, nearly in
 //! order, so their compression runs in parallel.
@@ -25,7 +29,10 @@
 //! # Atomic output
 //!
 //! Nothing is written under the final name until it is complete: each file is written to a
-//! hidden temporary in the same directory (`.NAME.tmp`) and renamed. [`FrameSink::abort`]
+//! hidden temporary of its own in the same directory (`.NAME.<pid>.<n>.tmp`, created
+//! exclusively, so it never follows or truncates an existing file or a planted symlink, and
+//! two writers of one output never share it) and renamed, by the one routine in
+//! `encode::atomic` that `strider export` and `strider plot` use too. [`FrameSink::abort`]
 //! removes the temporaries (and, for a PNG sequence, the frames this sink wrote);
 //! [`FrameSink::cleanup`] only removes temporaries and is safe to call from a signal handler
 //! thread while workers are still writing.
@@ -36,7 +43,9 @@
 //! ffmpeg's pipe). Times are summed over all threads that called the sink.
 
 mod apng;
+pub(crate) mod atomic;
 mod gif;
+mod in_order;
 mod mp4;
 mod png;
 mod sheet;
@@ -495,8 +504,9 @@ impl OutputFormat {
 pub struct SinkOptions {
     /// Frames per second (APNG/GIF delays, MP4 rate). 0.1..=1000.
     pub fps: f64,
-    /// Number of frames the clip will have (APNG writes it in its header; other sinks check
-    /// it at `finish`).
+    /// Number of frames the clip will have (APNG writes it in its header; GIF and MP4 refuse
+    /// other indices and report missing frames at `finish`; PNG sequences and sheets, whose
+    /// frames are any indices, ignore it).
     pub frame_count: u32,
     /// Index of the first frame (frames are `first_index .. first_index + frame_count`).
     pub first_index: u32,
@@ -537,19 +547,20 @@ pub fn open_sink(
             options.first_index,
             options.frame_count,
         )?),
-        OutputFormat::Gif => Box::new(GifSink::with_options(
-            path,
-            options.fps,
-            options.first_index,
-            samples,
-            &options.gif,
-        )?),
-        OutputFormat::Mp4 => Box::new(Mp4Sink::with_options(
-            path,
-            options.fps,
-            options.first_index,
-            &options.mp4,
-        )?),
+        OutputFormat::Gif => Box::new(
+            GifSink::with_options(
+                path,
+                options.fps,
+                options.first_index,
+                samples,
+                &options.gif,
+            )?
+            .with_frame_count(options.frame_count),
+        ),
+        OutputFormat::Mp4 => Box::new(
+            Mp4Sink::with_options(path, options.fps, options.first_index, &options.mp4)?
+                .with_frame_count(options.frame_count),
+        ),
         OutputFormat::Sheet => Box::new(SheetSink::new(path, options.sheet.clone())?),
     })
 }

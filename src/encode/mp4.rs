@@ -1,16 +1,14 @@
 //! H.264 MP4 by piping raw RGBA frames into ffmpeg.
 
+use std::fs::File;
 use std::io::{self, Read, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, ChildStdin, Command, Stdio};
-use std::sync::Mutex;
 use std::thread::JoinHandle;
 use std::time::Instant;
 
-use super::util::{
-    check_size, commit_temp, prepare_file_output, remove_quietly, temp_path_for, OwnedFrame,
-    Reorder, SinkCounters,
-};
+use super::in_order::{Ctx, InOrder, InOrderFormat};
+use super::util::{prepare_file_output, OwnedFrame};
 use super::{check_fps, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
 
 /// How much of ffmpeg's stderr is kept for error messages, in bytes.
@@ -48,20 +46,21 @@ struct Running {
     stderr: Option<JoinHandle<Vec<u8>>>,
 }
 
-struct Mp4State {
-    closed: bool,
+/// The MP4's steps: start ffmpeg on the temporary, pipe each frame into it, wait for it.
+struct Mp4Writer {
+    fps: f64,
+    options: Mp4Options,
     running: Option<Running>,
-    reorder: Reorder<OwnedFrame>,
-    clip: Option<(u32, u32)>,
     /// Scratch for odd-sized frames padded to even size.
     padded: Vec<u8>,
-    written: u64,
 }
 
 /// An H.264 MP4 (yuv420p, so players and browsers take it) written by ffmpeg from raw RGBA on
 /// its stdin:
-/// `ffmpeg -f rawvideo -pix_fmt rgba -s WxH -r FPS -i - -c:v libx264 -pix_fmt yuv420p -f mp4 -y .NAME.tmp`,
-/// renamed on `finish`.
+/// `ffmpeg -f rawvideo -pix_fmt rgba -s WxH -r FPS -i - -c:v libx264 -pix_fmt yuv420p -f mp4 -y TMP`,
+/// where `TMP` is a new temporary beside the output (`.NAME.<pid>.<n>.tmp`, created by this
+/// sink with the exclusive-creation rule of every output before ffmpeg opens it), renamed on
+/// `finish`.
 ///
 /// yuv420p needs even dimensions: an odd width or height is padded by one column/row that
 /// repeats the last one, so the video is up to one pixel wider/taller than the frames.
@@ -70,12 +69,7 @@ struct Mp4State {
 /// frame. `write_seconds` includes the time ffmpeg takes to accept the data and to finish; the
 /// H.264 encoding itself runs in ffmpeg's process and is not in `encode_seconds`.
 pub struct Mp4Sink {
-    path: PathBuf,
-    tmp: PathBuf,
-    fps: f64,
-    options: Mp4Options,
-    state: Mutex<Mp4State>,
-    counters: SinkCounters,
+    core: InOrder<Mp4Writer>,
 }
 
 /// Checks that `program` can be started (`program -version`).
@@ -129,28 +123,28 @@ impl Mp4Sink {
         check_fps(fps)?;
         prepare_file_output(&path)?;
         ffmpeg_available(&options.ffmpeg, &path)?;
-        Ok(Mp4Sink {
-            tmp: temp_path_for(&path),
-            path,
+        let writer = Mp4Writer {
             fps,
             options: options.clone(),
-            state: Mutex::new(Mp4State {
-                closed: false,
-                running: None,
-                reorder: Reorder::new(first_index),
-                clip: None,
-                padded: Vec::new(),
-                written: 0,
-            }),
-            counters: SinkCounters::default(),
+            running: None,
+            padded: Vec::new(),
+        };
+        Ok(Mp4Sink {
+            core: InOrder::new(path, first_index, None, writer),
         })
     }
 
-    fn lock(&self) -> std::sync::MutexGuard<'_, Mp4State> {
-        self.state.lock().unwrap_or_else(|p| p.into_inner())
+    /// Declares the clip's length, `frame_count` frames from the first index: other
+    /// indices are refused, and `finish` reports frames missing at the end too (without
+    /// it, only gaps before the last frame written can be seen).
+    pub fn with_frame_count(mut self, frame_count: u32) -> Self {
+        self.core.set_frame_count(frame_count);
+        self
     }
+}
 
-    fn spawn(&self, width: u32, height: u32) -> Result<Running, EncodeError> {
+impl Mp4Writer {
+    fn spawn(&self, ctx: &Ctx<'_>, width: u32, height: u32) -> Result<Running, EncodeError> {
         let mut cmd = Command::new(&self.options.ffmpeg);
         cmd.args(["-hide_banner", "-loglevel", "error", "-nostats"])
             .args(["-f", "rawvideo", "-pix_fmt", "rgba"])
@@ -168,7 +162,7 @@ impl Mp4Sink {
             // No version strings in the container: same frames, same bytes.
             .args(["-fflags", "+bitexact", "-map_metadata", "-1"])
             .args(["-f", "mp4", "-y"])
-            .arg(&self.tmp)
+            .arg(ctx.tmp)
             .stdin(Stdio::piped())
             .stdout(Stdio::null())
             .stderr(Stdio::piped());
@@ -176,11 +170,11 @@ impl Mp4Sink {
             if e.kind() == io::ErrorKind::NotFound {
                 EncodeError::FfmpegMissing {
                     program: self.options.ffmpeg.clone(),
-                    path: self.path.clone(),
+                    path: ctx.path.to_path_buf(),
                 }
             } else {
                 EncodeError::FfmpegFailed {
-                    path: self.path.clone(),
+                    path: ctx.path.to_path_buf(),
                     status: format!("cannot start `{}`: {e}", self.options.ffmpeg),
                     stderr: String::new(),
                 }
@@ -211,79 +205,113 @@ impl Mp4Sink {
         })
     }
 
-    /// Stops ffmpeg (closing its stdin first so it can finish) and returns its failure, if any.
-    fn wait(&self, mut running: Running, kill: bool) -> Result<(), EncodeError> {
-        drop(running.stdin.take());
-        if kill {
-            let _ = running.child.kill();
-        }
-        let status = running.child.wait();
-        let stderr = running
-            .stderr
-            .take()
-            .and_then(|h| h.join().ok())
-            .map(|b| tail(&b))
-            .unwrap_or_default();
-        match status {
-            Ok(s) if s.success() => Ok(()),
-            Ok(s) => Err(EncodeError::FfmpegFailed {
-                path: self.path.clone(),
-                status: s.to_string(),
-                stderr,
-            }),
-            Err(e) => Err(EncodeError::FfmpegFailed {
-                path: self.path.clone(),
-                status: format!("waiting for ffmpeg failed: {e}"),
-                stderr,
-            }),
-        }
-    }
-
-    fn consume(&self, st: &mut Mp4State, frame: &Frame<'_>) -> Result<(), EncodeError> {
+    /// Writes frame `frame` into ffmpeg's stdin (starting ffmpeg if it is not running).
+    fn pipe(&mut self, ctx: &Ctx<'_>, frame: &Frame<'_>) -> Result<(), EncodeError> {
         let (w, h) = (frame.width, frame.height);
         let (ew, eh) = (w + (w & 1), h + (h & 1));
-        if st.running.is_none() {
-            st.running = Some(self.spawn(ew, eh)?);
+        if self.running.is_none() {
+            self.running = Some(self.spawn(ctx, ew, eh)?);
         }
         let data: &[u8] = if (ew, eh) == (w, h) {
             frame.rgba
         } else {
-            let t = Instant::now();
-            pad_even(frame, &mut st.padded);
-            self.counters.add_encode(t.elapsed());
-            &st.padded
+            pad_even(frame, &mut self.padded);
+            &self.padded
         };
         let t = Instant::now();
-        let result = match st.running.as_mut().and_then(|r| r.stdin.as_mut()) {
+        let result = match self.running.as_mut().and_then(|r| r.stdin.as_mut()) {
             Some(stdin) => stdin.write_all(data),
             None => Err(io::Error::from(io::ErrorKind::BrokenPipe)),
         };
-        self.counters.add_write(t.elapsed());
+        ctx.counters.add_write(t.elapsed());
         match result {
             Ok(()) => {
-                self.counters.add_bytes(data.len());
-                st.written += 1;
+                ctx.counters.add_bytes(data.len());
                 Ok(())
             }
             Err(e) => {
                 // ffmpeg died: its stderr says why.
-                let err = match st.running.take() {
-                    Some(r) => match self.wait(r, true) {
+                let err = match self.running.take() {
+                    Some(r) => match wait(ctx.path, r, true) {
                         Err(failed) => failed,
                         Ok(()) => EncodeError::FfmpegFailed {
-                            path: self.path.clone(),
+                            path: ctx.path.to_path_buf(),
                             status: format!("writing to ffmpeg failed: {e}"),
                             stderr: String::new(),
                         },
                     },
                     None => EncodeError::FfmpegFailed {
-                        path: self.path.clone(),
+                        path: ctx.path.to_path_buf(),
                         status: format!("writing to ffmpeg failed: {e}"),
                         stderr: String::new(),
                     },
                 };
                 Err(err)
             }
+        }
+    }
+}
+
+/// Stops ffmpeg (closing its stdin first so it can finish) and returns its failure, if any.
+fn wait(path: &Path, mut running: Running, kill: bool) -> Result<(), EncodeError> {
+    drop(running.stdin.take());
+    if kill {
+        let _ = running.child.kill();
+    }
+    let status = running.child.wait();
+    let stderr = running
+        .stderr
+        .take()
+        .and_then(|h| h.join().ok())
+        .map(|b| tail(&b))
+        .unwrap_or_default();
+    match status {
+        Ok(s) if s.success() => Ok(()),
+        Ok(s) => Err(EncodeError::FfmpegFailed {
+            path: path.to_path_buf(),
+            status: s.to_string(),
+            stderr,
+        }),
+        Err(e) => Err(EncodeError::FfmpegFailed {
+            path: path.to_path_buf(),
+            status: format!("waiting for ffmpeg failed: {e}"),
+            stderr,
+        }),
+    }
+}
+
+impl InOrderFormat for Mp4Writer {
+    type Pending = OwnedFrame;
+    type Out = ();
+
+    /// ffmpeg opens the temporary itself (by name, `-y`): this sink's handle is closed.
+    /// ffmpeg is started with the first frame, which knows the padded size.
+    fn start(&mut self, _: &Ctx<'_>, file: File) -> Result<(), EncodeError> {
+        drop(file);
+        Ok(())
+    }
+
+    fn take_turn(&mut self, ctx: &Ctx<'_>, _: u32, frame: OwnedFrame) -> Result<(), EncodeError> {
+        self.pipe(ctx, &frame.as_frame())
+    }
+
+    /// Closes ffmpeg's stdin and waits for it to write the file (counted as writing).
+    fn end(&mut self, ctx: &Ctx<'_>) -> Result<(), EncodeError> {
+        let Some(running) = self.running.take() else {
+            return Err(EncodeError::NoFrames {
+                path: ctx.path.to_path_buf(),
+            });
+        };
+        let t = Instant::now();
+        let result = wait(ctx.path, running, false);
+        ctx.counters.add_write(t.elapsed());
+        result
+    }
+
+    /// Kills ffmpeg.
+    fn discard(&mut self) {
+        if let Some(r) = self.running.take() {
+            let _ = wait(Path::new(""), r, true);
         }
     }
 }
@@ -308,7 +336,7 @@ fn pad_even(frame: &Frame<'_>, out: &mut Vec<u8>) {
 impl std::fmt::Debug for Mp4Sink {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Mp4Sink")
-            .field("path", &self.path)
+            .field("path", &self.core.path())
             .finish_non_exhaustive()
     }
 }
@@ -316,77 +344,33 @@ impl std::fmt::Debug for Mp4Sink {
 impl FrameSink for Mp4Sink {
     fn write(&self, index: u32, frame: &Frame<'_>) -> Result<(), EncodeError> {
         frame.validate()?;
-        let mut st = self.lock();
-        if st.closed {
-            return Err(EncodeError::Closed {
-                path: self.path.clone(),
-            });
-        }
-        check_size(&mut st.clip, &self.path, index, frame)?;
-        let result = super::util::feed_in_order(
-            &mut *st,
-            |s: &mut Mp4State| &mut s.reorder,
-            &self.path,
-            index,
-            frame,
-            |s, f| self.consume(s, f),
-        );
-        if result.is_ok() {
-            self.counters.frame_written();
-        }
-        result
+        self.core.check_index(index)?;
+        // The frame whose turn it is goes to ffmpeg as it is; only early ones are copied.
+        self.core
+            .feed_with(
+                index,
+                frame,
+                frame,
+                OwnedFrame::from_frame,
+                |w, ctx, _, f| w.pipe(ctx, f),
+            )
+            .map(drop)
     }
 
     fn finish(&self) -> Result<SinkStats, EncodeError> {
-        let mut st = self.lock();
-        if st.closed {
-            return Err(EncodeError::Closed {
-                path: self.path.clone(),
-            });
-        }
-        st.closed = true;
-        if st.reorder.pending_len() > 0 {
-            let first = st.reorder.next;
-            drop(st);
-            self.abort();
-            return Err(EncodeError::MissingFrames {
-                path: self.path.clone(),
-                missing: 1,
-                first,
-            });
-        }
-        let Some(running) = st.running.take() else {
-            drop(st);
-            self.abort();
-            return Err(EncodeError::NoFrames {
-                path: self.path.clone(),
-            });
-        };
-        drop(st);
-        let t = Instant::now();
-        let result = commit_temp(&self.tmp, &self.path, self.wait(running, false));
-        self.counters.add_write(t.elapsed());
-        result.map(|()| self.stats())
+        self.core.finish()
     }
 
     fn abort(&self) {
-        self.cleanup();
+        self.core.cleanup();
     }
 
     fn cleanup(&self) {
-        let mut st = self.lock();
-        st.closed = true;
-        st.reorder.clear();
-        let running = st.running.take();
-        drop(st);
-        if let Some(r) = running {
-            let _ = self.wait(r, true);
-        }
-        remove_quietly(&self.tmp);
+        self.core.cleanup();
     }
 
     fn stats(&self) -> SinkStats {
-        self.counters.stats()
+        self.core.stats()
     }
 
     fn order(&self) -> FrameOrder {
@@ -394,7 +378,7 @@ impl FrameSink for Mp4Sink {
     }
 
     fn path(&self) -> &Path {
-        &self.path
+        self.core.path()
     }
 }
 

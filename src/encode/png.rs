@@ -1,13 +1,14 @@
 //! Single PNG frames and PNG sequences.
 
 use std::cell::RefCell;
-use std::collections::HashSet;
+use std::collections::HashMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::Instant;
 
-use super::util::{create_file, ensure_dir, io_err, remove_quietly, rename, SinkCounters};
+use super::atomic::TempPath;
+use super::util::{commit, create_temp, ensure_dir, io_err, remove_quietly, SinkCounters};
 use super::{BandSource, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
 
 /// PNG row filter used by [`encode_png_with`].
@@ -274,8 +275,8 @@ thread_local! {
 #[derive(Debug, Default)]
 struct SeqState {
     closed: bool,
-    /// Temporaries being written right now.
-    temps: HashSet<PathBuf>,
+    /// Temporaries being written right now, by frame index.
+    temps: HashMap<u32, PathBuf>,
     /// Final files this sink has written (removed by `abort`).
     written: Vec<PathBuf>,
 }
@@ -285,8 +286,8 @@ struct SeqState {
 /// fewer than 10 000 frames).
 ///
 /// Frames are independent files: `write` may be called from many threads at once, in any
-/// order. Each file is written to `DIR/.frame_NNNN.png.tmp` and renamed. The directory is
-/// created if missing. Files from an earlier run with higher numbers are left alone.
+/// order. Each file is written to a temporary of its own (`DIR/.frame_NNNN.png.<pid>.<n>.tmp`,
+/// see `encode::atomic`) and renamed. The directory is created if missing. Files from an earlier run with higher numbers are left alone.
 #[derive(Debug)]
 pub struct PngSequenceSink {
     dir: PathBuf,
@@ -302,11 +303,13 @@ impl PngSequenceSink {
     pub fn new(dir: impl AsRef<Path>) -> Result<Self, EncodeError> {
         let dir = dir.as_ref().to_path_buf();
         let created_dir = ensure_dir(&dir)?;
-        // Probe writability now, not after the first rendered frame.
-        let probe = dir.join(".strider-write-probe.tmp");
-        match std::fs::File::create(&probe) {
-            Ok(_) => remove_quietly(&probe),
-            Err(source) => return Err(EncodeError::UnwritableDirectory { path: dir, source }),
+        // Probe writability now, not after the first rendered frame, with a temporary made
+        // like every other (it is removed when dropped).
+        if let Err(e) = TempPath::create(&dir.join("strider-write-probe")) {
+            return Err(EncodeError::UnwritableDirectory {
+                path: dir,
+                source: e.source,
+            });
         }
         Ok(PngSequenceSink {
             dir,
@@ -331,12 +334,6 @@ impl PngSequenceSink {
         // removes), so poisoning is not a reason to stop cleaning up.
         self.state.lock().unwrap_or_else(|p| p.into_inner())
     }
-
-    fn write_file(&self, tmp: &Path, data: &[u8]) -> Result<(), EncodeError> {
-        let mut file = create_file(tmp)?;
-        file.write_all(data).map_err(|e| io_err(tmp, e))?;
-        Ok(())
-    }
 }
 
 impl PngSequenceSink {
@@ -344,49 +341,46 @@ impl PngSequenceSink {
     /// place, adding to the stats.
     fn store(&self, index: u32, data: &[u8]) -> Result<(), EncodeError> {
         let t1 = Instant::now();
-        let name = Self::file_name(index);
-        let final_path = self.dir.join(&name);
-        let tmp = self.dir.join(format!(".{name}.tmp"));
-        {
+        let final_path = self.frame_path(index);
+        let (tmp, mut file) = {
             let mut st = self.lock();
             if st.closed {
                 return Err(EncodeError::Closed {
                     path: self.dir.clone(),
                 });
             }
-            if !st.temps.insert(tmp.clone()) {
+            if st.temps.contains_key(&index) {
                 return Err(EncodeError::BadFrameIndex {
                     path: self.dir.clone(),
                     index,
                     reason: "written twice at the same time".into(),
                 });
             }
-        }
-        let written = self.write_file(&tmp, data);
+            // Created under the lock, so `cleanup` sees every temporary that exists.
+            let (tmp, file) = create_temp(&final_path)?;
+            st.temps.insert(index, tmp.path().to_path_buf());
+            (tmp, file)
+        };
+        let written = file.write_all(data).map_err(|e| io_err(tmp.path(), e));
+        drop(file);
         // Rename under the lock so `cleanup` either sees the temporary or the final file.
         let mut st = self.lock();
-        st.temps.remove(&tmp);
+        st.temps.remove(&index);
         let outcome = match written {
             Err(e) => Err(e),
             Ok(()) if st.closed => Err(EncodeError::Closed {
                 path: self.dir.clone(),
             }),
-            Ok(()) => rename(&tmp, &final_path),
+            Ok(()) => commit(tmp),
         };
-        match outcome {
-            Ok(()) => {
-                st.written.push(final_path);
-                drop(st);
-                self.counters.add_bytes(data.len());
-                self.counters.frame_written();
-                self.counters.add_write(t1.elapsed());
-                Ok(())
-            }
-            Err(e) => {
-                remove_quietly(&tmp);
-                Err(e)
-            }
-        }
+        // On an error the temporary has been dropped, which removes it.
+        outcome?;
+        st.written.push(final_path);
+        drop(st);
+        self.counters.add_bytes(data.len());
+        self.counters.frame_written();
+        self.counters.add_write(t1.elapsed());
+        Ok(())
     }
 }
 
@@ -451,7 +445,7 @@ impl FrameSink for PngSequenceSink {
     fn cleanup(&self) {
         let mut st = self.lock();
         st.closed = true;
-        for tmp in st.temps.iter() {
+        for tmp in st.temps.values() {
             remove_quietly(tmp);
         }
         // Workers that still hold one of these names will see `closed` and remove it again

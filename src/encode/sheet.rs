@@ -8,8 +8,7 @@ use std::time::Instant;
 
 use super::png::{encode_png_with, PngFilter};
 use super::util::{
-    check_size, commit_temp, create_file, io_err, prepare_file_output, remove_quietly,
-    temp_path_for, OwnedFrame, SinkCounters,
+    check_size, commit, create_temp, io_err, prepare_file_output, OwnedFrame, SinkCounters,
 };
 use super::{EncodeError, Frame, FrameOrder, FrameSink, SinkStats, MAX_DIMENSION};
 
@@ -48,11 +47,10 @@ struct SheetState {
 ///
 /// Holds **every frame in memory, scaled down** to its cell size, until `finish`; give it the
 /// handful of frames you want on the sheet (e.g. every 10th), not a whole long clip. Frames
-/// may arrive in any order from any thread (scaling runs in the caller's thread). Written to
-/// `.NAME.tmp` and renamed.
+/// may arrive in any order from any thread (scaling runs in the caller's thread). Written at
+/// `finish` to a temporary beside the output (`.NAME.<pid>.<n>.tmp`) and renamed.
 pub struct SheetSink {
     path: PathBuf,
-    tmp: PathBuf,
     options: SheetOptions,
     state: Mutex<SheetState>,
     counters: SinkCounters,
@@ -105,7 +103,6 @@ impl SheetSink {
         let path = path.as_ref().to_path_buf();
         prepare_file_output(&path)?;
         Ok(SheetSink {
-            tmp: temp_path_for(&path),
             path,
             options,
             state: Mutex::new(SheetState {
@@ -221,9 +218,12 @@ impl FrameSink for SheetSink {
         encode_png_with(&frame, PngFilter::Adaptive, &mut png)?;
         self.counters.add_encode(t.elapsed());
         let t = Instant::now();
-        let written = create_file(&self.tmp)
-            .and_then(|mut f| f.write_all(&png).map_err(|e| io_err(&self.tmp, e)));
-        let result = commit_temp(&self.tmp, &self.path, written);
+        // On an error the temporary is removed as it is dropped.
+        let result = create_temp(&self.path).and_then(|(tmp, mut file)| {
+            file.write_all(&png).map_err(|e| io_err(tmp.path(), e))?;
+            drop(file);
+            commit(tmp)
+        });
         self.counters.add_write(t.elapsed());
         result?;
         self.counters.add_bytes(png.len());
@@ -238,8 +238,7 @@ impl FrameSink for SheetSink {
         let mut st = self.lock();
         st.closed = true;
         st.cells.clear();
-        drop(st);
-        remove_quietly(&self.tmp);
+        // The sheet's only temporary lives inside `finish`, which removes it on error.
     }
 
     fn stats(&self) -> SinkStats {

@@ -1,33 +1,16 @@
-//! Shared helpers: temporary names, directory checks, in-order frame buffering.
+//! Shared helpers: directory checks, error mapping, frame sizes, time counters.
 
-use std::collections::BTreeMap;
-use std::ffi::OsString;
 use std::fs;
 use std::io::{self, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+pub(crate) use super::atomic::parent_dir;
+use super::atomic::TempPath;
 use super::{EncodeError, Frame, SinkStats};
-
-/// `dir/.NAME.tmp` for `dir/NAME`: hidden, same directory (so the rename is atomic), and with
-/// an extension no encoder or ffmpeg pattern picks up.
-pub(crate) fn temp_path_for(path: &Path) -> PathBuf {
-    let mut name = OsString::from(".");
-    name.push(path.file_name().unwrap_or_else(|| "output".as_ref()));
-    name.push(".tmp");
-    path.with_file_name(name)
-}
-
-/// The directory a file output lives in (`.` for a bare file name).
-pub(crate) fn parent_dir(path: &Path) -> PathBuf {
-    match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    }
-}
 
 /// Checks that `path` can become an output file: not a directory, and its parent exists (it is
 /// created if missing) and is a directory.
@@ -87,82 +70,22 @@ pub(crate) fn io_err(path: &Path, source: io::Error) -> EncodeError {
     }
 }
 
-/// Creates (truncating) a temporary file.
-pub(crate) fn create_file(path: &Path) -> Result<fs::File, EncodeError> {
-    fs::File::create(path).map_err(|e| io_err(path, e))
+/// A new temporary for the output file `target` (unique name, created exclusively: see
+/// `encode::atomic`), with its errors as [`EncodeError`]s about `target`.
+pub(crate) fn create_temp(target: &Path) -> Result<(TempPath, fs::File), EncodeError> {
+    TempPath::create(target).map_err(|e| io_err(target, e.source))
 }
 
-/// Renames a finished temporary to its final name.
-pub(crate) fn rename(from: &Path, to: &Path) -> Result<(), EncodeError> {
-    fs::rename(from, to).map_err(|e| io_err(to, e))
-}
-
-/// Ends a file output: when `written` (everything up to the temporary being complete) is
-/// `Ok`, renames the temporary `tmp` to `path`; on any error, from either, removes the
-/// temporary, so nothing half-written is left behind.
-pub(crate) fn commit_temp(
-    tmp: &Path,
-    path: &Path,
-    written: Result<(), EncodeError>,
-) -> Result<(), EncodeError> {
-    let result = written.and_then(|()| rename(tmp, path));
-    if result.is_err() {
-        remove_quietly(tmp);
-    }
-    result
+/// Renames a finished temporary over its target ([`TempPath::commit`]; on failure the
+/// temporary is removed).
+pub(crate) fn commit(tmp: TempPath) -> Result<(), EncodeError> {
+    let target = tmp.target().to_path_buf();
+    tmp.commit().map_err(|e| io_err(&target, e.source))
 }
 
 /// Removes a file, ignoring "not found" and every other error (used on error paths).
 pub(crate) fn remove_quietly(path: &Path) {
     let _ = fs::remove_file(path);
-}
-
-/// Holds frames that arrived before their turn so an in-order sink can take frames in any
-/// order and still produce the same bytes.
-#[derive(Debug)]
-pub(crate) struct Reorder<T> {
-    /// The next index the sink will consume.
-    pub next: u32,
-    /// Frames waiting for their turn, by index.
-    pending: BTreeMap<u32, T>,
-}
-
-impl<T> Reorder<T> {
-    pub fn new(first: u32) -> Self {
-        Reorder {
-            next: first,
-            pending: BTreeMap::new(),
-        }
-    }
-
-    /// Queues `item` for `index`; errors on an index already consumed or queued.
-    pub fn push(&mut self, path: &Path, index: u32, item: T) -> Result<(), EncodeError> {
-        if index < self.next || self.pending.contains_key(&index) {
-            return Err(EncodeError::BadFrameIndex {
-                path: path.to_path_buf(),
-                index,
-                reason: format!("already written or before the first frame {}", self.next),
-            });
-        }
-        self.pending.insert(index, item);
-        Ok(())
-    }
-
-    /// Takes the next frame if it has arrived.
-    pub fn pop_ready(&mut self) -> Option<T> {
-        let item = self.pending.remove(&self.next)?;
-        self.next = self.next.saturating_add(1);
-        Some(item)
-    }
-
-    /// The first index still waiting, if any frame is queued (a gap before it).
-    pub fn pending_len(&self) -> usize {
-        self.pending.len()
-    }
-
-    pub fn clear(&mut self) {
-        self.pending.clear();
-    }
 }
 
 /// Owned copy of a frame for the reorder buffer.
@@ -314,26 +237,4 @@ impl<W: Write> Write for TimedWriter<W> {
 fn add_nanos(counter: &AtomicU64, d: Duration) {
     let nanos = u64::try_from(d.as_nanos()).unwrap_or(u64::MAX);
     counter.fetch_add(nanos, Ordering::Relaxed);
-}
-
-/// Feeds `frame` (number `index`) to an in-order sink: consumes it now if it is next, and
-/// then every queued frame that has become next; otherwise queues a copy. `reorder` picks
-/// the sink state's reorder buffer, `consume` encodes one frame into the state.
-pub(crate) fn feed_in_order<S>(
-    st: &mut S,
-    reorder: fn(&mut S) -> &mut Reorder<OwnedFrame>,
-    path: &Path,
-    index: u32,
-    frame: &Frame<'_>,
-    mut consume: impl FnMut(&mut S, &Frame<'_>) -> Result<(), EncodeError>,
-) -> Result<(), EncodeError> {
-    if index != reorder(st).next {
-        return reorder(st).push(path, index, OwnedFrame::from_frame(frame));
-    }
-    reorder(st).next += 1;
-    consume(st, frame)?;
-    while let Some(next) = reorder(st).pop_ready() {
-        consume(st, &next.as_frame())?;
-    }
-    Ok(())
 }

@@ -279,3 +279,99 @@ fn errors_carry_line_numbers() {
         );
     }
 }
+
+/// The positions CSV and `strider export --format csv` are one writer with two number
+/// styles: 7 decimals as they round, 6 decimals with `-0` tidied.
+#[test]
+fn positions_csv_keeps_seven_decimals_and_the_export_six() {
+    let sk = figure::builtin_skeleton(1.75).unwrap();
+    let poses = random_poses(&sk, 2, 3);
+    let mut buf = Vec::new();
+    write_positions_csv(&sk, &poses, 30.0, &mut buf).unwrap();
+    let text = String::from_utf8(buf).unwrap();
+    let row: Vec<&str> = text.lines().nth(2).unwrap().split(',').collect();
+    assert_eq!(row[..3], ["0", "0.000000", sk.names()[1].as_str()]);
+    for v in &row[3..] {
+        assert_eq!(v.split('.').nth(1).map(str::len), Some(7), "{v}");
+    }
+    let scene = strider::scene::builtin();
+    let mut buf = Vec::new();
+    strider::export::csv::write_csv(&scene, 0..1, &mut buf).unwrap();
+    let text = String::from_utf8(buf).unwrap();
+    assert_eq!(text.lines().next(), Some(strider::export::csv::HEADER));
+    for line in text.lines().skip(1) {
+        for v in line.split(',').skip(3) {
+            assert_eq!(v.split('.').nth(1).map(str::len), Some(6), "{line}");
+            assert!(!v.starts_with("-0.000000"), "{line}");
+        }
+    }
+}
+
+/// Runs `strider export` of the default scene's first frames to `out`.
+fn export(format: &str, out: &Path) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_strider"))
+        .arg("export")
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.xml"))
+        .args(["--format", format, "--frames", "0..40", "-o"])
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+fn export_dir(name: &str) -> std::path::PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("bvh-export")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn names_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[cfg(unix)]
+#[test]
+fn export_never_follows_a_link_at_the_old_temporary_name() {
+    let dir = export_dir("planted");
+    let victim = dir.join("victim.txt");
+    std::fs::write(&victim, "precious").unwrap();
+    std::os::unix::fs::symlink(&victim, dir.join(".walk.bvh.tmp")).unwrap();
+    let out = dir.join("walk.bvh");
+    let o = export("bvh", &out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
+    let clip = read_bvh(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(clip.len(), 40);
+    let link = std::fs::symlink_metadata(dir.join(".walk.bvh.tmp")).unwrap();
+    assert!(link.file_type().is_symlink());
+}
+
+#[test]
+fn parallel_exports_to_one_file_each_leave_it_complete() {
+    let dir = export_dir("parallel");
+    let reference = dir.join("ref.csv");
+    assert!(export("csv", &reference).status.success());
+    let want = std::fs::read(&reference).unwrap();
+    let out = dir.join("walk.csv");
+    for round in 0..3 {
+        let outputs: Vec<std::process::Output> = std::thread::scope(|s| {
+            let runs: Vec<_> = (0..3).map(|_| s.spawn(|| export("csv", &out))).collect();
+            runs.into_iter().map(|r| r.join().unwrap()).collect()
+        });
+        for o in &outputs {
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        }
+        assert!(
+            std::fs::read(&out).unwrap() == want,
+            "round {round}: not one run's file"
+        );
+        assert_eq!(names_in(&dir), ["ref.csv", "walk.csv"], "round {round}");
+    }
+}

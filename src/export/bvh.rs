@@ -28,8 +28,9 @@ use std::io::{self, Write};
 
 use glam::{DQuat, DVec3, EulerRot};
 
+pub use super::csv::write_positions_csv;
 use crate::hanim::JointName;
-use crate::skeleton::{Pose, Skeleton, WorldPose};
+use crate::skeleton::{Pose, Skeleton};
 
 /// Writes a skeleton and its motion as BVH.
 ///
@@ -582,34 +583,6 @@ impl BvhClip {
             .map(|(j, p)| (j.name.clone(), p))
             .collect()
     }
-}
-
-/// Writes the CSV of expected joint positions used by `scripts/blender_bvh_check.py`:
-/// header `frame,time,joint,x,y,z`, one row per frame and joint; `time` in seconds,
-/// positions in metres in the H-Anim humanoid frame, from strider's forward kinematics.
-pub fn write_positions_csv(
-    skeleton: &Skeleton,
-    frames: &[Pose],
-    fps: f64,
-    out: &mut impl Write,
-) -> io::Result<()> {
-    writeln!(out, "frame,time,joint,x,y,z")?;
-    let mut world = WorldPose::default();
-    for (f, pose) in frames.iter().enumerate() {
-        skeleton.forward(pose, &mut world);
-        let t = f as f64 / fps;
-        for (j, p) in world.pos.iter().enumerate() {
-            writeln!(
-                out,
-                "{f},{t:.6},{},{:.7},{:.7},{:.7}",
-                skeleton.names()[j],
-                p.x,
-                p.y,
-                p.z
-            )?;
-        }
-    }
-    Ok(())
 }
 
 impl fmt::Display for Channel {

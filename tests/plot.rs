@@ -214,3 +214,75 @@ fn the_ankle_never_moves_backwards() {
         }
     }
 }
+
+/// The figures go through the atomic-write routine of every output: a link planted at a
+/// figure's old fixed temporary name is never followed, and two runs writing one directory
+/// at once each leave complete figures.
+#[cfg(unix)]
+#[test]
+fn plots_never_follow_planted_links_and_parallel_runs_leave_complete_figures() {
+    let dir = temp_dir("atomic");
+    std::fs::create_dir_all(&dir).expect("dir");
+    let victim = dir.join("victim.txt");
+    std::fs::write(&victim, b"precious").expect("victim");
+    let out = dir.join("figures");
+    std::fs::create_dir_all(&out).expect("out");
+    for name in plot::FILES {
+        std::os::unix::fs::symlink(&victim, out.join(format!(".{name}.tmp"))).expect("link");
+    }
+    let run = || {
+        strider(&[
+            "plot".as_ref(),
+            scene("default.xml").as_os_str(),
+            "-o".as_ref(),
+            out.as_os_str(),
+        ])
+    };
+    let first = run();
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let want: Vec<Vec<u8>> = plot::FILES
+        .iter()
+        .map(|n| std::fs::read(out.join(n)).expect("figure"))
+        .collect();
+    let runs: Vec<std::process::Output> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..2).map(|_| s.spawn(run)).collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("run"))
+            .collect()
+    });
+    for o in &runs {
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    for (name, want) in plot::FILES.iter().zip(&want) {
+        assert!(
+            &std::fs::read(out.join(name)).expect("figure") == want,
+            "{name}: not one run's figure"
+        );
+        let link = std::fs::symlink_metadata(out.join(format!(".{name}.tmp"))).expect("link");
+        assert!(
+            link.file_type().is_symlink(),
+            "{name}: the planted link is left alone"
+        );
+    }
+    assert_eq!(std::fs::read(&victim).expect("victim"), b"precious");
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .expect("out")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().to_string())
+        .filter(|n| !n.starts_with('.'))
+        .collect();
+    names.sort();
+    let mut files: Vec<String> = plot::FILES.iter().map(|s| s.to_string()).collect();
+    files.sort();
+    assert_eq!(names, files);
+    assert_eq!(
+        std::fs::read_dir(&out).expect("out").count(),
+        2 * plot::FILES.len(),
+        "only the figures and the planted links"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,0 +1,151 @@
+//! The data `strider plot` draws, computed from the scene's walk: the ankle curves of the
+//! walk plan (Fig. 1 of the paper) and the knee and hip flexion of the posed figure against
+//! the normative curves.
+
+use crate::analyze;
+use crate::gait::{Contact, WalkPlan};
+use crate::motion::Animator;
+use crate::scene::Scene;
+use crate::skeleton::Side;
+
+use super::{PlotError, CYCLES, SAMPLE_RATE};
+
+/// One ankle's curves, sampled at the times of [`AnkleSeries::time`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct AnkleCurves {
+    /// Forward (world z) position of the ankle joint centre, m.
+    pub z: Vec<f64>,
+    /// Forward velocity by central differences of `z`, m/s.
+    pub velocity: Vec<f64>,
+    /// Distance travelled since the first sample, `z − z(t0)`, m.
+    pub distance: Vec<f64>,
+    /// The foot's phase at each sample.
+    pub contact: Vec<Contact>,
+}
+
+/// The data of the ankle figures (Fig. 1 of the paper).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnkleSeries {
+    /// Sample times, s, from 0 every `1 / SAMPLE_RATE` over [`CYCLES`] cycles.
+    pub time: Vec<f64>,
+    /// Left then right ankle.
+    pub feet: [AnkleCurves; 2],
+    /// Cycle duration, s.
+    pub t_cycle: f64,
+    /// Stance duration, s.
+    pub t_stance: f64,
+    /// Walking speed, m/s.
+    pub velocity: f64,
+}
+
+fn walk_plan(animator: &Animator) -> Result<&WalkPlan, PlotError> {
+    animator.plan().ok_or(PlotError::NoWalk)
+}
+
+/// Samples both ankles of the scene's walk plan at [`SAMPLE_RATE`] over the first
+/// [`CYCLES`] gait cycles (t = 0 is the left heel strike).
+pub fn ankle_series(scene: &Scene) -> Result<AnkleSeries, PlotError> {
+    if scene.walk.is_none() {
+        return Err(PlotError::NoWalk);
+    }
+    let animator = Animator::new(scene)?;
+    Ok(plan_series(walk_plan(&animator)?))
+}
+
+fn plan_series(plan: &WalkPlan) -> AnkleSeries {
+    let p = plan.params();
+    let h = 1.0 / SAMPLE_RATE;
+    let n = (CYCLES * p.t_cycle * SAMPLE_RATE).round() as usize + 1;
+    let time: Vec<f64> = (0..n).map(|i| i as f64 * h).collect();
+    let feet = Side::BOTH.map(|side| {
+        let z_at = |t: f64| plan.foot(side, t).ankle.z;
+        // Positions from one sample before to one after, for central differences.
+        let zs: Vec<f64> = (0..n + 2).map(|i| z_at((i as f64 - 1.0) * h)).collect();
+        let z: Vec<f64> = zs[1..=n].to_vec();
+        let velocity = (1..=n)
+            .map(|i| (zs[i + 1] - zs[i - 1]) / (2.0 * h))
+            .collect();
+        let distance = z.iter().map(|v| v - z[0]).collect();
+        let contact = time.iter().map(|&t| plan.foot(side, t).contact).collect();
+        AnkleCurves {
+            z,
+            velocity,
+            distance,
+            contact,
+        }
+    });
+    AnkleSeries {
+        time,
+        feet,
+        t_cycle: p.t_cycle,
+        t_stance: p.t_stance,
+        velocity: p.velocity,
+    }
+}
+
+/// One joint's flexion over the normalised gait cycle, with the normative curves.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct JointCurves {
+    /// The walk's samples' positions in the cycle, % from heel strike.
+    pub pct: Vec<f64>,
+    /// The walk's flexion at `pct`, degrees.
+    pub walk: Vec<f64>,
+    /// The normative samples' positions in the cycle, %.
+    pub norm_pct: Vec<f64>,
+    /// Normative mean flexion at `norm_pct`, degrees.
+    pub mean: Vec<f64>,
+    /// Normative standard deviation at `norm_pct`, degrees.
+    pub sd: Vec<f64>,
+}
+
+/// Everything the four figures show.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct WalkCurves {
+    /// The ankle figures' data.
+    pub ankles: AnkleSeries,
+    /// Left knee flexion.
+    pub knee: JointCurves,
+    /// Left hip flexion.
+    pub hip: JointCurves,
+    /// Toe-off, % of the cycle (the walk plan's stance over its cycle).
+    pub toe_off: f64,
+}
+
+/// Computes the curves of the scene's walk: the ankles from the walk plan, the knee and
+/// hip measured on the posed figure by [`crate::analyze`] (sampled at ≥ 120 Hz).
+pub(super) fn walk_curves(scene: &Scene) -> Result<WalkCurves, PlotError> {
+    if scene.walk.is_none() {
+        return Err(PlotError::NoWalk);
+    }
+    let animator = Animator::new(scene)?;
+    let plan = walk_plan(&animator)?;
+    let ankles = plan_series(plan);
+    // Sample the figure at ≥ 120 Hz so events and curves are well resolved.
+    let per_frame = (120.0 / scene.fps).ceil().max(1.0) as usize;
+    let report = analyze::analyze(scene, per_frame)?;
+    let toe_off = 100.0 * plan.params().t_stance / plan.params().t_cycle;
+    let norm = analyze::normative();
+    let pct: Vec<f64> = (0..report.knee_curve.len())
+        .map(|i| 100.0 * i as f64 / (report.knee_curve.len().max(2) - 1) as f64)
+        .collect();
+    let knee = JointCurves {
+        pct: pct.clone(),
+        walk: report.knee_curve.clone(),
+        norm_pct: norm.iter().map(|s| s.pct).collect(),
+        mean: norm.iter().map(|s| s.knee).collect(),
+        sd: norm.iter().map(|s| s.knee_sd).collect(),
+    };
+    let hip = JointCurves {
+        pct,
+        walk: report.hip_curve.clone(),
+        norm_pct: norm.iter().map(|s| s.pct).collect(),
+        mean: norm.iter().map(|s| s.hip).collect(),
+        sd: norm.iter().map(|s| s.hip_sd).collect(),
+    };
+    Ok(WalkCurves {
+        ankles,
+        knee,
+        hip,
+        toe_off,
+    })
+}

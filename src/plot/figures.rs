@@ -1,0 +1,303 @@
+//! The figures `strider plot` draws and their layout: the ankle figures (two stacked
+//! panels, left and right ankle, stance shaded) and the joint figures (the walk's curve over
+//! the normative band, stance and swing marked).
+
+use tiny_skia::{ColorU8, Pixmap};
+
+use super::chart::{Axis, Canvas, Key, Panel, INK, LABEL_PX, LEGEND_PX, TICK_PX};
+use super::data::{AnkleCurves, AnkleSeries, JointCurves, WalkCurves};
+use super::{FILES, HEIGHT, WIDTH};
+use crate::gait::Contact;
+use crate::render::text::{Anchor, HAlign, TextRenderer, VAlign};
+use crate::skeleton::Side;
+
+/// Renders the four figures of [`FILES`], in order, from the walk's curves.
+pub(super) fn render(curves: &WalkCurves) -> Vec<(&'static str, Pixmap)> {
+    let mut text = TextRenderer::new();
+    let knee = JointFigure {
+        title: "Knee flexion over the gait cycle",
+        joint: "Knee",
+        curves: &curves.knee,
+        toe_off: curves.toe_off,
+    };
+    let hip = JointFigure {
+        title: "Hip flexion over the gait cycle",
+        joint: "Hip",
+        curves: &curves.hip,
+        toe_off: curves.toe_off,
+    };
+    vec![
+        (
+            FILES[0],
+            ankle_figure(&curves.ankles, Quantity::Velocity, &mut text),
+        ),
+        (
+            FILES[1],
+            ankle_figure(&curves.ankles, Quantity::Distance, &mut text),
+        ),
+        (FILES[2], joint_figure(&knee, &mut text)),
+        (FILES[3], joint_figure(&hip, &mut text)),
+    ]
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Quantity {
+    Velocity,
+    Distance,
+}
+
+/// The left foot's colour.
+const LEFT: ColorU8 = ColorU8::from_rgba(31, 119, 180, 255);
+/// The right foot's colour.
+const RIGHT: ColorU8 = ColorU8::from_rgba(217, 95, 2, 255);
+/// Secondary text and marks.
+const MUTED: ColorU8 = ColorU8::from_rgba(90, 90, 90, 255);
+/// Stance shading.
+const STANCE: ColorU8 = ColorU8::from_rgba(0, 0, 0, 14);
+/// The normative ±1 SD band.
+const BAND: ColorU8 = ColorU8::from_rgba(120, 120, 120, 60);
+/// The normative mean.
+const NORM: ColorU8 = ColorU8::from_rgba(60, 60, 60, 255);
+
+// Layout of the plot area in the figure, pixels.
+const MARGIN_LEFT: f32 = 84.0;
+const MARGIN_RIGHT: f32 = 28.0;
+const PLOT_TOP: f32 = 78.0;
+const MARGIN_BOTTOM: f32 = 58.0;
+
+fn ankle_figure(s: &AnkleSeries, q: Quantity, text: &mut TextRenderer) -> Pixmap {
+    let mut c = Canvas::new(WIDTH, HEIGHT, text);
+    let (title, ylabel) = match q {
+        Quantity::Velocity => ("Forward velocity of the ankles", "Velocity (m/s)"),
+        Quantity::Distance => ("Distance travelled by the ankles", "Distance (m)"),
+    };
+    let pick = |f: &AnkleCurves| -> Vec<f64> {
+        match q {
+            Quantity::Velocity => f.velocity.clone(),
+            Quantity::Distance => f.distance.clone(),
+        }
+    };
+    let data = [pick(&s.feet[0]), pick(&s.feet[1])];
+    let (lo, hi) = data
+        .iter()
+        .flatten()
+        .fold((0.0f64, f64::NEG_INFINITY), |a, &v| {
+            (a.0.min(v), a.1.max(v))
+        });
+    let t_end = s.time.last().copied().unwrap_or(1.0);
+    let x = Axis::exact(0.0, t_end, 9);
+    let y = Axis::nice(lo, hi.max(lo + 1e-6), 4);
+    c.title(title);
+    c.legend(
+        &[
+            (Key::Line(LEFT, 2.0, false), "left ankle"),
+            (Key::Line(RIGHT, 2.0, false), "right ankle"),
+            (
+                Key::Swatch(ColorU8::from_rgba(0, 0, 0, 28)),
+                "stance (foot on the ground)",
+            ),
+        ],
+        PLOT_TOP - 26.0,
+    );
+    let bottom = HEIGHT as f32 - MARGIN_BOTTOM;
+    let heading = 20.0;
+    let gap = 14.0;
+    let h = (bottom - PLOT_TOP - 2.0 * heading - gap) / 2.0;
+    let tags = match q {
+        Quantity::Velocity => ["(a) Left ankle", "(b) Right ankle"],
+        Quantity::Distance => ["(c) Left ankle", "(d) Right ankle"],
+    };
+    let mut panels = Vec::new();
+    for (k, side) in Side::BOTH.iter().enumerate() {
+        let top = PLOT_TOP + heading + k as f32 * (h + heading + gap);
+        let panel = Panel {
+            left: MARGIN_LEFT,
+            top,
+            right: WIDTH as f32 - MARGIN_RIGHT,
+            bottom: top + h,
+            x,
+            y,
+        };
+        let f = &s.feet[side.index()];
+        // Stance spans.
+        let mut start: Option<f64> = None;
+        for (i, &t) in s.time.iter().enumerate() {
+            let on = f.contact[i] != Contact::Swing;
+            match (on, start) {
+                (true, None) => start = Some(t),
+                (false, Some(t0)) => {
+                    c.vspan(&panel, t0, t, STANCE);
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        if let Some(t0) = start {
+            c.vspan(&panel, t0, t_end, STANCE);
+        }
+        c.grid(&panel);
+        let colour = if k == 0 { LEFT } else { RIGHT };
+        if q == Quantity::Velocity {
+            // The walking speed, for scale.
+            c.hline(&panel, s.velocity, MUTED, 1.0, true);
+        }
+        c.line(&panel, &s.time, &data[k], colour, 2.0, false);
+        c.axes(&panel, k == 1);
+        c.text.draw_on(
+            &mut c.pixmap,
+            tags[k],
+            panel.left,
+            panel.top - 5.0,
+            LABEL_PX,
+            INK,
+            Anchor {
+                h: HAlign::Left,
+                v: VAlign::Bottom,
+            },
+        );
+        if q == Quantity::Velocity && k == 0 {
+            let label = format!("walking speed {:.2} m/s", s.velocity);
+            // Over the first stance, where the ankle is slow.
+            let yy = panel.py(s.velocity) - 3.0;
+            c.text.draw_on(
+                &mut c.pixmap,
+                &label,
+                panel.left + 6.0,
+                yy,
+                TICK_PX,
+                MUTED,
+                Anchor {
+                    h: HAlign::Left,
+                    v: VAlign::Bottom,
+                },
+            );
+        }
+        panels.push(panel);
+    }
+    let (p0, p1) = (&panels[0], &panels[1]);
+    c.vtext(ylabel, 22.0, 0.5 * (p0.top + p1.bottom), LABEL_PX);
+    c.text.draw_on(
+        &mut c.pixmap,
+        "Time (s)",
+        0.5 * (p1.left + p1.right),
+        HEIGHT as f32 - 8.0,
+        LABEL_PX,
+        INK,
+        Anchor {
+            h: HAlign::Center,
+            v: VAlign::Bottom,
+        },
+    );
+    c.pixmap
+}
+
+struct JointFigure<'a> {
+    title: &'a str,
+    joint: &'a str,
+    curves: &'a JointCurves,
+    /// Toe-off, % of the cycle.
+    toe_off: f64,
+}
+
+fn joint_figure(f: &JointFigure<'_>, text: &mut TextRenderer) -> Pixmap {
+    let mut c = Canvas::new(WIDTH, HEIGHT, text);
+    let JointCurves {
+        pct,
+        walk,
+        norm_pct,
+        mean,
+        sd,
+    } = f.curves;
+    let lo_band: Vec<f64> = mean.iter().zip(sd).map(|(m, s)| m - s).collect();
+    let hi_band: Vec<f64> = mean.iter().zip(sd).map(|(m, s)| m + s).collect();
+    let (lo, hi) = lo_band
+        .iter()
+        .chain(&hi_band)
+        .chain(walk)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |a, &v| {
+            (a.0.min(v), a.1.max(v))
+        });
+    let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+    let x = Axis::exact(0.0, 100.0, 6);
+    let y = Axis::nice(lo, hi.max(lo + 1e-6), 8);
+    let panel = Panel {
+        left: MARGIN_LEFT,
+        top: PLOT_TOP + 4.0,
+        right: WIDTH as f32 - MARGIN_RIGHT,
+        bottom: HEIGHT as f32 - MARGIN_BOTTOM,
+        x,
+        y,
+    };
+    c.title(f.title);
+    let walk_label = format!("strider walk (left {})", f.joint.to_lowercase());
+    c.legend(
+        &[
+            (Key::Line(LEFT, 2.4, false), walk_label.as_str()),
+            (Key::Line(NORM, 1.6, true), "normative mean"),
+            (Key::Swatch(BAND), "±1 SD (Fukuchi et al. 2018)"),
+        ],
+        PLOT_TOP - 26.0,
+    );
+    c.vspan(&panel, 0.0, f.toe_off, STANCE);
+    c.grid(&panel);
+    c.band(&panel, norm_pct, &lo_band, &hi_band, BAND);
+    c.line(&panel, norm_pct, mean, NORM, 1.6, true);
+    c.vline(&panel, f.toe_off, MUTED, 1.2, true);
+    c.line(&panel, pct, walk, LEFT, 2.4, false);
+    c.axes(&panel, true);
+    // Phase labels along the top of the plot.
+    let ty = panel.top + 6.0;
+    let top_anchor = Anchor {
+        h: HAlign::Center,
+        v: VAlign::Top,
+    };
+    c.text.draw_on(
+        &mut c.pixmap,
+        "stance",
+        panel.px(0.5 * f.toe_off),
+        ty,
+        LEGEND_PX,
+        MUTED,
+        top_anchor,
+    );
+    c.text.draw_on(
+        &mut c.pixmap,
+        "swing",
+        panel.px(0.5 * (f.toe_off + 100.0)),
+        ty,
+        LEGEND_PX,
+        MUTED,
+        top_anchor,
+    );
+    c.text.draw_on(
+        &mut c.pixmap,
+        &format!("toe-off {:.0} %", f.toe_off),
+        panel.px(f.toe_off) + 5.0,
+        panel.bottom - 6.0,
+        TICK_PX,
+        MUTED,
+        Anchor {
+            h: HAlign::Left,
+            v: VAlign::Bottom,
+        },
+    );
+    c.vtext(
+        &format!("{} flexion (°)", f.joint),
+        22.0,
+        0.5 * (panel.top + panel.bottom),
+        LABEL_PX,
+    );
+    c.text.draw_on(
+        &mut c.pixmap,
+        "Gait cycle (% from heel strike)",
+        0.5 * (panel.left + panel.right),
+        HEIGHT as f32 - 8.0,
+        LABEL_PX,
+        INK,
+        Anchor {
+            h: HAlign::Center,
+            v: VAlign::Bottom,
+        },
+    );
+    c.pixmap
+}

@@ -1,0 +1,115 @@
+//! `strider plot`: publication-style figures of a scene's walk, drawn with tiny-skia.
+//!
+//! * `ankle_velocity.png` — the paper's Fig. 1 (a), (b): forward velocity of the left and
+//!   right ankles against time over the first two gait cycles.
+//! * `ankle_distance.png` — Fig. 1 (c), (d): distance travelled by each ankle, with the
+//!   ease-in/ease-out of every step.
+//! * `knee.png`, `hip.png` — the walk's left knee and hip flexion over the normalised
+//!   cycle, measured on the posed figure by [`crate::analyze`], against the normative mean
+//!   ±1 SD (`assets/gait/SOURCES.md`), with the walk's toe-off marked.
+//!
+//! The ankle curves come from the walk plan ([`WalkPlan::foot`]): the targets the legs are
+//! solved for, before any `<path>`/`<keyframes>` script. Every figure is [`WIDTH`]×[`HEIGHT`].
+//!
+//! The module is in three parts: `data` (the curves computed from the walk), `figures`
+//! (which figures, their layout and colours) and `chart` (a small chart toolkit: axes,
+//! ticks, panels, lines, bands, legend).
+//!
+//! [`WalkPlan::foot`]: crate::gait::WalkPlan::foot
+
+mod chart;
+mod data;
+mod figures;
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use tiny_skia::Pixmap;
+
+pub use self::data::{ankle_series, AnkleCurves, AnkleSeries};
+
+use crate::analyze::AnalyzeError;
+use crate::encode::atomic::write_atomically;
+use crate::encode::{encode_png, EncodeError, Frame};
+use crate::motion::MotionError;
+use crate::scene::Scene;
+
+/// Width of every figure, pixels.
+pub const WIDTH: u32 = 800;
+/// Height of every figure, pixels.
+pub const HEIGHT: u32 = 500;
+/// Sampling rate of the ankle curves, Hz.
+pub const SAMPLE_RATE: f64 = 240.0;
+/// Gait cycles shown by the ankle figures.
+pub const CYCLES: f64 = 2.0;
+/// The files `strider plot` writes, in order.
+pub const FILES: [&str; 4] = [
+    "ankle_velocity.png",
+    "ankle_distance.png",
+    "knee.png",
+    "hip.png",
+];
+
+/// Errors of `strider plot`.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// The scene has no walk.
+    #[error("the scene has no <walk>: nothing to plot")]
+    NoWalk,
+    /// The motion could not be built.
+    #[error(transparent)]
+    Motion(#[from] MotionError),
+    /// The knee and hip curves could not be measured.
+    #[error("measuring the knee and hip curves")]
+    Analyze(#[from] AnalyzeError),
+    /// The output path exists and is not a directory.
+    #[error("{0}: exists and is not a directory; give a directory for the plots")]
+    NotADirectory(String),
+    /// Creating the directory or writing a file failed.
+    #[error("{path}: {source}")]
+    Write {
+        /// The file or directory.
+        path: String,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// PNG encoding failed.
+    #[error(transparent)]
+    Encode(#[from] EncodeError),
+}
+
+/// Renders the four figures of the scene (see the module documentation), in the order of
+/// [`FILES`]. Nothing is written.
+pub fn render_plots(scene: &Scene) -> Result<Vec<(&'static str, Pixmap)>, PlotError> {
+    let curves = data::walk_curves(scene)?;
+    Ok(figures::render(&curves))
+}
+
+/// Renders the scene's figures and writes them into `dir` (created if missing), each
+/// through a temporary file of its own and a rename (the atomic-write routine of every
+/// output, `encode::atomic`). Returns the paths written.
+pub fn plot_scene(scene: &Scene, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(PlotError::NotADirectory(dir.display().to_string()));
+    }
+    let figures = render_plots(scene)?;
+    let mut encoded = Vec::with_capacity(figures.len());
+    for (name, pixmap) in &figures {
+        let mut bytes = Vec::new();
+        encode_png(&Frame::from_pixmap(pixmap), &mut bytes)?;
+        encoded.push((*name, bytes));
+    }
+    let io = |path: &Path, source| PlotError::Write {
+        path: path.display().to_string(),
+        source,
+    };
+    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+    let mut written = Vec::new();
+    for (name, bytes) in encoded {
+        // Through a temporary and a rename: never a truncated PNG.
+        let dst = dir.join(name);
+        write_atomically(&dst, |out| out.write_all(&bytes)).map_err(|e| io(&dst, e))?;
+        written.push(dst);
+    }
+    Ok(written)
+}

@@ -24,11 +24,11 @@ fn scenes() -> Vec<PathBuf> {
 /// `n` contiguous ranges covering `0..count` with sizes as unequal as the split allows.
 fn shards(count: usize, n: usize) -> Vec<Range<usize>> {
     if n == 1 {
-        return vec![0..count];
+        return std::iter::once(0..count).collect();
     }
     // Uneven on purpose: the first shard is short, the others share the rest.
     let first = (count / (2 * n)).max(1);
-    let mut v = vec![0..first];
+    let mut v: Vec<Range<usize>> = std::iter::once(0..first).collect();
     let rest = count - first;
     for i in 0..n - 1 {
         let a = first + rest * i / (n - 1);

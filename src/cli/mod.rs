@@ -109,7 +109,7 @@ fn write_file_atomically(
     path: &Path,
     write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> anyhow::Result<()>,
 ) -> anyhow::Result<()> {
-    crate::encode::atomic::write_atomically(path, write)
+    strider::encode::atomic::write_atomically(path, write)
 }
 
 /// `strider analyze`.

@@ -38,7 +38,7 @@ const NAME_KEPT: usize = 200;
 
 /// A writing step of an atomic output that failed, with the file it concerns.
 #[derive(Debug)]
-pub(crate) struct AtomicError {
+pub struct AtomicError {
     /// What was being done: `creating`, `writing` or `renaming`.
     pub action: &'static str,
     /// The temporary (for `creating`: the target, the temporary has no name yet).
@@ -200,7 +200,7 @@ impl Drop for TempPath {
 /// new temporary (see the module documentation), which is flushed, synced to disk and
 /// renamed over `target`. On any error — `write`'s own, or creating, writing, syncing or
 /// renaming — the temporary is removed and `target` keeps its previous content.
-pub(crate) fn write_atomically<E: From<AtomicError>>(
+pub fn write_atomically<E: From<AtomicError>>(
     target: &Path,
     write: impl FnOnce(&mut BufWriter<File>) -> Result<(), E>,
 ) -> Result<(), E> {

@@ -43,7 +43,7 @@
 //! ffmpeg's pipe). Times are summed over all threads that called the sink.
 
 mod apng;
-pub(crate) mod atomic;
+pub mod atomic;
 mod gif;
 mod in_order;
 mod mp4;

@@ -196,6 +196,8 @@ fn add(c: &AtomicU64, d: Duration) {
 /// glyph caches) instead of making new ones.
 struct Pool<'s, 'a> {
     source: &'s FrameSource<'a>,
+    /// The run's cancellation flag, checked before each frame.
+    cancel: &'s Cancel,
     free: Mutex<Vec<(Scratch, Option<Pixmap>)>>,
 }
 
@@ -264,6 +266,7 @@ fn run_from(
     let timers = Timers::default();
     let pool = Pool {
         source,
+        cancel,
         free: Mutex::new(Vec::new()),
     };
     // GIF: the palette comes from a few frames spread over the clip.
@@ -276,7 +279,7 @@ fn run_from(
             .par_iter()
             .map(|&i| {
                 let mut pix = source.new_pixmap().map_err(PipelineError::from)?;
-                render_one(&pool, &timers, cancel, i, &mut pix)?;
+                render_one(&pool, &timers, i, &mut pix)?;
                 Ok::<_, PipelineError>(pix)
             })
             .collect::<Result<_, _>>()?
@@ -342,7 +345,6 @@ fn run_from(
             &indices,
             sink.as_ref(),
             &tick,
-            cancel,
             order == FrameOrder::InOrderConcurrent,
         ),
     };
@@ -424,11 +426,10 @@ fn frame_index(i: usize) -> u32 {
 fn render_one(
     pool: &Pool<'_, '_>,
     timers: &Timers,
-    cancel: &Cancel,
     index: usize,
     pix: &mut Pixmap,
 ) -> Result<(), PipelineError> {
-    cancel.check()?;
+    pool.cancel.check()?;
     let mut lease = Lease {
         pool,
         item: Some(pool.take()),
@@ -463,9 +464,9 @@ fn in_order(
     indices: &[usize],
     sink: &dyn FrameSink,
     tick: &(dyn Fn() + Sync),
-    cancel: &Cancel,
     concurrent: bool,
 ) -> Result<(), PipelineError> {
+    let cancel = pool.cancel;
     let image = &source.scene().image;
     let chunk = in_order_chunk(rayon::current_num_threads(), image.width, image.height);
     let alloc = |n: usize| -> Result<Vec<Pixmap>, PipelineError> {
@@ -478,7 +479,7 @@ fn in_order(
         slots
             .par_iter_mut()
             .zip(idx.par_iter())
-            .try_for_each(|(slot, &i)| render_one(pool, timers, cancel, i, slot))
+            .try_for_each(|(slot, &i)| render_one(pool, timers, i, slot))
     };
     let write_one = |pix: &Pixmap, i: usize| -> Result<(), PipelineError> {
         cancel.check()?;

@@ -552,3 +552,75 @@ fn eased_motion_starts_and_ends_at_rest_on_the_path_ends() {
     let v = VelocityCurve::ease_in_out(1.0, TimeSpan::new(1e6, 1e6 + 1.0).unwrap(), 1e-12, 0.0);
     assert!(v.is_ok(), "{v:?}");
 }
+
+/// `∫ speed` over `[0, u]` by brute force: 8-point Gauss–Legendre on `panels` equal panels per
+/// segment, aligned with the segments (the speed has a kink at each control point). With
+/// panels far narrower than any dip, an independent reference for the adaptive quadrature.
+fn brute_force_length(s: &CardinalSpline<DVec3>, u: f64, panels: usize) -> f64 {
+    const NODES: [f64; 4] = [
+        0.183_434_642_495_649_8,
+        0.525_532_409_916_329,
+        0.796_666_477_413_626_7,
+        0.960_289_856_497_536_3,
+    ];
+    const WEIGHTS: [f64; 4] = [
+        0.362_683_783_378_362,
+        0.313_706_645_877_887_3,
+        0.222_381_034_453_374_5,
+        0.101_228_536_290_376_3,
+    ];
+    let mut total = 0.0;
+    for seg in 0..s.segment_count() {
+        let (a, b) = (seg as f64, (seg as f64 + 1.0).min(u));
+        if b <= a {
+            break;
+        }
+        let h = (b - a) / panels as f64;
+        for i in 0..panels {
+            let mid = a + h * (i as f64 + 0.5);
+            let sum: f64 = NODES
+                .iter()
+                .zip(WEIGHTS)
+                .map(|(x, w)| w * (s.speed(mid - 0.5 * h * x) + s.speed(mid + 0.5 * h * x)))
+                .sum();
+            total += 0.5 * h * sum;
+        }
+    }
+    total
+}
+
+/// The case proptest shrank `table_length_agrees_with_direct_quadrature` to (about one run in
+/// 300 failed): repeated control points and τ ≈ 1 give a speed of 2·10⁻⁴ at u = 5 against ~30
+/// around it, a dip of half-width ~10⁻⁵ that the partial step of `length_at` used to miss by
+/// 3.6 nm at 1 nm tolerance.
+#[test]
+fn the_table_resolves_a_near_cusp_after_repeated_points() {
+    let p = [
+        DVec3::ZERO,
+        DVec3::ZERO,
+        DVec3::ZERO,
+        DVec3::ZERO,
+        DVec3::new(-3.748388015588707, 0.0, 4.816667419976005),
+        DVec3::new(-4.807852612972553, -1.8797581250054347, 0.0),
+        DVec3::new(-4.460422155847916, 1.024052641103455, 4.163448376689977),
+    ];
+    let (tau, f) = (0.9996560306107063, 0.8411207804057661);
+    let spline = CardinalSpline::new(&p, tau).unwrap();
+    let u = f * spline.param_end();
+    let reference = brute_force_length(&spline, u, 1 << 17);
+    let direct = spline.arc_length_between(0.0, u, 1e-13).unwrap();
+    assert!(
+        (direct - reference).abs() <= 1e-11,
+        "{direct} vs {reference}"
+    );
+    let table = ArcLengthTable::new(spline, TOL).unwrap();
+    let got = table.length_at(u);
+    assert!((got - reference).abs() <= 2.0 * TOL, "{got} vs {reference}");
+    // The inverse lands on it too.
+    let back = table.param_at(reference);
+    let at = brute_force_length(table.spline(), back, 1 << 17);
+    assert!(
+        (at - reference).abs() <= 3.0 * TOL + 1e-11,
+        "{at} vs {reference}"
+    );
+}

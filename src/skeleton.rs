@@ -51,6 +51,18 @@ impl Side {
             Side::Right => Side::Left,
         }
     }
+
+    /// The foot's toe joint, at the ball: the metatarsal (H-Anim LOA 2) if `has` it, else the
+    /// midtarsal (LOA 1), else none. `has` decides what counts as having a joint (declared in
+    /// the figure, or also placed between heel and toe); it is asked in that order and no
+    /// further than the first yes.
+    pub fn toe_joint(self, mut has: impl FnMut(JointName) -> bool) -> Option<JointName> {
+        let candidates = match self {
+            Side::Left => [JointName::LMetatarsal, JointName::LMidtarsal],
+            Side::Right => [JointName::RMetatarsal, JointName::RMidtarsal],
+        };
+        candidates.into_iter().find(|&j| has(j))
+    }
 }
 
 /// Joint limits as YXZ Euler ranges (q = Ry·Rx·Rz) of the joint's local rotation, radians.
@@ -110,8 +122,8 @@ pub struct Leg {
     /// Ball of the foot (toe-off pivot): the toe joint's centre, or a point on the sole
     /// without one; model space rest position, metres.
     pub ball: DVec3,
-    /// The toe joint at the ball (metatarsal, else midtarsal), if the figure has one
-    /// between heel and toe: it keeps the toes flat while the heel rises.
+    /// The toe joint at the ball ([`Side::toe_joint`]: metatarsal, else midtarsal), if the
+    /// figure has one between heel and toe: it keeps the toes flat while the heel rises.
     pub toe_joint: Option<usize>,
 }
 
@@ -360,20 +372,16 @@ impl Skeleton {
         let ankle = self.index_of(a)?;
         let heel = self.site_index(&format!("{}_heel", side.prefix()))?;
         let toe = self.site_index(&format!("{}_toe", side.prefix()))?;
-        let ball_joint = match side {
-            Side::Left => [JointName::LMetatarsal, JointName::LMidtarsal],
-            Side::Right => [JointName::RMetatarsal, JointName::RMidtarsal],
-        };
         let heel_p = self.sites[heel].rest;
         let toe_p = self.sites[toe].rest;
         // The ball (metatarsophalangeal line) is where the foot rolls at toe-off: the
         // toe joint's centre when the figure has one (the hind foot and the toes then turn
         // about the same point, so the toes stay put), else ~73 % of the way heel → toe on
         // the sole, the proportion of the H-Anim default foot.
-        let toe_joint = ball_joint
-            .iter()
-            .filter_map(|j| self.index_of(*j))
-            .find(|&j| self.rest[j].z > heel_p.z && self.rest[j].z < toe_p.z);
+        let between = |j: usize| self.rest[j].z > heel_p.z && self.rest[j].z < toe_p.z;
+        let toe_joint = side
+            .toe_joint(|name| self.index_of(name).is_some_and(between))
+            .and_then(|name| self.index_of(name));
         let ball = toe_joint
             .map(|j| self.rest[j])
             .unwrap_or_else(|| heel_p.lerp(toe_p, 0.73));
@@ -486,6 +494,35 @@ pub struct WorldPose {
 mod tests {
     use super::*;
     use crate::figure::builtin_skeleton;
+
+    #[test]
+    fn the_toe_joint_is_the_metatarsal_else_the_midtarsal() {
+        use JointName::*;
+        let asked = |side: Side, has: &[JointName]| {
+            let mut seen = Vec::new();
+            let got = side.toe_joint(|j| {
+                seen.push(j);
+                has.contains(&j)
+            });
+            (got, seen)
+        };
+        assert_eq!(
+            asked(Side::Left, &[LMidtarsal, LMetatarsal]),
+            (Some(LMetatarsal), vec![LMetatarsal])
+        );
+        assert_eq!(
+            asked(Side::Right, &[RMidtarsal, LMetatarsal]),
+            (Some(RMidtarsal), vec![RMetatarsal, RMidtarsal])
+        );
+        assert_eq!(asked(Side::Left, &[RMetatarsal]).0, None);
+        // The built-in figure has both on each side, between heel and toe.
+        let sk = builtin_skeleton(1.75).unwrap();
+        for side in Side::BOTH {
+            let leg = sk.leg(side).unwrap();
+            let want = side.toe_joint(|_| true).and_then(|j| sk.index_of(j));
+            assert_eq!(leg.toe_joint, want, "{side:?}");
+        }
+    }
 
     #[test]
     fn rest_pose_reproduces_rest_centres() {

@@ -26,7 +26,7 @@ use std::path::Path;
 use glam::DVec3;
 
 use crate::hanim::{JointName, DEFAULT_HEIGHT, JOINTS};
-use crate::skeleton::{JointLimits, JointSpec, Skeleton, SkeletonError};
+use crate::skeleton::{JointLimits, JointSpec, Side, Skeleton, SkeletonError};
 use crate::xml::{self, Element, FileError, Loc, XmlError, XmlLimits};
 
 /// One joint of a raw (not yet validated) figure tree.
@@ -179,28 +179,18 @@ impl RawFigure {
         // (calcaneus posterior at z −0.117, forefoot tip at z +0.148, ankle at z −0.074),
         // on the ground plane of the rest pose.
         let k = target / DEFAULT_HEIGHT;
-        // The toe site rides on the toe joint (metatarsal, else midtarsal) when the figure
-        // has one, so it stays on the ground while the heel rises.
-        let sides = [
-            (
-                "l",
-                JointName::LAnkle,
-                [JointName::LMetatarsal, JointName::LMidtarsal],
-            ),
-            (
-                "r",
-                JointName::RAnkle,
-                [JointName::RMetatarsal, JointName::RMidtarsal],
-            ),
-        ];
-        for (prefix, ankle, toes) in sides {
+        // The toe site rides on the toe joint ([`Side::toe_joint`]) when the figure has one,
+        // so it stays on the ground while the heel rises.
+        for (side, ankle) in [
+            (Side::Left, JointName::LAnkle),
+            (Side::Right, JointName::RAnkle),
+        ] {
+            let prefix = side.prefix();
             let Some(a) = specs.iter().find(|s| s.name == ankle).map(|s| s.center) else {
                 continue;
             };
-            let toe_joint = toes
-                .iter()
-                .copied()
-                .find(|t| specs.iter().any(|s| s.name == *t))
+            let toe_joint = side
+                .toe_joint(|t| specs.iter().any(|s| s.name == t))
                 .unwrap_or(ankle);
             for (site, dz, joint) in [("heel", -0.0435, ankle), ("toe", 0.2212, toe_joint)] {
                 let name = format!("{prefix}_{site}");

@@ -53,7 +53,7 @@ use glam::{DAffine3, DQuat, DVec3};
 
 use super::{FigureError, RawFigure, RawJoint, RawMesh, RawSite};
 use crate::hanim::JointName;
-use crate::skeleton::JointLimits;
+use crate::skeleton::{JointLimits, Side};
 use crate::xml::{self, Attr, Element, Loc, XmlError};
 
 /// ISO 19774-1:2019 (V2) LOA4 joint names that have no counterpart in strider's H-Anim
@@ -966,7 +966,11 @@ fn find_joint(j: &RawJoint, name: JointName) -> bool {
 /// Adds `l_heel`, `r_heel`, `l_toe`, `r_toe` on the ground plane from the foot's
 /// feature-point sites, unless the file declares them.
 fn derive_contact_sites(root: &RawJoint, sites: &mut Vec<RawSite>) {
-    for (prefix, ankle) in [("l", JointName::LAnkle), ("r", JointName::RAnkle)] {
+    for (side, ankle) in [
+        (Side::Left, JointName::LAnkle),
+        (Side::Right, JointName::RAnkle),
+    ] {
+        let prefix = side.prefix();
         for (contact, sources) in [("heel", &HEEL_SOURCES[..]), ("toe", &TOE_SOURCES[..])] {
             let name = format!("{prefix}_{contact}");
             if sites.iter().any(|s| s.name == name) {
@@ -977,14 +981,10 @@ fn derive_contact_sites(root: &RawJoint, sites: &mut Vec<RawSite>) {
                 sites.iter().find(|s| s.name == full).cloned()
             });
             if let Some(s) = found {
-                // The heel rides on the ankle's segment; the toe on the toe joint (metatarsal,
-                // else midtarsal) when the figure has one, so it stays on the ground while
-                // the heel rises — as on the built-in figure.
-                let toes = match prefix {
-                    "l" => [JointName::LMetatarsal, JointName::LMidtarsal],
-                    _ => [JointName::RMetatarsal, JointName::RMidtarsal],
-                };
-                let toe_joint = toes.into_iter().find(|j| find_joint(root, *j));
+                // The heel rides on the ankle's segment; the toe on the toe joint
+                // ([`Side::toe_joint`]) when the figure has one, so it stays on the ground
+                // while the heel rises — as on the built-in figure.
+                let toe_joint = side.toe_joint(|j| find_joint(root, j));
                 let joint = match (contact, toe_joint) {
                     ("toe", Some(j)) => j,
                     _ if find_joint(root, ankle) => ankle,

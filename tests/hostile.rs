@@ -3,15 +3,18 @@
 //! the library (`scene::parse`, `figure::parse_bytes`) and through the `strider` binary
 //! (non-zero exit, the message on stderr, no output directory made).
 //!
-//! Also runs the fuzz regression inputs in `tests/data/fuzz-regressions/<target>/`, with
-//! the same bodies as the fuzz targets in `fuzz/fuzz_targets/`.
+//! Also runs the fuzz regression inputs in `tests/data/fuzz-regressions/<target>/` through
+//! the fuzz targets' own bodies, `fuzz/src/lib.rs`, included here by path.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use strider::pipeline::FrameSource;
 use strider::{figure, scene};
+
+/// The fuzz targets' bodies (the fuzz crate's library), compiled into this test.
+#[path = "../fuzz/src/lib.rs"]
+mod fuzz_bodies;
 
 /// Generous: each case takes milliseconds; a quadratic or exponential path takes minutes.
 const TIME_LIMIT: Duration = Duration::from_secs(5);
@@ -284,65 +287,14 @@ fn hostile_figures_are_refused_with_positions() {
     }
 }
 
-/// The body of `fuzz/fuzz_targets/scene.rs`.
-fn fuzz_scene(data: &[u8]) {
-    let base = Path::new("/nonexistent-strider-fuzz");
-    let Ok(mut scene) = scene::parse(data, Path::new("fuzz.xml"), base) else {
-        return;
-    };
-    scene.image.width = scene.image.width.min(64);
-    scene.image.height = scene.image.height.min(48);
-    let Ok(source) = FrameSource::new(&scene) else {
-        return;
-    };
-    let Ok(mut scratch) = source.scratch() else {
-        return;
-    };
-    let last = scene.frame_count - 1;
-    for index in [0, last / 2, last] {
-        let _ = source.render(index, &mut scratch);
-    }
-}
-
-/// The body of `fuzz/fuzz_targets/figure.rs`.
-fn fuzz_figure(data: &[u8]) {
-    let Ok(raw) = figure::parse_bytes(data, Path::new("fuzz-figure.xml")) else {
-        return;
-    };
-    let _ = raw.natural_height();
-    for height in [None, Some(1.75)] {
-        if let Ok(sk) = raw.build(height, "fuzz-figure.xml") {
-            let _ = sk.missing_for_walk();
-            let pose = sk.rest_pose();
-            let mut world = strider::skeleton::WorldPose::default();
-            sk.forward(&pose, &mut world);
-        }
-    }
-}
-
-/// The body of `fuzz/fuzz_targets/x3d.rs`.
-fn fuzz_x3d(data: &[u8]) {
-    let mut doc = b"<X3D profile=\"Immersive\" version=\"3.3\"><Scene>".to_vec();
-    doc.extend_from_slice(data);
-    doc.extend_from_slice(b"</Scene></X3D>");
-    for bytes in [data, &doc[..]] {
-        let Ok(raw) = figure::parse_bytes(bytes, Path::new("fuzz.x3d")) else {
-            continue;
-        };
-        if let Ok(sk) = raw.build(None, "fuzz.x3d") {
-            let _ = sk.missing_for_walk();
-        }
-    }
-}
-
 #[test]
 fn fuzz_regressions_stay_fixed() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz-regressions");
     type Body = fn(&[u8]);
     let targets: [(&str, Body); 3] = [
-        ("scene", fuzz_scene),
-        ("figure", fuzz_figure),
-        ("x3d", fuzz_x3d),
+        ("scene", fuzz_bodies::scene),
+        ("figure", fuzz_bodies::figure),
+        ("x3d", fuzz_bodies::x3d),
     ];
     let mut ran = 0;
     for (target, body) in targets {

@@ -2,44 +2,19 @@
 //! say where and what (file:line:col), no frames or temporaries left behind, existing
 //! output kept, SIGINT/SIGTERM for real, and byte-identical frames across thread counts.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::PathBuf;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-fn tmp_dir(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("cli")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn strider() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_strider"))
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).to_string()
-}
-
-/// Files in `dir` (hidden ones too), sorted; empty if it does not exist.
-fn files_in(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .map(|rd| {
-            rd.filter_map(|e| e.ok())
-                .map(|e| e.file_name().to_string_lossy().to_string())
-                .collect()
-        })
-        .unwrap_or_default();
-    v.sort();
-    v
-}
+use common::{files_in, stderr, strider, TempDir};
 
 /// Runs `strider render SCENE -o OUT ARGS…` where SCENE holds `xml` (None: built-in).
-/// Returns the output, the scene's path and the output directory.
-fn render(name: &str, xml: Option<&str>, args: &[&str]) -> (Output, String, PathBuf) {
-    let dir = tmp_dir(name);
+/// Returns the output, the scene's path, the output directory and the directory holding
+/// both (removed when dropped).
+fn render(name: &str, xml: Option<&str>, args: &[&str]) -> (Output, String, PathBuf, TempDir) {
+    let dir = TempDir::new(&format!("cli-{name}"));
     let out = dir.join("out");
     let mut cmd = strider();
     cmd.arg("render");
@@ -51,13 +26,13 @@ fn render(name: &str, xml: Option<&str>, args: &[&str]) -> (Output, String, Path
         cmd.arg(&f);
     }
     let o = cmd.arg("-o").arg(&out).args(args).output().unwrap();
-    (o, shown, out)
+    (o, shown, out, dir)
 }
 
 /// Asserts a refused render: exit code 1, `error: ` + every `want` (with `SCENE`
 /// replaced by the scene path) on stderr, and no output directory.
 fn assert_refused(name: &str, xml: Option<&str>, args: &[&str], want: &[&str]) {
-    let (o, file, out) = render(name, xml, args);
+    let (o, file, out, _dir) = render(name, xml, args);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{name}: {err}");
     assert!(err.starts_with("error: "), "{name}: {err}");
@@ -165,7 +140,7 @@ fn scene_errors_say_where_and_what() {
 
 #[test]
 fn figure_errors_say_where_and_what() {
-    let dir = tmp_dir("figures");
+    let dir = TempDir::new("cli-figures");
     let write = |name: &str, text: &str| {
         let p = dir.join(name);
         std::fs::write(&p, text).unwrap();
@@ -238,7 +213,7 @@ fn figure_errors_say_where_and_what() {
 
 #[test]
 fn file_errors_name_the_path() {
-    let dir = tmp_dir("files");
+    let dir = TempDir::new("cli-files");
     let missing = dir.join("nope.xml");
     let o = strider()
         .args(["render"])
@@ -272,7 +247,7 @@ fn file_errors_name_the_path() {
 
 #[test]
 fn unwritable_output_is_an_error_naming_it() {
-    let dir = tmp_dir("unwritable");
+    let dir = TempDir::new("cli-unwritable");
     let file = dir.join("a-file");
     std::fs::write(&file, "keep me").unwrap();
     // The output is an existing file.
@@ -355,7 +330,7 @@ fn frames_and_size_are_validated_before_work() {
 
 #[test]
 fn existing_output_is_kept() {
-    let dir = tmp_dir("keep");
+    let dir = TempDir::new("cli-keep");
     let out = dir.join("out");
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("notes.txt"), "mine").unwrap();
@@ -389,7 +364,7 @@ fn existing_output_is_kept() {
 /// Starts a long render, waits for its first frame, sends `signal` ~300 ms later and
 /// checks: non-zero exit, no temporaries, every PNG complete, existing files kept.
 fn interrupt(signal: &str) {
-    let dir = tmp_dir(&format!("signal-{signal}"));
+    let dir = TempDir::new(&format!("cli-signal-{signal}"));
     let scene = dir.join("long.xml");
     std::fs::write(
         &scene,
@@ -478,7 +453,7 @@ fn sigint_stops_cleanly() {
 
 #[test]
 fn frames_are_identical_across_runs_and_thread_counts() {
-    let dir = tmp_dir("determinism");
+    let dir = TempDir::new("cli-determinism");
     let run = |name: &str, threads: &str| -> Vec<Vec<u8>> {
         let out = dir.join(name);
         let o = strider()
@@ -507,11 +482,8 @@ fn frames_are_identical_across_runs_and_thread_counts() {
 /// checks it).
 #[test]
 fn clips_are_byte_identical_across_runs_and_thread_counts() {
-    let dir = tmp_dir("clip-determinism");
-    let have_ffmpeg = Command::new("ffmpeg")
-        .arg("-version")
-        .output()
-        .is_ok_and(|o| o.status.success());
+    let dir = TempDir::new("cli-clip-determinism");
+    let have_ffmpeg = common::have_program("ffmpeg");
     let mut formats = vec!["apng", "gif"];
     if have_ffmpeg {
         formats.push("mp4");

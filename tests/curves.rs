@@ -1,4 +1,19 @@
 //! Curve mathematics checked against closed forms and laws that hold for all inputs.
+//!
+//! The property tests draw their cases from a fixed seed (`common::proptest_config`), so
+//! every run checks the same 256 cases per property and a failure is never a matter of
+//! chance; the cases proptest once shrank a failure to are replayed first, from
+//! `tests/curves.proptest-regressions` (commit new lines it adds there). For a longer search,
+//! with new random cases each time:
+//!
+//! ```sh
+//! PROPTEST_CASES=20000 PROPTEST_RNG_SEED=$RANDOM$RANDOM cargo test --test curves
+//! ```
+//!
+//! (the seed of a failing run reproduces it; `PROPTEST_CASES` alone searches further from
+//! the fixed seed).
+
+mod common;
 
 use glam::{DQuat, DVec2, DVec3, EulerRot};
 use proptest::prelude::*;
@@ -62,6 +77,8 @@ fn simpson_distance(v: &VelocityCurve, t: f64) -> f64 {
 }
 
 proptest! {
+    #![proptest_config(common::proptest_config(256))]
+
     #[test]
     fn spline_passes_through_control_points(p in points3(2), tau in -1.0..=1.0f64) {
         let s = CardinalSpline::new(&p, tau).unwrap();

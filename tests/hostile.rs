@@ -6,10 +6,12 @@
 //! Also runs the fuzz regression inputs in `tests/data/fuzz-regressions/<target>/` through
 //! the fuzz targets' own bodies, `fuzz/src/lib.rs`, included here by path.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::time::{Duration, Instant};
 
+use common::{strider, TempDir};
 use strider::{figure, scene};
 
 /// The fuzz targets' bodies (the fuzz crate's library), compiled into this test.
@@ -18,15 +20,6 @@ mod fuzz_bodies;
 
 /// Generous: each case takes milliseconds; a quadratic or exponential path takes minutes.
 const TIME_LIMIT: Duration = Duration::from_secs(5);
-
-fn tmp_dir(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("hostile")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 /// A deterministic pseudo-random byte string (xorshift).
 fn random_bytes(n: usize, mut seed: u64) -> Vec<u8> {
@@ -206,13 +199,13 @@ fn hostile_documents_are_refused_by_the_library_in_bounded_time() {
 
 #[test]
 fn hostile_documents_are_refused_by_the_binary() {
-    let dir = tmp_dir("binary");
+    let dir = TempDir::new("hostile-binary");
     for (name, doc, want) in cases() {
         let file = dir.join(format!("{name}.xml"));
         std::fs::write(&file, &doc).unwrap();
         let out = dir.join(format!("{name}-out"));
         let t0 = Instant::now();
-        let o = Command::new(env!("CARGO_BIN_EXE_strider"))
+        let o = strider()
             .arg("render")
             .arg(&file)
             .arg("-o")
@@ -289,7 +282,7 @@ fn hostile_figures_are_refused_with_positions() {
 
 #[test]
 fn fuzz_regressions_stay_fixed() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz-regressions");
+    let root = common::data_path("fuzz-regressions");
     type Body = fn(&[u8]);
     let targets: [(&str, Body); 3] = [
         ("scene", fuzz_bodies::scene),

@@ -1,4 +1,19 @@
 //! Integration tests of the limb IK against ik.md's vectors and invariants.
+//!
+//! The property tests draw their cases from a fixed seed (`common::proptest_config`), so
+//! every run checks the same 400 cases per property and a failure is never a matter of
+//! chance; the cases proptest once shrank a failure to are replayed first, from
+//! `tests/ik.proptest-regressions` (commit new lines it adds there). For a longer search,
+//! with new random cases each time:
+//!
+//! ```sh
+//! PROPTEST_CASES=20000 PROPTEST_RNG_SEED=$RANDOM$RANDOM cargo test --test ik
+//! ```
+//!
+//! (the seed of a failing run reproduces it; `PROPTEST_CASES` alone searches further from
+//! the fixed seed).
+
+mod common;
 
 use glam::{DQuat, DVec3, EulerRot};
 use proptest::prelude::*;
@@ -656,7 +671,7 @@ fn v3() -> impl Strategy<Value = (f64, f64, f64)> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(400))]
+    #![proptest_config(common::proptest_config(400))]
 
     #[test]
     fn round_trip(dir in v3(), frac in 0.02f64..0.98, psi in -10.0f64..10.0,

@@ -1,7 +1,8 @@
 //! An interrupted render (the SIGINT/SIGTERM flag set) stops, removes its partial output and
 //! reports the interruption. Its own test binary: the flag is process-wide.
 
-use std::path::PathBuf;
+mod common;
+
 use std::sync::atomic::Ordering;
 
 use strider::encode::OutputFormat;
@@ -20,9 +21,7 @@ impl Progress for StopAfter {
 
 #[test]
 fn an_interrupted_render_leaves_nothing() {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("render-interrupt");
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("dir");
+    let dir = common::TempDir::new("render-interrupt");
     let mut scene = strider::scene::builtin();
     scene.image.width = 64;
     scene.image.height = 48;
@@ -85,9 +84,8 @@ fn an_interrupted_render_leaves_nothing() {
                 .unwrap_or_else(|err| panic!("{name} is not a complete PNG: {err}"));
         }
     }
-    let left: Vec<_> = std::fs::read_dir(&dir)
-        .expect("dir")
-        .filter_map(|e| e.ok().map(|e| e.file_name()))
+    let left: Vec<_> = common::files_in(&dir)
+        .into_iter()
         .filter(|n| n != "mid-seq")
         .collect();
     assert!(left.is_empty(), "left behind: {left:?}");

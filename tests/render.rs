@@ -1,22 +1,14 @@
 //! `strider render` end to end through the binary: every output format, `--stats`,
 //! determinism across thread counts, and no temporary files left behind.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_strider"))
-}
-
-fn scratch_dir(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("render-{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("scratch dir");
-    d
-}
+use common::{assert_success, strider, temporaries, TempDir};
 
 fn render(args: &[&str], threads: Option<&str>) -> std::process::Output {
-    let mut c = bin();
+    let mut c = strider();
     c.arg("render").args(args);
     if let Some(t) = threads {
         c.env("RAYON_NUM_THREADS", t);
@@ -24,36 +16,13 @@ fn render(args: &[&str], threads: Option<&str>) -> std::process::Output {
     c.output().expect("run strider")
 }
 
-fn ok(out: &std::process::Output) {
-    assert!(
-        out.status.success(),
-        "strider failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
-
-/// Every entry in `dir` (recursively one level) whose name marks a temporary.
-fn temporaries(dir: &Path) -> Vec<String> {
-    std::fs::read_dir(dir)
-        .map(|rd| {
-            rd.filter_map(|e| e.ok())
-                .map(|e| e.file_name().to_string_lossy().to_string())
-                .filter(|n| n.ends_with(".tmp") || n.starts_with('.'))
-                .collect()
-        })
-        .unwrap_or_default()
-}
-
 fn ffmpeg_available() -> bool {
-    Command::new("ffmpeg")
-        .arg("-version")
-        .output()
-        .is_ok_and(|o| o.status.success())
+    common::have_program("ffmpeg")
 }
 
 #[test]
 fn every_format_renders_a_few_frames() {
-    let d = scratch_dir("formats");
+    let d = TempDir::new("render-formats");
     let common = ["--frames", "10..14", "--size", "96x72"];
     let seq = d.join("seq");
     let mut cases: Vec<(PathBuf, Vec<&str>)> = vec![
@@ -71,7 +40,7 @@ fn every_format_renders_a_few_frames() {
         let mut args = vec!["-o", out.to_str().expect("utf-8 path")];
         args.extend(common);
         args.extend(extra.iter().copied());
-        ok(&render(&args, None));
+        assert_success(&render(&args, None));
     }
     let files: Vec<_> = (10..14)
         .map(|i| seq.join(format!("frame_{i:04}.png")))
@@ -100,7 +69,7 @@ fn every_format_renders_a_few_frames() {
 
 #[test]
 fn stats_are_one_line_of_json_with_every_stage() {
-    let d = scratch_dir("stats");
+    let d = TempDir::new("render-stats");
     let stats = d.join("stats.json");
     let out = render(
         &[
@@ -115,7 +84,7 @@ fn stats_are_one_line_of_json_with_every_stage() {
         ],
         None,
     );
-    ok(&out);
+    assert_success(&out);
     let text = std::fs::read_to_string(&stats).expect("stats file");
     assert_eq!(text.lines().count(), 1, "{text}");
     for key in [
@@ -143,7 +112,7 @@ fn stats_are_one_line_of_json_with_every_stage() {
         ],
         None,
     );
-    ok(&out);
+    assert_success(&out);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         err.lines()
@@ -154,12 +123,12 @@ fn stats_are_one_line_of_json_with_every_stage() {
 
 #[test]
 fn output_is_identical_on_one_and_two_threads() {
-    let d = scratch_dir("determinism");
+    let d = TempDir::new("render-determinism");
     for (name, threads) in [("one", "1"), ("two", "2")] {
         let seq = d.join(format!("{name}-seq"));
         let apng = d.join(format!("{name}.apng"));
         for out in [&seq, &apng] {
-            ok(&render(
+            assert_success(&render(
                 &[
                     "-o",
                     out.to_str().expect("utf-8"),
@@ -185,7 +154,7 @@ fn output_is_identical_on_one_and_two_threads() {
 
 #[test]
 fn bad_format_requests_fail_readably_and_write_nothing() {
-    let d = scratch_dir("bad");
+    let d = TempDir::new("render-bad");
     let out = render(
         &[
             "-o",
@@ -224,9 +193,8 @@ fn bad_format_requests_fail_readably_and_write_nothing() {
 fn streamed_png_frames_are_the_whole_frames_to_the_byte() {
     use strider::encode::OutputFormat;
     use strider::pipeline::{encode_png, FrameSource, Job, Silent};
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let three_quarter = root.join("scenes/three-quarter.xml");
-    let mesh = root.join("scenes/x3d_boxman_mesh.xml");
+    let three_quarter = common::scene_path("three-quarter.xml");
+    let mesh = common::scene_path("x3d_boxman_mesh.xml");
     let cases: [(&str, Option<&Path>, u32, u32); 4] = [
         ("default", None, 333, 250),
         ("default-tall", None, 64, 129),
@@ -240,7 +208,7 @@ fn streamed_png_frames_are_the_whole_frames_to_the_byte() {
         };
         scene.image.width = w;
         scene.image.height = h;
-        let dir = scratch_dir(&format!("streamed-{name}"));
+        let dir = TempDir::new(&format!("render-streamed-{name}"));
         let job = Job {
             scene: &scene,
             range: 0..6,

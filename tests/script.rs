@@ -1,6 +1,8 @@
 //! Scripted low-level motion in scenes (`<path>`, `<keyframes>`, `<goal>`) and the CSV
 //! export: the closed-form properties, and the loader's errors with their positions.
 
+mod common;
+
 use std::path::Path;
 
 use glam::{DQuat, DVec3, EulerRot};
@@ -335,11 +337,10 @@ fn csv_has_the_header_one_row_per_frame_and_joint_and_six_decimals() {
 
 #[test]
 fn the_export_command_writes_csv_and_a_bvh_that_reimports_where_the_csv_says() {
-    let dir = std::env::temp_dir().join(format!("strider-export-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let scene_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/default.xml");
+    let dir = common::TempDir::new("script-export");
+    let scene_path = common::scene_path("default.xml");
     let run = |format: &str, out: &Path| {
-        std::process::Command::new(env!("CARGO_BIN_EXE_strider"))
+        common::strider()
             .arg("export")
             .arg(&scene_path)
             .args(["--format", format, "--frames", "0..45", "-o"])
@@ -350,8 +351,7 @@ fn the_export_command_writes_csv_and_a_bvh_that_reimports_where_the_csv_says() {
     let csv_path = dir.join("motion.csv");
     let bvh_path = dir.join("motion.bvh");
     for (format, path) in [("csv", &csv_path), ("bvh", &bvh_path)] {
-        let r = run(format, path);
-        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        common::assert_success(&run(format, path));
     }
     let text = std::fs::read_to_string(&csv_path).expect("csv written");
     // The walking default figure: 20 joints + 4 contact sites per frame.
@@ -380,12 +380,9 @@ fn the_export_command_writes_csv_and_a_bvh_that_reimports_where_the_csv_says() {
         worst = worst.max(got.distance(want));
     }
     assert!(worst < 1e-4, "BVH joints are {worst} m from the CSV");
-    let leftovers: Vec<_> = std::fs::read_dir(&dir)
-        .expect("dir")
-        .filter_map(|e| e.ok())
-        .map(|e| e.file_name().to_string_lossy().to_string())
+    let leftovers: Vec<_> = common::files_in(&dir)
+        .into_iter()
         .filter(|n| n != "motion.csv" && n != "motion.bvh")
         .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,19 +1,14 @@
 //! The walk measured as a lab would (`strider::analyze`), against the paper's timing laws
 //! and what real walking measures (`docs/scene-format.md`, issue targets).
 
-use std::path::Path;
+mod common;
 
 use strider::analyze::analyze;
 use strider::gait::GaitParams;
 use strider::scene;
 
 fn load(name: &str) -> scene::Scene {
-    scene::load(
-        &Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("scenes")
-            .join(name),
-    )
-    .expect("scene")
+    scene::load(&common::scene_path(name)).expect("scene")
 }
 
 #[test]

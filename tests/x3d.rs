@@ -1,5 +1,7 @@
 //! X3D H-Anim import: the two Web3D reference humanoids and hand-written odd cases.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
@@ -8,9 +10,7 @@ use strider::hanim::JointName;
 use strider::xml::{self, Element, XmlLimits};
 
 fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data/x3d")
-        .join(name)
+    common::data_path("x3d").join(name)
 }
 
 fn parse_str(src: &str) -> Result<RawFigure, FigureError> {
@@ -441,7 +441,7 @@ fn use_fan_out_and_duplicate_defs_are_refused() {
 
 #[test]
 fn boxman_geometry_reaches_the_skeleton_and_moves_with_its_joints() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/x3d/BoxMan.x3d");
+    let path = data("BoxMan.x3d");
     let fig = figure::load_file(&path).unwrap();
     let sk = fig.build(Some(1.75), "BoxMan").unwrap();
     let tris: usize = sk.meshes().iter().map(|m| m.triangles.len()).sum();

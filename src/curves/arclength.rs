@@ -409,10 +409,11 @@ impl<P: SplinePoint> CardinalSpline<P> {
 /// With that clearance the error estimate held in randomised checks of over 10⁵ hyperbolic
 /// dips and kinks against their closed-form integral (tolerances 10⁻¹³ … 10⁻⁶, distances
 /// 10⁻⁹ … 3 panel widths, beside and inside the interval): worst error 0.06·tol, against
-/// 3·10⁸·tol without the guard (the unit test `the_guarded_rule_meets_its_tolerance_on_random_dips`
-/// runs 3000 of them). The rules only add break points and halvings next
-/// to a narrow dip (about `log₂(panel / w)` levels, within the depth limit) and change no
-/// panel where no dip is that close: the shipped scenes' paths have none.
+/// 3·10⁸·tol without the guard (a unit test,
+/// `the_guarded_rule_meets_its_tolerance_on_random_dips`, runs 3000 of them). The rules only
+/// add break points and halvings next to a narrow dip (about `log₂(panel / w)` levels, within
+/// the depth limit) and change no panel where no dip is that close: the shipped scenes' paths
+/// have none.
 ///
 /// [`ArcLengthTable`] stores cumulative lengths at [`TABLE_SUBDIVISIONS`] equal parameter
 /// steps per segment, each step integrated with `tol / (number of steps)`: every stored

@@ -91,11 +91,6 @@ impl Camera {
         }
     }
 
-    /// The view this camera was made for.
-    pub fn view(&self) -> View {
-        self.view
-    }
-
     /// The point the camera looks at, world, m.
     pub fn target(&self) -> DVec3 {
         self.target
@@ -111,7 +106,7 @@ impl Camera {
 
     /// World → camera space: x right, y up, z along the view direction (depth), metres,
     /// from the eye (perspective) or the target (orthographic).
-    pub fn to_camera(&self, p: DVec3) -> DVec3 {
+    pub fn to_camera(self, p: DVec3) -> DVec3 {
         if self.perspective {
             self.basis * (p - self.eye)
         } else {

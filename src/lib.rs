@@ -36,7 +36,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 pub mod analyze;
-pub mod camera;
+pub(crate) mod camera;
 pub mod curves;
 pub mod encode;
 pub mod export;
@@ -48,7 +48,7 @@ pub mod ik;
 pub mod motion;
 pub mod pipeline;
 pub mod plot;
-pub mod render;
+pub(crate) mod render;
 pub mod scene;
 pub mod skeleton;
 pub mod xml;

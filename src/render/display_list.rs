@@ -143,13 +143,9 @@ impl DisplayList {
     }
 
     /// Number of operations recorded.
+    #[cfg(test)]
     pub fn len(&self) -> usize {
         self.ops.len()
-    }
-
-    /// Whether nothing is recorded.
-    pub fn is_empty(&self) -> bool {
-        self.ops.is_empty()
     }
 
     pub(crate) fn clear_rows(&mut self, end: u32, c: Color) {

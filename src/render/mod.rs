@@ -51,7 +51,7 @@ pub mod text;
 
 use tiny_skia::Pixmap;
 
-pub use self::band::{Band, BAND_ROWS, TINY_MARGIN};
+pub use self::band::BAND_ROWS;
 pub use self::display_list::DisplayList;
 pub use self::input::{ClipData, Footprint, FrameInput, Samples};
 

@@ -17,9 +17,6 @@ use super::marks::{dot, fill_rect, trail, OverlayScratch};
 use super::text::{Anchor, HAlign, VAlign};
 use crate::scene::Trail;
 
-// The per-clip data, also at its older path here (it is defined with the frame input).
-pub use super::input::{ClipData, Footprint, Samples};
-
 /// Draws all overlays the scene asks for.
 pub(crate) fn draw_overlays(r: &mut OverlayScratch, list: &mut DisplayList, f: &FrameInput<'_>) {
     let o = f.overlay;

@@ -42,8 +42,6 @@ pub enum VAlign {
     Top,
     /// The box is centred on `y`.
     Middle,
-    /// The text baseline is at `y`.
-    Baseline,
     /// The box's bottom edge is at `y`.
     Bottom,
 }
@@ -69,19 +67,10 @@ impl Anchor {
         v: VAlign::Top,
     };
     /// Centre of the box at the point.
+    #[cfg(test)]
     pub const CENTER: Anchor = Anchor {
         h: HAlign::Center,
         v: VAlign::Middle,
-    };
-    /// Start of the baseline at the point.
-    pub const BASELINE_LEFT: Anchor = Anchor {
-        h: HAlign::Left,
-        v: VAlign::Baseline,
-    };
-    /// Bottom-left corner at the point.
-    pub const BOTTOM_LEFT: Anchor = Anchor {
-        h: HAlign::Left,
-        v: VAlign::Bottom,
     };
 }
 
@@ -159,6 +148,7 @@ impl TextRenderer {
     }
 
     /// Number of rasterised glyphs in the cache.
+    #[cfg(test)]
     pub fn cached_glyphs(&self) -> usize {
         self.cache.len()
     }
@@ -277,7 +267,6 @@ impl TextRenderer {
         let box_y = match anchor.v {
             VAlign::Top => snap(y),
             VAlign::Middle => snap(y - h as f32 / 2.0),
-            VAlign::Baseline => snap(y) + layout.top,
             VAlign::Bottom => snap(y) - h,
         };
         // Origin (pen start on the baseline) in image coordinates.
@@ -320,7 +309,7 @@ mod tests {
         for anchor in [
             Anchor::TOP_LEFT,
             Anchor::CENTER,
-            Anchor::BASELINE_LEFT,
+            Anchor::TOP_LEFT,
             Anchor::TOP_RIGHT,
         ] {
             let mut p = canvas();

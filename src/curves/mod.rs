@@ -8,6 +8,8 @@
 //! * [`VelocityCurve`] / [`DistanceCurve`] and [`DoubleInterpolant`]: the double interpolant of
 //!   Steketee and Badler (1985): a 3-D position curve plus a kinetic curve that says how far
 //!   along it the body is at each time.
+//! * [`fit_velocity`]: the velocity curve that carries a body along an arc-length table
+//!   through its control points at given times.
 //! * [`KeyframeTrack`]: per-axis Euler keyframes (radians) to a [`glam::DQuat`] in the
 //!   project's YXZ convention.
 //!
@@ -16,6 +18,7 @@
 
 mod arclength;
 mod cardinal;
+mod fit;
 mod keyframe;
 mod motion;
 
@@ -26,6 +29,7 @@ use glam::{DVec2, DVec3};
 
 pub use arclength::{ArcLengthTable, DEFAULT_ARC_TOLERANCE, TABLE_SUBDIVISIONS};
 pub use cardinal::{CardinalSpline, TimedCardinal};
+pub use fit::fit_velocity;
 pub use keyframe::{EulerKey, KeyframeTrack};
 pub use motion::{
     length_tolerance, DistanceCurve, DoubleInterpolant, SpeedProfile, TimeSpan, VelocityCurve,

@@ -1,0 +1,197 @@
+//! The pelvis: its forward travel, the gait determinants that turn, list and sway it, and
+//! its height, the constraint height the stance legs ask for (compass gait with
+//! stance-knee flexion and reach caps) fitted over the cycle by a Fourier series.
+//!
+//! World space (H-Anim axes, metres), angles in radians, times in scene seconds.
+
+use glam::DVec3;
+
+use super::steps::Phase;
+use super::{smoothstep, PelvisTarget, WalkPlan};
+use crate::skeleton::Side;
+
+/// Harmonics of the cycle kept in the pelvis height.
+pub const HEIGHT_HARMONICS: usize = 8;
+
+impl WalkPlan {
+    /// The pelvis's forward travel at `t`, m from the rest position.
+    fn travel(&self, t: f64) -> f64 {
+        if let Some(d) = self.transient.as_ref().and_then(|tr| tr.travel_at(t)) {
+            return d;
+        }
+        self.params.velocity * (t - self.timeline.origin) + self.offset
+    }
+
+    /// Pelvis position and rotation without its height (y is the rest height).
+    fn pelvis_flat(&self, t: f64) -> PelvisTarget {
+        let p = &self.params;
+        let w = std::f64::consts::TAU / p.t_cycle;
+        let a = self.activity(t);
+        // Phase within the steady pattern.
+        let t = t - self.timeline.origin;
+        PelvisTarget {
+            position: DVec3::new(
+                a * 0.5 * p.lateral_displacement * (w * (t - 0.28 * p.t_cycle)).cos(),
+                self.root_rest.y,
+                self.root_rest.z + self.travel(t + self.timeline.origin),
+            ),
+            // Left heel strike: the left hip is forward, the pelvis turned to the right.
+            yaw: -a * p.pelvic_rotation * (w * t).cos(),
+            // Peaks just after double support of the left foot (≈ 15 % of the cycle): the
+            // right (swing) hip drops.
+            list: a * p.pelvic_tilt * (w * t + 0.2 * std::f64::consts::PI).sin(),
+        }
+    }
+
+    /// Root height at which the hip of `side` is `d` from the ankle `ankle`, given the
+    /// pelvis without its height. Returns `None` when even a straight leg is too short
+    /// horizontally.
+    fn height_for(&self, side: Side, pelvis: &PelvisTarget, ankle: DVec3, d: f64) -> Option<f64> {
+        let hip_off = pelvis.rotation() * self.legs[side.index()].hip_from_root;
+        let hip_xz = DVec3::new(
+            pelvis.position.x + hip_off.x,
+            0.0,
+            pelvis.position.z + hip_off.z,
+        );
+        let dx = hip_xz.x - ankle.x;
+        let dz = hip_xz.z - ankle.z;
+        let rem = d * d - dx * dx - dz * dz;
+        (rem > 0.0).then(|| ankle.y + rem.sqrt() - hip_off.y)
+    }
+
+    /// The pelvis at time `t`: compass gait with stance-knee flexion. Each foot in stance
+    /// asks for the height that gives its knee the target flexion; during double support
+    /// the two are blended from the trailing to the leading leg, and no stance leg is ever
+    /// stretched past 99.5 % of its length.
+    pub(super) fn pelvis_raw(&self, t: f64) -> PelvisTarget {
+        let p = &self.params;
+        let mut pelvis = self.pelvis_flat(t);
+        let mut weighted = 0.0;
+        let mut weight = 0.0;
+        let mut ceiling = f64::INFINITY;
+        for side in Side::BOTH {
+            // Never straighter than 5°: the knee must not snap straight (near full
+            // extension 1 mm of reach is ~5° of knee).
+            let l = self.knee_distance(side, 5f64.to_radians());
+            let handover = 0.5 * p.t_ds;
+            let (k, tau) = match self.phase(side, t) {
+                Phase::Stance { k, tau } => (k, tau),
+                Phase::Swing { k, since } => (k, since + p.t_stance),
+            };
+            let standing = self.is_standing(side, k);
+            let last = self.is_final(side, k);
+            if tau >= p.t_stance && !last {
+                // A swing foot about to land already caps the height, so the leg reaches
+                // its landing point with the knee bent and the pelvis settles into double
+                // support instead of dropping at heel strike.
+                let remaining = p.t_cycle - tau;
+                let lead = 0.4 * p.t_swing;
+                if remaining < lead {
+                    let landing = self.stance_foot(side, k + 1, 0.0);
+                    if let Some(y) = self.height_for(side, &pelvis, landing.ankle, l) {
+                        ceiling = ceiling.min(y + 0.3 * smoothstep(remaining / lead).powi(2));
+                    }
+                }
+                continue;
+            }
+            let foot = self.stance_foot(side, k, tau);
+            let knee = self.knee_target(side, k, tau / p.t_stance, t);
+            let d = self.knee_distance(side, knee);
+            // The weight passes to the leading leg in the first half of double support (a
+            // foot standing still before a start is loaded already, and one where the walk
+            // stops keeps its load).
+            let w = if tau < handover && !standing {
+                smoothstep(tau / handover)
+            } else if tau > p.t_step && !last {
+                1.0 - smoothstep((tau - p.t_step) / handover)
+            } else {
+                1.0
+            };
+            if let Some(y) = self.height_for(side, &pelvis, foot.ankle, d) {
+                weighted += w * y;
+                weight += w;
+            }
+            // A trailing leg in pre-swing rolls its foot as far as it needs (see
+            // `stance_foot_adjusted`), so its cap is lifted out of the way, smoothly, once the
+            // other foot is down.
+            if let Some(y) = self.height_for(side, &pelvis, foot.ankle, l) {
+                let release = if last {
+                    0.0
+                } else {
+                    0.3 * smoothstep((tau - p.t_step) / handover)
+                };
+                ceiling = ceiling.min(y + release);
+            }
+        }
+        let mut y = if weight > 0.0 {
+            weighted / weight
+        } else {
+            self.root_rest.y
+        };
+        if ceiling.is_finite() {
+            // A smooth minimum (within 1 mm of the hard one), so the pelvis never kinks.
+            let k = 0.001;
+            y = 0.5 * (y + ceiling - ((y - ceiling).powi(2) + k * k).sqrt());
+        }
+        pelvis.position.y = y;
+        pelvis
+    }
+
+    /// The pelvis at time `t` (world, m and rad). Its height is the legs' constraint
+    /// height (compass gait with stance-knee flexion and reach caps) low-passed over the
+    /// cycle (a Fourier series of [`HEIGHT_HARMONICS`] harmonics fitted at load time),
+    /// lowered by the largest amount the smoothing rose above a leg's reach: smooth to
+    /// every derivative, and every leg target stays reachable. Around a start or a stop the
+    /// same constraint height smoothed in time takes over, cross-faded over a cycle.
+    pub fn pelvis(&self, t: f64) -> PelvisTarget {
+        #[cfg(test)]
+        super::counts::PELVIS.with(|c| c.set(c.get() + 1));
+        let mut pelvis = self.pelvis_flat(t);
+        let w = std::f64::consts::TAU / self.params.t_cycle;
+        let phase = t - self.timeline.origin;
+        let mut y = self.height_series[0];
+        for k in 1..=HEIGHT_HARMONICS {
+            let (s, c) = (k as f64 * w * phase).sin_cos();
+            y += self.height_series[2 * k - 1] * c + self.height_series[2 * k] * s;
+        }
+        if let Some((yt, wt)) = self.transient.as_ref().and_then(|tr| tr.height_at(t)) {
+            y += (yt - y) * wt;
+        }
+        pelvis.position.y = y;
+        pelvis
+    }
+
+    /// Fits the pelvis height series to the raw constraint height over one cycle.
+    pub(super) fn fit_height(&mut self) {
+        let n = 256;
+        let tc = self.params.t_cycle;
+        let w = std::f64::consts::TAU / tc;
+        let o = self.timeline.origin;
+        let raw: Vec<f64> = (0..n)
+            .map(|i| self.pelvis_raw(o + i as f64 * tc / n as f64).position.y)
+            .collect();
+        let mut coef = vec![0.0; 2 * HEIGHT_HARMONICS + 1];
+        coef[0] = raw.iter().sum::<f64>() / n as f64;
+        for k in 1..=HEIGHT_HARMONICS {
+            let (mut a, mut b) = (0.0, 0.0);
+            for (i, y) in raw.iter().enumerate() {
+                let (s, c) = (k as f64 * w * i as f64 * tc / n as f64).sin_cos();
+                a += y * c;
+                b += y * s;
+            }
+            coef[2 * k - 1] = 2.0 * a / n as f64;
+            coef[2 * k] = 2.0 * b / n as f64;
+        }
+        self.height_series = coef;
+        // The raw height never exceeds a leg's reach; where the smooth one does, lower it.
+        let over = (0..n)
+            .map(|i| self.pelvis(o + i as f64 * tc / n as f64).position.y - raw[i])
+            .fold(0.0f64, f64::max);
+        self.height_series[0] -= over;
+    }
+
+    /// Hip centre of `side` for a pelvis (world, m).
+    pub fn hip(&self, side: Side, pelvis: &PelvisTarget) -> DVec3 {
+        pelvis.position + pelvis.rotation() * self.legs[side.index()].hip_from_root
+    }
+}

@@ -1,0 +1,386 @@
+//! The swings: toe off to the next heel strike. Each swing's ankle path is a Cardinal
+//! spline through leg configurations of normal walking (thigh and knee angles through the
+//! swing), lifted until the foot clears the ground; its timing is a velocity curve fitted
+//! so the ankle passes each configuration when it is due ([`fit_velocity`]): the double
+//! interpolant. The foot turns from its toe-off to its heel-strike orientation through the
+//! shank-relative ankle curve.
+//!
+//! World space (H-Anim axes, metres), times in seconds, angles in radians.
+
+use glam::{DQuat, DVec3};
+
+use super::steps::Phase;
+use super::{
+    ankle_euler, euler_quat, smoothstep, Contact, FootTarget, PelvisTarget, PlanError, WalkPlan,
+};
+use crate::curves::{
+    fit_velocity, ArcLengthTable, CardinalSpline, CurveError, TimedCardinal, VelocityCurve,
+};
+use crate::ik::LimbSolution;
+use crate::skeleton::Side;
+
+/// Smallest clearance of the swing foot's lowest point in mid swing, m per m of height.
+const CLEARANCE: f64 = 0.012 / 1.75;
+
+/// One swing, from toe off to the next heel strike (the steady one is built for the stride
+/// leaving cycle 0 and moved forward by whole strides).
+#[derive(Debug, Clone)]
+pub(super) struct SwingPath {
+    table: ArcLengthTable<DVec3>,
+    /// Arc length of the phantom first segment (the path proper starts there).
+    s0: f64,
+    timing: VelocityCurve,
+    /// Ankle local rotation through the swing (YXZ Euler x, y, z), by time since toe off.
+    ankle_euler: TimedCardinal<DVec3>,
+    /// Toe joint bend at toe off, radians (relaxes to 0 in early swing).
+    toe_bend_at_toe_off: f64,
+    /// World rotation of the foot at toe off and at heel strike.
+    foot_at_toe_off: DQuat,
+    foot_at_heel_strike: DQuat,
+}
+
+/// A swing that stands still at the origin, in the plan until the real ones are built.
+pub(super) fn placeholder() -> Result<SwingPath, PlanError> {
+    let spline = CardinalSpline::new(&[DVec3::ZERO, DVec3::Z], 0.0)?;
+    let table = ArcLengthTable::new(spline, 1e-9)?;
+    Ok(SwingPath {
+        table,
+        s0: 0.0,
+        timing: VelocityCurve::new(&[(0.0, 0.0), (1.0, 0.0)])?,
+        ankle_euler: TimedCardinal::new(&[(0.0, DVec3::ZERO), (1.0, DVec3::ZERO)], 0.0)?,
+        toe_bend_at_toe_off: 0.0,
+        foot_at_toe_off: DQuat::IDENTITY,
+        foot_at_heel_strike: DQuat::IDENTITY,
+    })
+}
+
+/// The foot's rotation (limb frame) in swing: the shank's rotation followed by the ankle's
+/// local rotation (YXZ Euler angles x, y, z).
+pub fn swing_foot_rotation(sol: &LimbSolution, ankle: DVec3) -> DQuat {
+    sol.root_rot * sol.mid_rot * euler_quat(ankle)
+}
+
+impl WalkPlan {
+    /// Builds the steady swing of each side (the one leaving the plant of cycle 0; every
+    /// other steady swing is it moved forward by whole strides) and measures its toe-off to
+    /// heel-strike distance. Needs the footsteps and the pelvis height series.
+    pub(super) fn build_steady_swings(&mut self) -> Result<(), PlanError> {
+        let params = self.params;
+        for side in Side::BOTH {
+            self.swing[side.index()] = self.build_swing(side, 0)?;
+            let t_hs = self.first_heel_strike(side);
+            let a_to = self
+                .stance_foot_adjusted(side, 0, params.t_stance - 1e-9, t_hs + params.t_stance)
+                .ankle;
+            self.steady_swing_len[side.index()] =
+                a_to.distance(self.stance_foot(side, 1, 0.0).ankle);
+        }
+        Ok(())
+    }
+    /// The swing that leaves the plant of cycle `k` of `side`, and how far it is moved
+    /// forward from the path it was built on.
+    pub(super) fn swing_of(&self, side: Side, k: i64) -> (&SwingPath, DVec3) {
+        if let Some(sw) = self.transient.as_ref().and_then(|tr| tr.swing(side, k)) {
+            return (sw, DVec3::ZERO);
+        }
+        let shift = DVec3::new(0.0, 0.0, 2.0 * self.params.step_length * k as f64);
+        (&self.swing[side.index()], shift)
+    }
+
+    /// The swing foot `since` seconds after toe off, at absolute time `t`, with the path
+    /// moved by `shift`. The foot keeps its toe-off orientation as it leaves the ground and
+    /// settles into its heel-strike orientation before landing, blending in between into the
+    /// shank-relative ankle curve: the toe never scuffs and the heel lands without slapping.
+    pub(super) fn swing_target(
+        &self,
+        side: Side,
+        sw: &SwingPath,
+        since: f64,
+        t: f64,
+        shift: DVec3,
+    ) -> FootTarget {
+        let mut sol = LimbSolution::default();
+        self.swing_target_with(side, sw, since, shift, &self.pelvis(t), &mut sol)
+    }
+
+    /// [`swing_target`](Self::swing_target) for a given pelvis; `sol` receives the leg's
+    /// solution for the ankle with the foot rigid on the shank.
+    pub(super) fn swing_target_with(
+        &self,
+        side: Side,
+        sw: &SwingPath,
+        since: f64,
+        shift: DVec3,
+        pelvis: &PelvisTarget,
+        sol: &mut LimbSolution,
+    ) -> FootTarget {
+        let p = &self.params;
+        let s = sw.s0 + sw.timing.distance(since);
+        let ankle = sw.table.spline().eval(sw.table.param_at(s)) + shift;
+        let ankle_e = sw.ankle_euler.eval(since);
+        let free = FootTarget {
+            ankle,
+            rotation: None,
+            ankle_euler: ankle_e,
+            toe_bend: 0.0,
+            contact: Contact::Swing,
+        };
+        self.solve_leg(side, pelvis, &free, sol);
+        let relative = pelvis.rotation() * swing_foot_rotation(sol, ankle_e);
+        let sigma = since / p.t_swing;
+        let leave = smoothstep(sigma / 0.3);
+        let land = smoothstep((sigma - 0.8) / 0.2);
+        let rotation = sw
+            .foot_at_toe_off
+            .slerp(relative, leave)
+            .slerp(sw.foot_at_heel_strike, land);
+        // The toes stay bent until the toe tip is clear of the ground, then relax.
+        let toe_release = ((since - 0.1 * p.t_swing) / (0.35 * p.t_swing)).clamp(0.0, 1.0);
+        FootTarget {
+            ankle,
+            rotation: Some(rotation),
+            ankle_euler: ankle_e,
+            toe_bend: sw.toe_bend_at_toe_off * (1.0 - smoothstep(toe_release)),
+            contact: Contact::Swing,
+        }
+    }
+
+    /// Builds the swing of `side` that leaves the plant of cycle `k`: toe off → next heel
+    /// strike.
+    pub(super) fn build_swing(&self, side: Side, k: i64) -> Result<SwingPath, PlanError> {
+        let p = self.params;
+        let h = p.body_height;
+        let geo = &self.legs[side.index()];
+        let t_hs0 = self.first_heel_strike(side) + k as f64 * p.t_cycle;
+        let t_to = t_hs0 + p.t_stance;
+        let t_hs1 = t_hs0 + p.t_cycle;
+        let foot_to = self.stance_foot_adjusted(side, k, p.t_stance - 1e-9, t_to - 1e-9);
+        let a_to = foot_to.ankle;
+        let a_hs = self.stance_foot(side, k + 1, 0.0).ankle;
+        // The ankle's velocity at the end of stance (the pre-swing roll may still be moving).
+        let dt_v = 1e-5;
+        let v_to = (a_to
+            - self
+                .stance_foot_adjusted(side, k, p.t_stance - dt_v, t_to - dt_v)
+                .ankle)
+            / dt_v;
+        // Leg configurations through the swing, in the sagittal plane: the thigh's angle
+        // from the vertical moves from its toe-off value to its heel-strike value by the
+        // fractions `hip`, and the knee flexes by `bump` (degrees, scaled with speed) on top
+        // of a blend from its toe-off to its heel-strike flexion by the fractions `knee` —
+        // the shape of adult normal walking (hip: fast early, done by 75 % of the swing;
+        // knee: peak ~30 %, extended by ~80 %, so the thigh does not have to reach past its
+        // heel-strike angle with a bent knee).
+        let speed = (p.velocity / 1.3).clamp(0.4, 1.8);
+        // A short swing (the steps of a start or a stop) flexes the knee less: the foot
+        // only needs to clear the ground over a shorter distance.
+        let shorter = match &self.transient {
+            Some(_) => (a_to.distance(a_hs) / self.steady_swing_len[side.index()]).clamp(0.25, 1.0),
+            None => 1.0,
+        };
+        let knee_scale = (0.85 + 0.15 * speed) * shorter;
+        let keys: [(f64, f64, f64, f64); 6] = [
+            (0.15, 0.36, 0.2, 26.2),
+            (0.30, 0.62, 0.45, 36.6),
+            (0.45, 0.85, 0.75, 37.3),
+            (0.60, 0.96, 0.92, 24.0),
+            (0.75, 1.0, 1.0, 3.0),
+            (0.88, 1.0, 1.0, 0.0),
+        ];
+        let l1 = geo.rig.upper_length();
+        let l2 = geo.rig.lower_length();
+        let sagittal = |hip: DVec3, ankle: DVec3| -> (f64, f64) {
+            let dz = ankle.z - hip.z;
+            let dy = ankle.y - hip.y;
+            let d = (dz * dz + dy * dy)
+                .sqrt()
+                .clamp((l1 - l2).abs() + 1e-9, l1 + l2);
+            let knee = std::f64::consts::PI
+                - ((l1 * l1 + l2 * l2 - d * d) / (2.0 * l1 * l2))
+                    .clamp(-1.0, 1.0)
+                    .acos();
+            let alpha = ((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d))
+                .clamp(-1.0, 1.0)
+                .acos();
+            (dz.atan2(-dy) + alpha, knee)
+        };
+        let (thigh0, knee0) = sagittal(self.hip(side, &self.pelvis(t_to)), a_to);
+        let (thigh1, knee1) = sagittal(self.hip(side, &self.pelvis(t_hs1)), a_hs);
+        let mut interior: Vec<DVec3> = keys
+            .iter()
+            .map(|&(sigma, hip_frac, knee_frac, bump)| {
+                let t = t_to + sigma * p.t_swing;
+                let hip = self.hip(side, &self.pelvis(t));
+                let a = thigh0 + (thigh1 - thigh0) * hip_frac;
+                let knee = knee0 + (knee1 - knee0) * knee_frac + (bump * knee_scale).to_radians();
+                // Never nearly straight in the air: near full extension the knee angle is
+                // ill-conditioned (1 mm of reach is ~5°) and would snap.
+                let b = a - knee.max(8f64.to_radians());
+                let q = hip
+                    + DVec3::new(
+                        0.0,
+                        -a.cos() * l1 - b.cos() * l2,
+                        a.sin() * l1 + b.sin() * l2,
+                    );
+                DVec3::new(self.foot_x[side.index()], q.y, q.z)
+            })
+            .collect();
+        // The foot only ever moves forward in the air: a path that doubled back would turn
+        // the ankle's velocity round in an instant.
+        for i in 0..interior.len() {
+            let prev = if i == 0 { a_to.z } else { interior[i - 1].z };
+            let floor = prev + 0.02 * h / 1.75;
+            interior[i].z = interior[i].z.max(floor).min(a_hs.z - 0.01 * h / 1.75);
+        }
+        let sigmas: Vec<f64> = keys.iter().map(|k| k.0).collect();
+        let mut swing =
+            self.swing_from(side, k, a_to, &interior, &sigmas, a_hs, v_to, t_to, t_hs1)?;
+        // Clearance: lift the interior control points until the lowest point of the foot
+        // stays above the clearance in mid swing.
+        for _ in 0..6 {
+            let mut lift = vec![0.0f64; interior.len()];
+            let mut any = false;
+            for n in 1..40 {
+                let sigma = n as f64 / 40.0;
+                if !(0.1..=0.94).contains(&sigma) {
+                    continue;
+                }
+                let t = t_to + sigma * p.t_swing;
+                let low = self.lowest_swing_point(side, &swing, t, t_to);
+                // Full clearance through mid swing, less as the heel comes down to land.
+                // The toe leaves the ground gradually: ramp the requirement in.
+                let wanted = CLEARANCE
+                    * h
+                    * ((sigma - 0.1) / 0.2).clamp(0.0, 1.0)
+                    * (1.0 - 0.75 * ((sigma - 0.65) / 0.29).clamp(0.0, 1.0));
+                let deficit = wanted - low;
+                if deficit > 0.0 {
+                    any = true;
+                    for (i, &ks) in sigmas.iter().enumerate() {
+                        let wgt = (1.0 - (ks - sigma).abs() / 0.25).max(0.0);
+                        lift[i] = lift[i].max(deficit * wgt * 1.2);
+                    }
+                }
+            }
+            if !any {
+                break;
+            }
+            for (pt, dy) in interior.iter_mut().zip(&lift) {
+                pt.y += dy;
+            }
+            swing = self.swing_from(side, k, a_to, &interior, &sigmas, a_hs, v_to, t_to, t_hs1)?;
+        }
+        Ok(swing)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn swing_from(
+        &self,
+        side: Side,
+        k: i64,
+        a_to: DVec3,
+        interior: &[DVec3],
+        sigmas: &[f64],
+        a_hs: DVec3,
+        v_to: DVec3,
+        t_to: f64,
+        t_hs1: f64,
+    ) -> Result<SwingPath, PlanError> {
+        let p = self.params;
+        // Phantom end points make the path leave toe off upwards-forwards and arrive at heel
+        // strike along the ground, without affecting the points it passes through.
+        // The toe lifts before it travels: the path leaves toe off steeply upwards.
+        // Leave toe off along the ankle's own velocity at the end of stance (upwards when
+        // the foot stops there), so position and velocity are continuous.
+        let leave = (v_to.normalize_or(DVec3::Y) + DVec3::Y * 3.0).normalize();
+        let lead = interior[0] - leave * (2.0 * interior[0].distance(a_to));
+        // The tangent at heel strike is parallel to `trail − last interior point`: place the
+        // phantom so the ankle comes down onto the heel nearly vertically and the heel does
+        // not graze the ground before it strikes.
+        let before = interior.last().copied().unwrap_or(a_to);
+        let trail =
+            before + DVec3::new(0.0, -1.0, 0.25).normalize() * (2.0 * a_hs.distance(before));
+        let mut pts = vec![lead, a_to];
+        pts.extend_from_slice(interior);
+        pts.push(a_hs);
+        pts.push(trail);
+        let spline = CardinalSpline::new(&pts, 0.0)?;
+        let table = ArcLengthTable::new(spline, 1e-9)?;
+        let s0 = table.length_at(1.0);
+        let s1 = table.length_at((pts.len() - 2) as f64);
+        let timing = fit_velocity(&table, sigmas, p.t_swing, v_to.length())?;
+        // The timing must cover the path exactly, or the foot would jump at heel strike.
+        if (timing.total_distance() - (s1 - s0)).abs() > 1e-9 {
+            return Err(PlanError::Curve(CurveError::LengthMismatch {
+                path_length: s1 - s0,
+                curve_distance: timing.total_distance(),
+                tolerance: 1e-9,
+            }));
+        }
+        // Ankle: from its toe-off rotation, plantarflexed early in swing, to neutral by mid
+        // swing and to its heel-strike rotation; both ends measured on the IK solutions so
+        // the foot turns continuously through toe off and heel strike.
+        let euler_at = |t: f64| -> DVec3 {
+            let pelvis = self.pelvis(t);
+            let foot = self.foot_nominal(side, t);
+            let mut sol = LimbSolution::default();
+            self.solve_leg(side, &pelvis, &foot, &mut sol);
+            ankle_euler(&sol)
+        };
+        let e0 = euler_at(t_to - 1e-9);
+        let e1 = euler_at(t_hs1 + 1e-9);
+        // Neutral (the rest angle, foot square to the shank) from early swing on, for
+        // clearance, as real ankles do.
+        let ankle_euler = TimedCardinal::new(
+            &[
+                // Held keys at both ends: the foot leaves and lands without turning, so
+                // neither the toe at toe off nor the heel at heel strike scuffs.
+                (0.0, e0),
+                (0.05 * p.t_swing, e0),
+                (0.3 * p.t_swing, DVec3::ZERO),
+                (0.6 * p.t_swing, DVec3::new(-10f64.to_radians(), 0.0, 0.0)),
+                (0.95 * p.t_swing, e1),
+                (p.t_swing, e1),
+            ],
+            0.0,
+        )?;
+        Ok(SwingPath {
+            table,
+            s0,
+            timing,
+            ankle_euler,
+            toe_bend_at_toe_off: self
+                .stance_foot_adjusted(side, k, p.t_stance - 1e-9, t_to - 1e-9)
+                .toe_bend,
+            foot_at_toe_off: self
+                .stance_foot_adjusted(side, k, p.t_stance - 1e-9, t_to - 1e-9)
+                .rotation
+                .unwrap_or(DQuat::IDENTITY),
+            foot_at_heel_strike: self
+                .stance_foot(side, k + 1, 0.0)
+                .rotation
+                .unwrap_or(DQuat::IDENTITY),
+        })
+    }
+
+    /// The stance foot at `t` regardless of phase (for measuring the ends of a swing).
+    fn foot_nominal(&self, side: Side, t: f64) -> FootTarget {
+        let p = &self.params;
+        match self.phase(side, t) {
+            Phase::Stance { k, tau } => self.stance_foot_adjusted(side, k, tau, t),
+            Phase::Swing { k, since } => {
+                self.stance_foot_adjusted(side, k, p.t_stance - 1e-9, t - since - 1e-9)
+            }
+        }
+    }
+
+    fn lowest_swing_point(&self, side: Side, swing: &SwingPath, t: f64, t_to: f64) -> f64 {
+        let since = t - t_to;
+        let foot = self.swing_target(side, swing, since, t, DVec3::ZERO);
+        let rot = foot.rotation.unwrap_or(DQuat::IDENTITY);
+        self.foot_points(side)
+            .iter()
+            .map(|q| (foot.ankle + rot * *q).y)
+            .fold(f64::INFINITY, f64::min)
+    }
+}

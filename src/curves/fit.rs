@@ -154,3 +154,164 @@ pub fn fit_velocity<P: SplinePoint>(
     }
     VelocityCurve::new(&keys)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::curves::CardinalSpline;
+    use glam::DVec3;
+
+    /// A straight path along +x through `points` (m), with phantoms one segment beyond
+    /// each end.
+    fn line(points: &[f64]) -> ArcLengthTable<f64> {
+        let n = points.len();
+        let mut pts = vec![2.0 * points[0] - points[1]];
+        pts.extend_from_slice(points);
+        pts.push(2.0 * points[n - 1] - points[n - 2]);
+        ArcLengthTable::new(CardinalSpline::new(&pts, 0.0).expect("spline"), 1e-12).expect("table")
+    }
+
+    /// `len` metres in five equal segments.
+    fn even_line(len: f64) -> ArcLengthTable<f64> {
+        line(&(0..=5).map(|i| len * i as f64 / 5.0).collect::<Vec<_>>())
+    }
+
+    /// Length of the path proper (between the phantom segments), m.
+    fn proper_length<P: SplinePoint>(table: &ArcLengthTable<P>) -> f64 {
+        let n = table.spline().points().len();
+        table.length_at((n - 2) as f64) - table.length_at(1.0)
+    }
+
+    const SIGMAS: [f64; 4] = [0.2, 0.4, 0.6, 0.8];
+
+    /// The contract every fit keeps: keys at 0, the control points' times and the end;
+    /// the distance is the path's length; no speed below zero; at rest at the end.
+    fn check_contract<P: SplinePoint>(
+        table: &ArcLengthTable<P>,
+        sigmas: &[f64],
+        t: f64,
+        v: &VelocityCurve,
+    ) {
+        let mut want = vec![0.0];
+        want.extend(sigmas.iter().map(|s| s * t));
+        want.push(t);
+        assert_eq!(v.times(), &want[..]);
+        let len = proper_length(table);
+        assert!(
+            (v.total_distance() - len).abs() <= 1e-9,
+            "covers {} m of {len} m",
+            v.total_distance()
+        );
+        assert!(
+            v.velocities().iter().all(|&s| s >= 0.0),
+            "{:?}",
+            v.velocities()
+        );
+        assert_eq!(v.velocities().last(), Some(&0.0));
+        assert_eq!(v.velocity(t), 0.0);
+    }
+
+    #[test]
+    fn a_speed_profile_the_path_was_made_from_is_found_again() {
+        // Speeds falling linearly from 1 m/s to 0 over 1 s, control points every 0.2 s:
+        // the segments are what those speeds cover, the second differences are zero, so the
+        // least-squares fit (smoothness penalty included) is exactly that profile.
+        let speeds = [1.0, 0.8, 0.6, 0.4, 0.2, 0.0];
+        let mut points = vec![0.0];
+        for w in speeds.windows(2) {
+            points.push(points[points.len() - 1] + 0.5 * (w[0] + w[1]) * 0.2);
+        }
+        let table = line(&points);
+        let v = fit_velocity(&table, &SIGMAS, 1.0, 1.0).expect("fit");
+        check_contract(&table, &SIGMAS, 1.0, &v);
+        for (got, want) in v.velocities().iter().zip(speeds) {
+            assert!((got - want).abs() < 1e-9, "{:?}", v.velocities());
+        }
+        // So the body passes every control point at its time.
+        for (i, s) in SIGMAS.iter().enumerate() {
+            let due = table.length_at((i + 2) as f64) - table.length_at(1.0);
+            assert!((v.distance(*s) - due).abs() < 1e-9, "point {i}");
+        }
+    }
+
+    #[test]
+    fn a_curved_path_is_covered_to_the_nanometre_from_rest_and_from_a_start_speed() {
+        // A swing-like arc: up and forward, then down onto the ground.
+        let pts: Vec<DVec3> = [
+            (0.0, -0.20, -0.05),
+            (0.0, 0.0, 0.0),
+            (0.0, 0.05, 0.12),
+            (0.0, 0.08, 0.30),
+            (0.0, 0.07, 0.50),
+            (0.0, 0.04, 0.66),
+            (0.0, 0.02, 0.76),
+            (0.0, 0.0, 0.80),
+            (0.0, -0.05, 0.82),
+        ]
+        .iter()
+        .map(|&(x, y, z)| DVec3::new(x, y, z))
+        .collect();
+        let table = ArcLengthTable::new(CardinalSpline::new(&pts, 0.0).expect("spline"), 1e-9)
+            .expect("table");
+        let sigmas = [0.15, 0.30, 0.45, 0.60, 0.88];
+        for v_start in [0.0, 0.3, 1.2] {
+            let v = fit_velocity(&table, &sigmas, 0.4, v_start).expect("fit");
+            check_contract(&table, &sigmas, 0.4, &v);
+            assert_eq!(v.velocities()[0], v_start);
+            // One hump: from rest the speed rises to a single peak, then only falls.
+            let s = v.velocities();
+            let peak = if v_start == 0.0 {
+                let p = (0..s.len())
+                    .max_by(|&a, &b| s[a].total_cmp(&s[b]))
+                    .unwrap_or(0);
+                assert!(s[..=p].windows(2).all(|w| w[1] >= w[0]), "{s:?}");
+                p
+            } else {
+                (0..s.len())
+                    .max_by(|&a, &b| s[a].total_cmp(&s[b]))
+                    .unwrap_or(0)
+            };
+            assert!(s[peak..].windows(2).all(|w| w[1] <= w[0]), "{s:?}");
+        }
+    }
+
+    #[test]
+    fn a_plain_fit_keeps_the_start_speed_and_every_interior_speed_positive() {
+        let table = even_line(0.2);
+        let v = fit_velocity(&table, &SIGMAS, 1.0, 0.5).expect("fit");
+        check_contract(&table, &SIGMAS, 1.0, &v);
+        assert_eq!(v.velocities()[0], 0.5);
+        // No interior speed had to be cut to zero.
+        assert!(
+            v.velocities()[1..5].iter().all(|&s| s > 0.0),
+            "{:?}",
+            v.velocities()
+        );
+    }
+
+    #[test]
+    fn a_short_swing_left_fast_scales_its_interior_speeds_and_keeps_the_start_speed() {
+        // 0.2 m in 1 s leaving at 1 m/s: the fit wants a negative speed at the first
+        // control point; it is cut to zero and the remaining interior speeds are scaled
+        // (shifting them all down would run backwards).
+        let table = even_line(0.2);
+        let v = fit_velocity(&table, &SIGMAS, 1.0, 1.0).expect("fit");
+        check_contract(&table, &SIGMAS, 1.0, &v);
+        let s = v.velocities();
+        assert_eq!(s[0], 1.0, "{s:?}");
+        assert_eq!(s[1], 0.0, "{s:?}");
+        assert!(s[2..5].iter().all(|&x| x > 0.0), "{s:?}");
+    }
+
+    #[test]
+    fn a_swing_too_short_for_its_start_speed_slows_the_start() {
+        // Even stopping at the first control point, 3 m/s over its 0.2 s would cover 0.3 m
+        // of a 0.2 m path: the start speed drops to what covers the path by then.
+        let table = even_line(0.2);
+        let v = fit_velocity(&table, &SIGMAS, 1.0, 3.0).expect("fit");
+        check_contract(&table, &SIGMAS, 1.0, &v);
+        let s = v.velocities();
+        assert!((s[0] - 0.2 / (0.5 * 0.2)).abs() < 1e-12, "{s:?}");
+        assert!(s[1..].iter().all(|&x| x == 0.0), "{s:?}");
+    }
+}

@@ -195,3 +195,138 @@ impl WalkPlan {
         pelvis.position + pelvis.rotation() * self.legs[side.index()].hip_from_root
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::testkit::{plan_of, times, LONG, START_STOP, STEADY};
+    use super::super::Contact;
+    use super::*;
+
+    #[test]
+    fn the_pelvis_repeats_every_cycle_one_stride_further_on() {
+        let plan = plan_of(STEADY);
+        let p = plan.params;
+        let stride = p.velocity * p.t_cycle;
+        assert!((stride - 2.0 * p.step_length).abs() < 1e-12);
+        for t in times(-3.0, 3.0, 2000) {
+            let (a, b) = (plan.pelvis(t), plan.pelvis(t + p.t_cycle));
+            assert!((b.position.y - a.position.y).abs() < 1e-12, "t = {t}");
+            assert!((b.position.x - a.position.x).abs() < 1e-12, "t = {t}");
+            assert!((b.yaw - a.yaw).abs() < 1e-12 && (b.list - a.list).abs() < 1e-12);
+            assert!(
+                (b.position.z - a.position.z - stride).abs() < 1e-12,
+                "t = {t}"
+            );
+        }
+        // The same in the steady stretch of a walk that starts later (phase from its origin),
+        // from one height-table sample into it (see the transient tests).
+        let plan = plan_of(LONG);
+        let (a, b) = plan.steady_span();
+        for t in times(a + p.t_cycle / 256.0, b - p.t_cycle, 1000) {
+            let (u, v) = (plan.pelvis(t), plan.pelvis(t + p.t_cycle));
+            assert!((v.position.y - u.position.y).abs() < 1e-12, "t = {t}");
+            assert!((v.yaw - u.yaw).abs() < 1e-12 && (v.list - u.list).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn the_height_series_stays_at_or_below_the_constraint_height_it_was_fitted_to() {
+        let plan = plan_of(STEADY);
+        let tc = plan.params.t_cycle;
+        let mut gap: f64 = 0.0;
+        for i in 0..256 {
+            let t = i as f64 * tc / 256.0;
+            let (smooth, raw) = (plan.pelvis(t).position.y, plan.pelvis_raw(t).position.y);
+            assert!(smooth <= raw + 1e-12, "t = {t}: {smooth} above {raw}");
+            gap = gap.max(raw - smooth);
+        }
+        // … and close to it: eight harmonics follow the constraint height within a few cm.
+        assert!(gap < 0.03, "{gap}");
+    }
+
+    #[test]
+    fn no_stance_leg_is_stretched_past_its_reach() {
+        for xml in [STEADY, START_STOP, LONG] {
+            let plan = plan_of(xml);
+            for side in Side::BOTH {
+                let rig = plan.rig(side);
+                let reach = rig.upper_length() + rig.lower_length();
+                for t in times(-1.0, 16.0, 17000) {
+                    let foot = plan.foot(side, t);
+                    if foot.contact == Contact::Swing {
+                        continue;
+                    }
+                    let d = plan.hip(side, &plan.pelvis(t)).distance(foot.ankle);
+                    assert!(d <= reach, "{side:?} t = {t}: {d} m of {reach} m");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rotation_list_and_sway_have_the_amplitudes_of_the_parameters() {
+        let plan = plan_of(STEADY);
+        let p = plan.params;
+        let n = 20000;
+        let (mut yaw, mut list): (f64, f64) = (0.0, 0.0);
+        let (mut x_min, mut x_max) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut list_peak = 0.0;
+        for t in times(0.0, p.t_cycle, n) {
+            let q = plan.pelvis(t);
+            yaw = yaw.max(q.yaw.abs());
+            if q.list > list {
+                list_peak = t;
+            }
+            list = list.max(q.list.abs());
+            x_min = x_min.min(q.position.x);
+            x_max = x_max.max(q.position.x);
+        }
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 * b;
+        assert!(
+            close(yaw, p.pelvic_rotation),
+            "{yaw} vs {}",
+            p.pelvic_rotation
+        );
+        assert!(close(list, p.pelvic_tilt), "{list} vs {}", p.pelvic_tilt);
+        let sway = x_max - x_min;
+        assert!(
+            close(sway, p.lateral_displacement),
+            "{sway} vs {}",
+            p.lateral_displacement
+        );
+        // At the left heel strike the left hip is forward (the pelvis turned to the right).
+        let q = plan.pelvis(0.0);
+        assert!((q.yaw + p.pelvic_rotation).abs() < 1e-15);
+        assert!(plan.hip(Side::Left, &q).z > plan.hip(Side::Right, &q).z);
+        // The right (swing) hip drops most just after the left foot's double support.
+        assert!((list_peak / p.t_cycle - 0.15).abs() < 1e-3, "{list_peak}");
+        let q = plan.pelvis(list_peak);
+        assert!(plan.hip(Side::Right, &q).y < plan.hip(Side::Left, &q).y);
+    }
+
+    #[test]
+    fn the_pelvis_travels_at_the_walking_speed_in_steady_walking_and_never_backwards() {
+        let plan = plan_of(STEADY);
+        let p = plan.params;
+        for t in times(-2.0, 4.0, 600) {
+            let z = plan.pelvis(t).position.z - plan.root_rest.z;
+            assert!((z - p.velocity * t).abs() < 1e-12, "t = {t}");
+        }
+        let plan = plan_of(LONG);
+        let (a, b) = plan.steady_span();
+        let z_a = plan.pelvis(a).position.z;
+        for t in times(a, b, 600) {
+            let d = plan.pelvis(t).position.z - z_a;
+            assert!((d - p.velocity * (t - a)).abs() < 1e-9, "t = {t}");
+        }
+        for xml in [START_STOP, LONG] {
+            let plan = plan_of(xml);
+            let mut prev = f64::NEG_INFINITY;
+            for t in times(-1.0, 16.0, 17000) {
+                let z = plan.pelvis(t).position.z;
+                assert!(z >= prev, "t = {t}: back from {prev} to {z}");
+                prev = z;
+            }
+        }
+    }
+}

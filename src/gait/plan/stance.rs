@@ -220,3 +220,209 @@ impl WalkPlan {
         (l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * flexion.cos()).sqrt()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::steps::Phase;
+    use super::super::testkit::{plan_of, times, LONG, START_STOP, STEADY};
+    use super::*;
+
+    /// World heel, ball (toe joint) and toe tip of a foot target, by forward kinematics of
+    /// its ankle, rotation and toe bend, as the animator poses the foot.
+    fn contact_points(plan: &WalkPlan, side: Side, foot: &FootTarget) -> [DVec3; 3] {
+        let [heel, ball, toe] = plan.foot_points(side);
+        let rot = foot.rotation.expect("a stance foot has its rotation");
+        let ball_w = foot.ankle + rot * ball;
+        let toes = rot * DQuat::from_rotation_x(-foot.toe_bend);
+        [
+            foot.ankle + rot * heel,
+            ball_w,
+            ball_w + toes * (toe - ball),
+        ]
+    }
+
+    /// The same points with the foot flat on the plant of cycle `k`.
+    fn flat_points(plan: &WalkPlan, side: Side, k: i64) -> [DVec3; 3] {
+        plan.foot_points(side).map(|q| plan.plant(side, k) + q)
+    }
+
+    /// Pitch of a foot rotation about the figure's left axis (positive = toe up), rad.
+    fn pitch(foot: &FootTarget) -> f64 {
+        let (axis, angle) = foot.rotation.expect("rotation").to_axis_angle();
+        if angle.abs() < 1e-12 {
+            return 0.0;
+        }
+        assert!(axis.x.abs() > 1.0 - 1e-9, "pitch about +x only: {axis}");
+        -axis.x * angle
+    }
+
+    #[test]
+    fn the_heel_does_not_move_while_the_foot_rolls_down_onto_it() {
+        let plan = plan_of(STEADY);
+        let ts = plan.params.t_stance;
+        for side in Side::BOTH {
+            for k in [-1, 0, 3] {
+                let heel = flat_points(&plan, side, k)[0];
+                for f in times(0.0, FOOT_FLAT, 400).filter(|&f| f < FOOT_FLAT) {
+                    let foot = plan.stance_foot(side, k, f * ts);
+                    assert_eq!(foot.contact, Contact::Heel, "f = {f}");
+                    let [h, _, toe] = contact_points(&plan, side, &foot);
+                    assert!(
+                        h.distance(heel) <= 1e-9,
+                        "f = {f}: heel moved {}",
+                        h.distance(heel)
+                    );
+                    assert!(f == 0.0 || toe.y > heel.y, "the toe comes down from above");
+                }
+                // It strikes toe up by the heel-strike pitch.
+                let strike = plan.stance_foot(side, k, 0.0);
+                assert!((pitch(&strike) - HEEL_STRIKE_PITCH).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn the_foot_is_flat_from_foot_flat_to_heel_off_and_joins_its_rockers_continuously() {
+        let plan = plan_of(STEADY);
+        let ts = plan.params.t_stance;
+        for side in Side::BOTH {
+            let k = 2;
+            let plant = plan.plant(side, k);
+            for f in times(FOOT_FLAT, HEEL_OFF, 300).filter(|&f| f < HEEL_OFF) {
+                let foot = plan.stance_foot(side, k, f * ts);
+                assert_eq!(foot.contact, Contact::Flat, "f = {f}");
+                assert_eq!(foot.ankle, plant);
+                assert_eq!(foot.rotation, Some(DQuat::IDENTITY));
+                assert_eq!(foot.toe_bend, 0.0);
+            }
+            // The phases change at the constants, without a jump.
+            let at = |f: f64| plan.stance_foot(side, k, f * ts);
+            assert_eq!(at(FOOT_FLAT - 1e-9).contact, Contact::Heel);
+            assert_eq!(at(HEEL_OFF).contact, Contact::Ball);
+            assert!(at(FOOT_FLAT - 1e-9).ankle.distance(plant) < 1e-6);
+            assert!(at(HEEL_OFF + 1e-9).ankle.distance(plant) < 1e-6);
+        }
+    }
+
+    #[test]
+    fn the_ball_and_then_the_toe_tip_do_not_move_in_the_ball_and_toe_rocker() {
+        let plan = plan_of(STEADY);
+        let ts = plan.params.t_stance;
+        let rock_start = nominal_roll(TOE_ROCK);
+        for side in Side::BOTH {
+            let k = 1;
+            let [_, ball, toe] = flat_points(&plan, side, k);
+            for roll in times(0.0, MAX_ROLL, 800) {
+                let foot = plan.rolled_foot(side, k, roll);
+                assert_eq!(foot.contact, Contact::Ball);
+                let [_, b, t] = contact_points(&plan, side, &foot);
+                assert!(
+                    t.distance(toe) <= 1e-9,
+                    "roll {roll}: toe tip moved {}",
+                    t.distance(toe)
+                );
+                assert!(
+                    (pitch(&foot) + TOE_OFF_PITCH * roll).abs() < 1e-9,
+                    "heel up"
+                );
+                if roll <= rock_start {
+                    // Toes flat: the hind foot turns about the ball.
+                    assert!(
+                        b.distance(ball) <= 1e-9,
+                        "roll {roll}: ball moved {}",
+                        b.distance(ball)
+                    );
+                    assert!((foot.toe_bend - TOE_OFF_PITCH * roll).abs() < 1e-12);
+                } else if roll > rock_start + 0.05 {
+                    // The toes tip about the toe tip and lift the ball.
+                    assert!(b.y > ball.y + 1e-4, "roll {roll}: ball still down");
+                }
+            }
+            // The nominal roll reaches the toe-off configuration at the end of stance: the
+            // hind foot at the toe-off pitch, the toes at the toe-rocker pitch.
+            let off = plan.stance_foot(side, k, ts * (1.0 - 1e-12));
+            assert!((pitch(&off) + TOE_OFF_PITCH).abs() < 1e-6);
+            assert!((off.toe_bend - (TOE_OFF_PITCH - TOE_ROCK_PITCH)).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn the_adjusted_roll_keeps_the_toe_tip_and_stays_between_nominal_and_max_roll() {
+        for xml in [STEADY, START_STOP, LONG] {
+            let plan = plan_of(xml);
+            let ts = plan.params.t_stance;
+            for side in Side::BOTH {
+                for t in times(-1.0, 16.0, 17000) {
+                    let Phase::Stance { k, tau } = plan.phase(side, t) else {
+                        continue;
+                    };
+                    let foot = plan.foot(side, t);
+                    if foot.contact != Contact::Ball {
+                        continue;
+                    }
+                    let toe = flat_points(&plan, side, k)[2];
+                    let t_w = contact_points(&plan, side, &foot)[2];
+                    assert!(t_w.distance(toe) <= 1e-9, "{side:?} t = {t}");
+                    let roll = -pitch(&foot) / TOE_OFF_PITCH;
+                    assert!(roll <= MAX_ROLL + 1e-9, "{side:?} t = {t}: roll {roll}");
+                    if xml == STEADY {
+                        // A trailing leg only ever rolls further than nominal.
+                        assert!(
+                            roll >= nominal_roll(tau / ts) - 1e-6,
+                            "t = {t}: roll {roll}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_stance_foot_moves_continuously_in_time() {
+        // The pre-swing roll follows the hip continuously: halving the time step halves the
+        // largest step of the ankle (a jump would not shrink), below a foot's speeds.
+        for xml in [STEADY, START_STOP] {
+            let plan = plan_of(xml);
+            for dt in [1e-4, 1e-5] {
+                let mut worst: f64 = 0.0;
+                for side in Side::BOTH {
+                    let mut prev: Option<DVec3> = None;
+                    for i in 0..(8.0 / dt) as usize {
+                        let t = i as f64 * dt;
+                        let foot = plan.foot(side, t);
+                        if foot.contact == Contact::Swing {
+                            prev = None;
+                            continue;
+                        }
+                        if let Some(a) = prev {
+                            worst = worst.max(a.distance(foot.ankle));
+                        }
+                        prev = Some(foot.ankle);
+                    }
+                }
+                assert!(worst < 4.0 * dt, "dt {dt}: the ankle stepped {worst} m");
+            }
+        }
+    }
+
+    #[test]
+    fn the_knee_target_is_the_gait_curve_walking_and_relaxed_standing() {
+        let plan = plan_of(STEADY);
+        let deg = |d: f64| d.to_radians();
+        // At 1.3 m/s: 2° at heel strike, the 15° loading-response peak, 36° at toe off.
+        for (f, want) in [(0.0, 2.0), (0.226, 15.0), (0.645, 4.0), (1.0, 36.0)] {
+            assert!((plan.knee_target(Side::Left, 3, f, 2.0) - deg(want)).abs() < 1e-12);
+        }
+        // The peak grows with speed.
+        let fast = plan_of(r#"<scene duration="4"><walk velocity="1.69"/></scene>"#);
+        let load = 15.0 * (0.7 + 0.3 * 1.3);
+        assert!((fast.knee_target(Side::Left, 3, 0.226, 2.0) - deg(load)).abs() < 1e-12);
+        // Standing before a start and after a stop: relaxed, not the gait's flexion.
+        let plan = plan_of(START_STOP);
+        for f in [0.0, 0.1, 0.3, 0.5] {
+            assert_eq!(plan.knee_target(Side::Left, -1, f, 0.0), STAND_KNEE);
+            let kf = plan.final_cycle(Side::Right).expect("a stop");
+            assert_eq!(plan.knee_target(Side::Right, kf, f, 20.0), STAND_KNEE);
+        }
+    }
+}

@@ -384,3 +384,136 @@ impl WalkPlan {
             .fold(f64::INFINITY, f64::min)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::testkit::{plan_of, times, LONG, START_STOP, STEADY};
+    use super::*;
+
+    /// Every swing of `side` in the walk: the cycle it leaves, its toe-off and heel-strike
+    /// times, s.
+    fn swings(plan: &WalkPlan, side: Side) -> Vec<(i64, f64, f64)> {
+        let p = plan.params;
+        let first = plan.first_heel_strike(side);
+        (-3..16)
+            .map(|k| {
+                let t_to = first + k as f64 * p.t_cycle + p.t_stance;
+                (k, t_to, t_to + p.t_swing)
+            })
+            .filter(|&(k, t_to, _)| {
+                matches!(plan.phase(side, t_to + 1e-6), Phase::Swing { k: got, .. } if got == k)
+            })
+            .filter(|&(_, t_to, _)| t_to < 16.0)
+            .collect()
+    }
+
+    #[test]
+    fn a_swing_leaves_from_the_toe_off_ankle_and_lands_on_the_heel_strike_ankle() {
+        for xml in [STEADY, START_STOP, LONG] {
+            let plan = plan_of(xml);
+            for side in Side::BOTH {
+                let all = swings(&plan, side);
+                assert!(all.len() >= 3, "{side:?}: {all:?}");
+                for (k, t_to, t_hs) in all {
+                    let before = plan.foot(side, t_to - 1e-9);
+                    let after = plan.foot(side, t_to + 1e-9);
+                    assert_eq!(before.contact, Contact::Ball);
+                    assert_eq!(after.contact, Contact::Swing);
+                    let d = before.ankle.distance(after.ankle);
+                    assert!(d <= 1e-6, "{side:?} toe off {k}: {d} m");
+                    let before = plan.foot(side, t_hs - 1e-9);
+                    let after = plan.foot(side, t_hs + 1e-9);
+                    assert_eq!(before.contact, Contact::Swing);
+                    assert_eq!(after.contact, Contact::Heel);
+                    let d = before.ankle.distance(after.ankle);
+                    assert!(d <= 1e-6, "{side:?} heel strike {}: {d} m", k + 1);
+                    // The foot turns continuously through both too.
+                    let turn = |a: &FootTarget, b: &FootTarget| {
+                        a.rotation
+                            .map_or(f64::NAN, |r| r.angle_between(b.rotation.unwrap_or(r)))
+                    };
+                    let (a, b) = (plan.foot(side, t_to - 1e-9), plan.foot(side, t_to + 1e-9));
+                    assert!(turn(&a, &b) < 1e-6, "{side:?} toe off {k}");
+                    assert!(
+                        turn(&before, &after) < 1e-6,
+                        "{side:?} heel strike {}",
+                        k + 1
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_ankle_only_moves_forward_in_the_air() {
+        for xml in [STEADY, START_STOP, LONG] {
+            let plan = plan_of(xml);
+            for side in Side::BOTH {
+                for (k, t_to, t_hs) in swings(&plan, side) {
+                    let mut prev = plan.foot(side, t_to).ankle.z;
+                    for t in times(t_to, t_hs - 1e-9, 500) {
+                        let z = plan.foot(side, t).ankle.z;
+                        assert!(z >= prev - 1e-12, "{side:?} swing {k} at {t}: {prev} → {z}");
+                        prev = z;
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_foot_clears_the_ground_in_mid_swing() {
+        for xml in [STEADY, START_STOP, LONG] {
+            let plan = plan_of(xml);
+            let p = plan.params;
+            let want = CLEARANCE * p.body_height;
+            for side in Side::BOTH {
+                let points = plan.foot_points(side);
+                // The ground: the lowest point of the foot standing flat.
+                let ground = points
+                    .iter()
+                    .map(|q| (plan.plant(side, 0) + *q).y)
+                    .fold(f64::INFINITY, f64::min);
+                for (k, t_to, _) in swings(&plan, side) {
+                    let mut lowest = f64::INFINITY;
+                    // Full clearance is asked through mid swing (less while the toe lifts
+                    // and as the heel comes down).
+                    for sigma in times(0.3, 0.65, 200) {
+                        let foot = plan.foot(side, t_to + sigma * p.t_swing);
+                        let rot = foot.rotation.unwrap_or(DQuat::IDENTITY);
+                        for q in points {
+                            lowest = lowest.min((foot.ankle + rot * q).y - ground);
+                        }
+                    }
+                    assert!(
+                        lowest >= want - 2.5e-4,
+                        "{side:?} swing {k}: {lowest} m above the ground, want {want} m"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn steady_swings_are_one_path_moved_a_stride_at_a_time() {
+        let plan = plan_of(STEADY);
+        let p = plan.params;
+        let stride = DVec3::new(0.0, 0.0, 2.0 * p.step_length);
+        for side in Side::BOTH {
+            let first = plan.first_heel_strike(side);
+            for k in [-2, 1, 5] {
+                for sigma in times(0.01, 0.99, 50) {
+                    let t0 = first + p.t_stance + sigma * p.t_swing;
+                    let a = plan.foot(side, t0);
+                    let b = plan.foot(side, t0 + k as f64 * p.t_cycle);
+                    let d = (b.ankle - a.ankle - stride * k as f64).length();
+                    assert!(d < 1e-9, "{side:?} k {k} σ {sigma}: {d} m, {a:?} {b:?}");
+                }
+            }
+            // It lands where the next plant's heel strike is.
+            let land = plan.foot(side, first + p.t_cycle - 1e-9);
+            let strike = plan.stance_foot(side, 1, 0.0);
+            assert!(land.ankle.distance(strike.ankle) < 1e-6);
+        }
+    }
+}

@@ -402,3 +402,184 @@ impl WalkPlan {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::testkit::{plan_of, times, LONG, START_STOP, STEADY};
+    use super::super::{PelvisTarget, WalkSample};
+    use super::*;
+    use glam::DVec3;
+
+    /// The plan's own steady pattern: the same walk with the overrides taken away.
+    fn without_transitions(plan: &WalkPlan) -> WalkPlan {
+        let mut steady = plan.clone();
+        steady.transient = None;
+        steady
+    }
+
+    fn horizontal(q: &PelvisTarget) -> [f64; 4] {
+        [q.position.x, q.position.z, q.yaw, q.list]
+    }
+
+    #[test]
+    fn the_figure_stands_still_until_start_at() {
+        for xml in [START_STOP, LONG] {
+            let plan = plan_of(xml);
+            let tl = plan.timeline;
+            let s = tl.start_at.expect("a standing start");
+            let dt = plan.params.t_cycle / 256.0;
+            let window = plan.transient.as_ref().expect("transitions").windows[0];
+            let (q0, feet) = (
+                plan.pelvis(-5.0),
+                Side::BOTH.map(|side| plan.foot(side, -5.0)),
+            );
+            assert_eq!(
+                (q0.yaw, q0.list),
+                (0.0, 0.0),
+                "no gait rhythm while standing"
+            );
+            for t in times(-5.0, s, 5000) {
+                let q = plan.pelvis(t);
+                // Feet, forward position, sway and rotations: exactly still.
+                assert_eq!(horizontal(&q), horizontal(&q0), "t = {t}");
+                for side in Side::BOTH {
+                    assert_eq!(plan.foot(side, t), feet[side.index()], "{side:?} t = {t}");
+                }
+                // The height: exactly still before the start's window; in it, the table's
+                // Catmull–Rom sum rounds by an ulp, and in its last sample before
+                // `start-at` it already leans on the first moving sample (< 0.1 µm).
+                let dy = (q.position.y - q0.position.y).abs();
+                if t < window.from {
+                    assert_eq!(dy, 0.0, "t = {t}");
+                } else if t < s - dt {
+                    assert!(dy <= 2e-16, "t = {t}: {dy}");
+                } else {
+                    assert!(dy < 1e-7, "t = {t}: {dy}");
+                }
+            }
+            // And then it moves off.
+            let later = plan.pelvis(s + 0.05);
+            assert!(later.position.z > q0.position.z + 1e-5);
+            assert!(plan.activity(s + 0.05) > 0.0 && plan.activity(s) == 0.0);
+        }
+    }
+
+    #[test]
+    fn the_figure_stands_still_once_the_stop_has_settled() {
+        for xml in [START_STOP, LONG] {
+            let plan = plan_of(xml);
+            let tl = plan.timeline;
+            let tc = plan.params.t_cycle;
+            let settle = tl.step_time(tl.closing_step().expect("a stop")) + SETTLE * tc;
+            let windows = &plan.transient.as_ref().expect("transitions").windows;
+            let end = windows[windows.len() - 1].to;
+            let (q1, feet) = (
+                plan.pelvis(100.0),
+                Side::BOTH.map(|side| plan.foot(side, 100.0)),
+            );
+            assert_eq!(
+                (q1.yaw, q1.list),
+                (0.0, 0.0),
+                "no gait rhythm while standing"
+            );
+            for t in times(settle, 100.0, 20000) {
+                let q = plan.pelvis(t);
+                assert_eq!(horizontal(&q), horizontal(&q1), "t = {t}");
+                for side in Side::BOTH {
+                    assert_eq!(plan.foot(side, t), feet[side.index()], "{side:?} t = {t}");
+                }
+                // The height settles over the smoothing's reach (~0.3 s) after the pelvis
+                // has stopped, and holds from the window's end.
+                let dy = (q.position.y - q1.position.y).abs();
+                let allowed = if t >= end { 2e-16 } else { 5e-5 };
+                assert!(dy <= allowed, "t = {t}: {dy}");
+            }
+            // Before settling it was still moving.
+            let before = plan.pelvis(settle - 0.2);
+            assert!(before.position.z < q1.position.z - 1e-4);
+        }
+    }
+
+    #[test]
+    fn outside_the_windows_the_walk_is_the_steady_pattern_bit_for_bit() {
+        let plan = plan_of(LONG);
+        let steady = without_transitions(&plan);
+        let (a, b) = plan.steady_span();
+        let tc = plan.params.t_cycle;
+        assert!(
+            b - a > 3.0 * tc,
+            "a steady stretch of several cycles: [{a}, {b}]"
+        );
+        let (mut s, mut s_steady) = (WalkSample::default(), WalkSample::default());
+        // From one height-table sample into the span: the start's table reaches that far
+        // past its window, with a cross-fade weight below 1e-4 (a few nm).
+        for t in times(a, b, 4000) {
+            plan.sample(t, &mut s);
+            steady.sample(t, &mut s_steady);
+            if t < a + tc / 256.0 {
+                assert!((s.pelvis.position.y - s_steady.pelvis.position.y).abs() < 1e-7);
+                continue;
+            }
+            assert_eq!(s.pelvis, s_steady.pelvis, "t = {t}");
+            assert_eq!(s.feet, s_steady.feet, "t = {t}");
+            for side in Side::BOTH {
+                let (x, y) = (&s.legs[side.index()], &s_steady.legs[side.index()]);
+                assert_eq!(
+                    (x.root_rot, x.mid_rot, x.end_rot),
+                    (y.root_rot, y.mid_rot, y.end_rot)
+                );
+            }
+        }
+        // Inside the windows it is not.
+        for t in [
+            0.0,
+            plan.timeline.start_at.unwrap_or(0.0) + 0.3,
+            b + 2.0 * tc,
+        ] {
+            assert_ne!(plan.pelvis(t), steady.pelvis(t), "t = {t}");
+        }
+    }
+
+    #[test]
+    fn the_steady_stretch_is_the_walk_without_transitions_moved_by_the_offset() {
+        // The same walk steady from the start: its time runs from the other's origin, and its
+        // steps sit `offset` behind. (Equal to rounding: the origin and the offset are added
+        // in a different order, and the height series is fitted at shifted times.)
+        let plan = plan_of(LONG);
+        let plain = plan_of(STEADY);
+        let (o, dz) = (plan.timeline.origin, plan.offset);
+        let shift = DVec3::new(0.0, 0.0, dz);
+        let (a, b) = plan.steady_span();
+        // (Not exactly at the ends: they are heel strikes, which `t − o` may round across.)
+        for t in times(a + plan.params.t_cycle / 256.0, b - 1e-9, 2000) {
+            let (q, r) = (plan.pelvis(t), plain.pelvis(t - o));
+            let d = (q.position - (r.position + shift)).length();
+            assert!(d < 1e-9, "t = {t}: {d} m");
+            assert!((q.yaw - r.yaw).abs() < 1e-12 && (q.list - r.list).abs() < 1e-12);
+            for side in Side::BOTH {
+                let (f, g) = (plan.foot(side, t), plain.foot(side, t - o));
+                assert_eq!(f.contact, g.contact, "{side:?} t = {t}");
+                assert!(
+                    (f.ankle - (g.ankle + shift)).length() < 1e-9,
+                    "{side:?} t = {t}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_start_that_runs_into_a_stop_has_no_steady_stretch_and_one_window() {
+        let plan = plan_of(START_STOP);
+        let (a, b) = plan.steady_span();
+        assert!(a >= b, "[{a}, {b}]");
+        let tr = plan.transient.as_ref().expect("transitions");
+        assert_eq!(tr.windows.len(), 1);
+        assert!(tr.windows[0].hold_before && tr.windows[0].hold_after);
+        // A walk with both but far apart has a window for each, holding at its outer end.
+        let plan = plan_of(LONG);
+        let w = &plan.transient.as_ref().expect("transitions").windows;
+        assert_eq!(w.len(), 2);
+        assert!(w[0].hold_before && !w[0].hold_after && !w[1].hold_before && w[1].hold_after);
+        assert!(plan.steady_span().0 >= w[0].to && plan.steady_span().1 <= w[1].from);
+    }
+}

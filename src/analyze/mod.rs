@@ -17,7 +17,7 @@ use crate::skeleton::{Pose, Side, Skeleton, WorldPose};
 pub const CONTACT_HEIGHT: f64 = 0.0005;
 
 /// Normative curves shipped with strider (see `assets/gait/SOURCES.md`).
-pub const NORMATIVE_CSV: &str = include_str!("../assets/gait/normative.csv");
+pub const NORMATIVE_CSV: &str = include_str!("../../assets/gait/normative.csv");
 
 /// One normative curve sample.
 #[derive(Debug, Clone, Copy, PartialEq)]

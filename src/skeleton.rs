@@ -355,8 +355,7 @@ impl Skeleton {
         self.sites.iter().position(|s| s.name == name)
     }
 
-    /// Nearest ancestor of `joint` that the figure has among `candidates`' order, used to
-    /// find e.g. the joint the shoulders hang from whatever the level of articulation.
+    /// The parent of `joint` (an index into this skeleton's joints), `None` for the root.
     pub fn parent_of(&self, joint: usize) -> Option<usize> {
         self.parents[joint]
     }

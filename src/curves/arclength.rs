@@ -3,7 +3,8 @@
 //! (The accuracy argument is on [`ArcLengthTable`], where it is rendered publicly.)
 
 use super::cardinal::{CardinalSpline, Piecewise};
-use super::{CurveError, SplinePoint};
+use super::error::CurveError;
+use super::point::SplinePoint;
 
 /// Default absolute arc-length tolerance, in the points' unit (metres for paths).
 pub const DEFAULT_ARC_TOLERANCE: f64 = 1e-9;
@@ -328,8 +329,8 @@ impl<P: SplinePoint> CardinalSpline<P> {
     /// bounds give the negated length), within absolute `tolerance`.
     pub fn arc_length_between(&self, u0: f64, u1: f64, tolerance: f64) -> Result<f64, CurveError> {
         check_tolerance(tolerance)?;
-        super::check_finite("parameter", 0, u0)?;
-        super::check_finite("parameter", 1, u1)?;
+        super::error::check_finite("parameter", 0, u0)?;
+        super::error::check_finite("parameter", 1, u1)?;
         if u1 < u0 {
             return self.arc_length_between(u1, u0, tolerance).map(|l| -l);
         }

@@ -1,7 +1,8 @@
 //! Cardinal splines: piecewise cubic Hermite curves whose tangents come from the neighbouring
 //! control points, scaled by `1 − τ`.
 
-use super::{check_finite, check_times, CurveError, SplinePoint};
+use super::error::{check_finite, check_times, CurveError};
+use super::point::SplinePoint;
 
 /// Piecewise cubic in power form over knots: on segment `i`, with `s = (t − t_i) / h_i` in
 /// `[0, 1]`, the value is `a + b s + c s² + d s³`.

@@ -1,7 +1,10 @@
 //! Fitting a kinetic curve to a path: the velocity curve that carries a body along an
 //! arc-length table through its control points at given times.
 
-use super::{ArcLengthTable, CurveError, SplinePoint, VelocityCurve};
+use super::arclength::ArcLengthTable;
+use super::error::CurveError;
+use super::motion::VelocityCurve;
+use super::point::SplinePoint;
 
 /// The velocity curve (the paper's straight-line pieces of speed) that takes a body along
 /// the path of `table` through its control points at given times: zero speed at the end

@@ -3,7 +3,7 @@
 use glam::{DQuat, DVec3, EulerRot};
 
 use super::cardinal::{check_tension, TimedCardinal};
-use super::{check_finite, check_times, CurveError};
+use super::error::{check_finite, check_times, CurveError};
 
 /// One keyframe: a time and Euler angles about the joint's local X, Y, Z axes.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -6,7 +6,7 @@ use glam::DVec3;
 
 use super::arclength::{ArcLengthTable, DEFAULT_ARC_TOLERANCE};
 use super::cardinal::{CardinalSpline, Piecewise};
-use super::{check_finite, check_times, CurveError};
+use super::error::{check_finite, check_times, CurveError};
 
 /// Allowed disagreement between a kinetic curve's distance and the path's arc length, metres:
 /// `10⁻⁶ · max(path length, 1 m)` (1 µm per metre; far below anything visible, far above the

@@ -6,7 +6,7 @@
 //! consecutive roots (over all joints) feasibility cannot change, so one test per sub-interval
 //! gives the exact feasible set, for both Euler solution families of every joint at once.
 
-use super::IkError;
+use super::error::IkError;
 use glam::{DMat3, DQuat};
 use std::f64::consts::{PI, TAU};
 

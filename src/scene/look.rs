@@ -1,7 +1,7 @@
 //! `<look>` (how the figure and ground are drawn) and `<overlay>` (trajectories, labels,
 //! the gait-phase strip): parsed and resolved here so the renderer sees no optional values.
 
-use super::Rgba;
+use super::colour::Rgba;
 use crate::xml::{self, Element, XmlError};
 
 /// How the ground is drawn.

@@ -6,7 +6,12 @@ use std::sync::Arc;
 
 use glam::DVec3;
 
+mod colour;
+mod limits;
 pub mod look;
+
+pub use colour::Rgba;
+pub use limits::{FPS_RANGE, MAX_COORD, MAX_DURATION, MAX_FRAMES, MAX_PIXELS, MAX_SIDE};
 pub use look::{GroundStyle, Hud, LookSpec, OverlaySpec, Trail};
 
 use crate::figure::{self, FigureError};
@@ -17,64 +22,6 @@ use crate::xml::{self, Element, FileError, Loc, XmlError, XmlLimits};
 pub mod script;
 
 pub use script::{Script, ScriptGoal, ScriptKeyframes, ScriptPath};
-
-/// Most frames one scene may have.
-pub const MAX_FRAMES: usize = 1_000_000;
-/// Largest image side, pixels.
-pub const MAX_SIDE: u32 = 8192;
-/// Largest image area, pixels.
-pub const MAX_PIXELS: u64 = 8192 * 4608;
-/// Frame-rate range, frames per second.
-pub const FPS_RANGE: (f64, f64) = (1.0, 1000.0);
-/// Longest scene, seconds.
-pub const MAX_DURATION: f64 = 3600.0;
-/// Largest world coordinate a scene may give (camera target and position), metres: a
-/// walk of the longest scene at the highest speed covers 18 km.
-pub const MAX_COORD: f64 = 100_000.0;
-
-/// An sRGB colour with alpha, 8 bits per channel.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Rgba {
-    /// Red.
-    pub r: u8,
-    /// Green.
-    pub g: u8,
-    /// Blue.
-    pub b: u8,
-    /// Alpha (255 = opaque).
-    pub a: u8,
-}
-
-impl Rgba {
-    /// An opaque colour.
-    pub const fn rgb(r: u8, g: u8, b: u8) -> Rgba {
-        Rgba { r, g, b, a: 255 }
-    }
-
-    /// Parses `#rrggbb`, `#rrggbbaa` or `#rgb`.
-    pub fn parse(s: &str) -> Option<Rgba> {
-        let h = s.trim().strip_prefix('#')?;
-        let byte = |i: usize| u8::from_str_radix(h.get(i..i + 2)?, 16).ok();
-        match h.len() {
-            6 => Some(Rgba::rgb(byte(0)?, byte(2)?, byte(4)?)),
-            8 => Some(Rgba {
-                r: byte(0)?,
-                g: byte(2)?,
-                b: byte(4)?,
-                a: byte(6)?,
-            }),
-            3 => {
-                let n = |i: usize| {
-                    u8::from_str_radix(h.get(i..i + 1)?, 16)
-                        .ok()
-                        .map(|v| v * 17)
-                };
-                Some(Rgba::rgb(n(0)?, n(1)?, n(2)?))
-            }
-            _ => None,
-        }
-    }
-}
 
 /// Which way the camera looks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

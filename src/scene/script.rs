@@ -18,7 +18,7 @@ use crate::hanim::JointName;
 use crate::skeleton::Skeleton;
 use crate::xml::{Element, Loc, XmlError};
 
-use super::MAX_DURATION;
+use super::limits::MAX_DURATION;
 
 /// Joints a `<path>` may drive: the pelvis (root position) and the limb end joints (by IK).
 pub const PATH_JOINTS: [JointName; 5] = [

@@ -294,7 +294,7 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     // The motion, built once: unreachable goals and paths are warnings; say them, then
     // render anyway.
     let source = pipeline::FrameSource::for_range(&scene, range.clone())?;
-    for w in source.animator().warnings() {
+    for w in source.warnings() {
         eprintln!("{w}");
     }
     let job = pipeline::Job {

@@ -35,6 +35,8 @@ pub struct FrameSource<'a> {
     scene: &'a Scene,
     animator: Animator,
     clip: ClipData,
+    /// The motion's warnings, then the frame's (see [`FrameSource::warnings`]).
+    warnings: Vec<String>,
 }
 
 /// Per-worker scratch: reused across frames so a frame allocates nothing new. Holds no
@@ -66,10 +68,13 @@ impl<'a> FrameSource<'a> {
     pub fn for_range(scene: &'a Scene, range: Range<usize>) -> Result<FrameSource<'a>, FrameError> {
         let animator = Animator::new(scene)?;
         let clip = clip::clip_data(scene, &animator, &range);
+        let mut warnings = animator.warnings().to_vec();
+        warnings.extend(crate::render::scene_warnings(scene));
         Ok(FrameSource {
             scene,
             animator,
             clip,
+            warnings,
         })
     }
 
@@ -81,6 +86,14 @@ impl<'a> FrameSource<'a> {
     /// The motion.
     pub fn animator(&self) -> &Animator {
         &self.animator
+    }
+
+    /// Warnings about the scene, decided before any frame is drawn: unreachable `<path>`
+    /// and `<goal>` targets (`file:line:col: warning: …` with the miss in metres), and
+    /// settings the frames draw reduced (a ground grid too dense to see). The render goes
+    /// on.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
     }
 
     /// The per-clip render data.

@@ -41,6 +41,70 @@ pub(crate) fn opaque_from(f: &FrameInput<'_>) -> u32 {
     }
 }
 
+/// Closest two grid lines (or checker edges) may come on screen, pixels: denser lines are
+/// one blur, so the grid is drawn coarser instead (see [`GridStep`]).
+pub(crate) const MIN_GRID_PIXELS: f64 = 3.0;
+
+/// Most grid lines drawn across one direction of the visible ground (and so at most this
+/// squared over two checker cells): bounds the work of a frame by the image, whatever the
+/// world's scale.
+pub(crate) const MAX_GRID_LINES: f64 = 400.0;
+
+/// The grid spacing a frame draws, m: the scene's `grid`, or — where its lines would be
+/// denser than [`MIN_GRID_PIXELS`] or more than [`MAX_GRID_LINES`] across the visible
+/// ground — the smallest `grid × 10ⁿ` that is not (every line drawn is still one of the
+/// scene's lines).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct GridStep {
+    /// The spacing drawn, m.
+    pub drawn: f64,
+    /// The scene's spacing, m.
+    pub asked: f64,
+}
+
+impl GridStep {
+    /// The step for the visible ground of `cam`: `span` metres across at `px_per_m`
+    /// (orthographic), or `span` metres of disc (perspective, `px_per_m` = `None`).
+    fn for_view(asked: f64, span: f64, px_per_m: Option<f64>) -> GridStep {
+        let mut drawn = asked;
+        // Ten times coarser each round; 400 rounds reach any f64 scale (and stop at ∞).
+        for n in 1..400 {
+            let dense = px_per_m.is_some_and(|px| drawn * px < MIN_GRID_PIXELS);
+            let many = span / drawn > MAX_GRID_LINES;
+            if !(dense || many) || !drawn.is_finite() {
+                break;
+            }
+            drawn = asked * 10f64.powi(n);
+        }
+        GridStep { drawn, asked }
+    }
+
+    /// The step a frame seen through `cam` on an image `width` × `height` draws.
+    pub(crate) fn of(cam: &Camera, asked: f64, width: f64, height: f64) -> GridStep {
+        let target = cam.target();
+        if edge_on(cam) {
+            let px = cam.project(target).px_per_m as f64;
+            GridStep::for_view(asked, width / px + 2.0 * asked, Some(px))
+        } else if cam.is_perspective() {
+            GridStep::for_view(asked, 2.0 * disc_radius(cam, asked), None)
+        } else {
+            let px = cam.project(target).px_per_m as f64;
+            let radius = width.hypot(height) / px / 2.0 + 2.0 * asked;
+            GridStep::for_view(asked, 2.0 * radius, Some(px))
+        }
+    }
+
+    /// Whether the frame draws a coarser grid than the scene asks for.
+    pub(crate) fn is_reduced(&self) -> bool {
+        self.drawn != self.asked
+    }
+}
+
+/// Radius of the perspective view's disc of ground around the target, m.
+fn disc_radius(cam: &Camera, g: f64) -> f64 {
+    (12.0 * g).clamp(4.0, 40.0).max(cam.target().y * 8.0)
+}
+
 /// Draws the ground plane and its lines.
 pub(crate) fn draw_ground(list: &mut DisplayList, f: &FrameInput<'_>) {
     let look = f.look;
@@ -50,7 +114,8 @@ pub(crate) fn draw_ground(list: &mut DisplayList, f: &FrameInput<'_>) {
     let cam = f.camera;
     let (w, h) = (f.image.width as f32, f.image.height as f32);
     let ui = h / 480.0;
-    let g = look.grid;
+    let step = GridStep::of(cam, look.grid, f64::from(w), f64::from(h));
+    let g = step.drawn;
     let target = cam.target();
     if edge_on(cam) {
         let horizon = cam.project(DVec3::new(target.x, 0.0, target.z)).y;
@@ -110,10 +175,11 @@ pub(crate) fn draw_ground(list: &mut DisplayList, f: &FrameInput<'_>) {
     // A real plane: the top view sees ground everywhere; the perspective view a disc of
     // ground around the target whose lines fade towards its rim.
     let radius = if cam.is_perspective() {
-        (12.0 * g).clamp(4.0, 40.0).max(cam.target().y * 8.0)
+        // The disc the scene's grid asks for, however coarse the lines drawn on it.
+        disc_radius(cam, step.asked)
     } else {
         let px = cam.project(target).px_per_m as f64;
-        f64::from(w).hypot(f64::from(h)) / px / 2.0 + 2.0 * g
+        f64::from(w).hypot(f64::from(h)) / px / 2.0 + 2.0 * step.asked
     };
     let centre = DVec3::new(target.x, 0.0, target.z);
     if cam.is_perspective() {
@@ -329,6 +395,35 @@ pub(crate) fn draw_footprints(list: &mut DisplayList, f: &FrameInput<'_>) {
                 continue;
             }
             list.ellipse(&ground_ellipse(cam, c, u, ru, rv, 1.5 * ui), col);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_grid_is_drawn_as_asked_where_its_lines_can_be_seen() {
+        // The default side view: 0.5 m cells, ~105 px apart, ~13 across the image.
+        assert_eq!(GridStep::for_view(0.5, 6.6, Some(105.0)).drawn, 0.5);
+        assert!(!GridStep::for_view(0.5, 6.6, Some(105.0)).is_reduced());
+    }
+
+    #[test]
+    fn a_grid_too_dense_or_too_many_is_drawn_coarser_by_powers_of_ten() {
+        // 0.05 m at 1 px/m: 0.05 px apart → every 5 m (5 px).
+        let s = GridStep::for_view(0.05, 800.0, Some(1.0));
+        assert!(s.is_reduced());
+        assert!((s.drawn - 5.0).abs() < 1e-9, "{}", s.drawn);
+        // A perspective disc of 1.6e6 m: at most MAX_GRID_LINES lines across.
+        let s = GridStep::for_view(0.05, 1.6e6, None);
+        assert!(1.6e6 / s.drawn <= MAX_GRID_LINES && 1.6e6 / (s.drawn / 10.0) > MAX_GRID_LINES);
+        // Any scale terminates with a bounded count.
+        for px in [1e-300, 1e-12, 1e-3] {
+            let s = GridStep::for_view(0.05, 640.0 / px, Some(px));
+            assert!((640.0 / px) / s.drawn <= MAX_GRID_LINES || !s.drawn.is_finite());
+            assert!(s.drawn * px >= MIN_GRID_PIXELS || !s.drawn.is_finite());
         }
     }
 }

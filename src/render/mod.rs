@@ -140,6 +140,34 @@ impl Renderer {
     }
 }
 
+/// Warnings about how the scene's frames will be drawn, decided once before any frame: a
+/// ground grid too dense for the image is drawn coarser (see [`ground::GridStep`]).
+pub(crate) fn scene_warnings(scene: &crate::scene::Scene) -> Vec<String> {
+    let look = &scene.look;
+    if look.ground == crate::scene::GroundStyle::None {
+        return Vec::new();
+    }
+    let cam = crate::camera::Camera::new(&scene.camera, &scene.image, None);
+    let step = ground::GridStep::of(
+        &cam,
+        look.grid,
+        f64::from(scene.image.width),
+        f64::from(scene.image.height),
+    );
+    if step.is_reduced() {
+        vec![format!(
+            "{}: warning: <look grid=\"{}\"> lines would be denser than {} px apart or more than {} across the visible ground at this camera; the ground grid is drawn every {} m instead",
+            scene.source,
+            step.asked,
+            ground::MIN_GRID_PIXELS,
+            ground::MAX_GRID_LINES,
+            step.drawn
+        )]
+    } else {
+        Vec::new()
+    }
+}
+
 /// Leg indices of both sides (computing them looks up site names, so once per clip).
 pub fn legs_of(skeleton: &Skeleton) -> [Option<Leg>; 2] {
     [skeleton.leg(Side::Left), skeleton.leg(Side::Right)]

@@ -1,0 +1,93 @@
+//! Legal camera and ground settings cannot make a frame's work unbounded: the ground grid
+//! is bounded by the image, not by the world (issue: a scene from an untrusted pull
+//! request cannot hang or exhaust a CI runner). Each scene here used to allocate until it
+//! aborted, or take seconds to minutes a frame; now each renders its frames well inside
+//! the harness's limits, with a warning that names the reduction.
+
+mod common;
+
+use std::io::Read;
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+
+/// Wall-clock limit of one run, generous for a loaded 2-core machine: a hang guard, not a
+/// speed measurement.
+const HANG_GUARD: Duration = Duration::from_secs(60);
+/// Peak memory one run may reach, bytes.
+const MEMORY_LIMIT: u64 = 200 << 20;
+
+fn run_bounded(name: &str, xml: &str) -> (String, u64) {
+    let dir = common::TempDir::new(name);
+    let scene = dir.join("scene.xml");
+    std::fs::write(&scene, xml).expect("scene");
+    let stats = dir.join("stats.json");
+    let mut child = common::strider()
+        .arg("render")
+        .arg(&scene)
+        .arg("-o")
+        .arg(dir.join("out"))
+        .args(["--frames", "0..3"])
+        .arg(format!("--stats={}", stats.display()))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("strider runs");
+    let started = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("wait") {
+            break s;
+        }
+        if started.elapsed() > HANG_GUARD {
+            let _ = child.kill();
+            panic!("{name}: still rendering 3 frames after {HANG_GUARD:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let mut err = String::new();
+    if let Some(mut e) = child.stderr.take() {
+        let _ = e.read_to_string(&mut err);
+    }
+    assert!(status.success(), "{name}: {status}: {err}");
+    let json = std::fs::read_to_string(&stats).expect("stats written");
+    let peak = json
+        .split("\"peak_memory_bytes\":")
+        .nth(1)
+        .and_then(|s| s.split([',', '}']).next())
+        .and_then(|v| v.trim().parse::<u64>().ok())
+        .expect("peak memory in the stats");
+    (err, peak)
+}
+
+#[test]
+fn ground_work_is_bounded_by_the_image_not_the_world() {
+    let cases = [
+        (
+            "tiny-scale",
+            r#"<scene duration="1"><walk/><camera scale="0.0001"/><look grid="0.05"/></scene>"#,
+            Some("every 50000 m"),
+        ),
+        (
+            "top-checker",
+            r#"<scene duration="1"><walk/><camera view="top" scale="1"/><look ground="checker" grid="0.05"/></scene>"#,
+            Some("every 5 m"),
+        ),
+        (
+            "far-target",
+            r#"<scene duration="1"><walk/><camera view="three-quarter" target="0 100000 0"/><look grid="0.05"/></scene>"#,
+            Some("drawn every"),
+        ),
+        (
+            "top-fine-grid",
+            r#"<scene duration="1"><walk/><camera view="top"/><look grid="0.05"/></scene>"#,
+            None,
+        ),
+    ];
+    for (name, xml, warning) in cases {
+        let (err, peak) = run_bounded(name, xml);
+        assert!(peak <= MEMORY_LIMIT, "{name}: peak memory {peak} bytes");
+        match warning {
+            Some(w) => assert!(err.contains("warning:") && err.contains(w), "{name}: {err}"),
+            None => assert!(!err.contains("warning:"), "{name}: {err}"),
+        }
+    }
+}

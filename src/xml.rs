@@ -34,7 +34,7 @@ impl fmt::Display for Loc {
 /// An error in an XML source, with its position. Every loader error that points into a
 /// file is one of these; the message says what is wrong and what is valid.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{loc}: {message}")]
+#[error("{loc}: {}", printable(message, MAX_MESSAGE_CHARS))]
 pub struct XmlError {
     /// Where in the file.
     pub loc: Loc,
@@ -200,6 +200,23 @@ pub fn parse_document(src: &[u8], file: &Path, limits: XmlLimits) -> Result<Elem
             ))
         }
     };
+    // XML 1.0 allows no control characters but tab, line feed and carriage return, in text
+    // or between elements.
+    if let Some(pos) = text
+        .char_indices()
+        .find(|&(_, c)| c.is_control() && !matches!(c, '\t' | '\n' | '\r'))
+        .map(|(i, _)| i)
+    {
+        let c = text[pos..].chars().next().unwrap_or('\0');
+        return Err(err_at(
+            &mut lines,
+            pos,
+            format!(
+                "control character U+{:04X} is not allowed in an XML file (only tab, line feed and carriage return are)",
+                u32::from(c)
+            ),
+        ));
+    }
     let mut reader = Reader::from_str(text);
     {
         let cfg = reader.config_mut();
@@ -552,6 +569,15 @@ impl Element {
 
     /// Fails on the first child element not in `allowed`, naming it and the closest name.
     pub fn check_children(&self, allowed: &[&str]) -> Result<(), XmlError> {
+        // Elements of these formats carry everything in attributes: text inside one (e.g.
+        // `<walk>1.3</walk>`) would be silently ignored, so it is an error.
+        if !self.text.trim().is_empty() {
+            return Err(self.error(format!(
+                "<{}> has text content \"{}\"; this format takes no text inside elements, only attributes and the elements listed for it",
+                self.name,
+                printable(self.text.trim(), 40)
+            )));
+        }
         for c in &self.children {
             if !allowed.contains(&c.name.as_str()) {
                 return Err(c.error(format!(
@@ -748,12 +774,30 @@ pub fn parse_vec<const N: usize>(a: &Attr) -> Result<[f64; N], XmlError> {
 
 /// Shortens a string for an error message.
 pub fn truncate(s: &str, max: usize) -> String {
-    if s.chars().count() <= max {
-        s.to_string()
-    } else {
-        let t: String = s.chars().take(max).collect();
-        format!("{t}…")
+    printable(s, max)
+}
+
+/// Longest message an [`XmlError`] prints, characters: a file's own text quoted in a message
+/// (a value, a name) never makes a log line longer than this.
+pub const MAX_MESSAGE_CHARS: usize = 600;
+
+/// `s` made safe to print on a terminal or in a CI log: control characters (ESC, BEL, NUL,
+/// …; not tab or newline) as `\u{1b}`-style escapes, and at most `max` characters, with
+/// `…` where it was cut.
+pub fn printable(s: &str, max: usize) -> String {
+    let mut out = String::new();
+    for (n, c) in s.chars().enumerate() {
+        if n == max {
+            out.push('…');
+            break;
+        }
+        if c.is_control() && c != '\n' && c != '\t' {
+            out.extend(c.escape_unicode());
+        } else {
+            out.push(c);
+        }
     }
+    out
 }
 
 #[cfg(test)]
@@ -762,6 +806,58 @@ mod tests {
 
     fn parse(s: &str) -> Result<Element, XmlError> {
         parse_document(s.as_bytes(), Path::new("t.xml"), XmlLimits::SCENE)
+    }
+
+    #[test]
+    fn control_characters_are_refused_where_they_are() {
+        for (doc, at) in [
+            ("<a>\n  <b/>\0<c/>\n</a>", (2, 7)),
+            ("<a x=\"\u{1b}[31m\"/>", (1, 7)),
+            ("<a>\u{7}</a>", (1, 4)),
+        ] {
+            let e = parse(doc).unwrap_err();
+            assert_eq!((e.loc.line, e.loc.col), at, "{doc:?}: {e}");
+            assert!(e.message.contains("control character"), "{e}");
+        }
+        // Tab, line feed and carriage return are whitespace.
+        assert!(parse("<a>\t\r\n<b/>\r\n</a>").is_ok());
+    }
+
+    #[test]
+    fn text_inside_an_element_is_an_error_not_ignored() {
+        let root = parse("<scene>\n  <walk>1.3</walk>\n</scene>").unwrap();
+        let e = root.children[0].check_children(&[]).unwrap_err();
+        assert!(
+            e.message.contains("text content") && e.message.contains("1.3"),
+            "{e}"
+        );
+        assert_eq!((e.loc.line, e.loc.col), (2, 3));
+        let ok = parse("<scene>\n  <walk/>\n</scene>").unwrap();
+        assert!(ok.check_children(&["walk"]).is_ok());
+    }
+
+    #[test]
+    fn messages_print_no_control_characters_and_stay_short() {
+        let e = XmlError {
+            loc: Loc {
+                file: "s.xml".into(),
+                line: 1,
+                col: 1,
+            },
+            message: format!("bad value \u{1b}]0;title\u{7}{}", "x".repeat(900_000)),
+        };
+        let shown = e.to_string();
+        assert!(
+            !shown.chars().any(|c| c == '\u{1b}' || c == '\u{7}'),
+            "{shown:.80}"
+        );
+        assert!(shown.contains("\\u{1b}"), "{shown:.80}");
+        assert!(
+            shown.chars().count() < MAX_MESSAGE_CHARS + 40,
+            "{}",
+            shown.len()
+        );
+        assert_eq!(printable("abc", 2), "ab…");
     }
 
     #[test]

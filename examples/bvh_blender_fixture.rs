@@ -81,7 +81,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     std::fs::create_dir_all(&dir)?;
     write(&figure::builtin_skeleton(1.75)?, &dir, "builtin")?;
     let loa3 = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data/x3d/HAnim1SpecificationLOA3Invisible.x3d");
+        .join("scenes/figures/HAnim1SpecificationLOA3Invisible.x3d");
     let sk = figure::load_file(&loa3)?.build(None, "loa3")?;
     write(&sk, &dir, "loa3")?;
     Ok(())

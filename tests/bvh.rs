@@ -85,7 +85,7 @@ fn round_trip_builtin_figure() {
 #[test]
 fn round_trip_loa3_figure_with_94_joints() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data/x3d/HAnim1SpecificationLOA3Invisible.x3d");
+        .join("scenes/figures/HAnim1SpecificationLOA3Invisible.x3d");
     let sk = figure::load_file(&path)
         .unwrap()
         .build(None, "loa3")

@@ -205,9 +205,20 @@ fn figure_errors_say_where_and_what() {
             vec!["figure: /dev/zero: is not a regular file".into()],
         ),
     ];
+    // The figures live in their own directory: allowed explicitly (a scene's figure must
+    // otherwise be inside the scene's directory tree).
+    let fig_dir = dir.display().to_string();
     for (name, xml, want) in &cases {
         let want: Vec<&str> = want.iter().map(String::as_str).collect();
-        assert_refused(name, Some(xml), &["--frames", "0..1"], &want);
+        let args = [
+            "--frames",
+            "0..1",
+            "--figure-dir",
+            fig_dir.as_str(),
+            "--figure-dir",
+            "/dev",
+        ];
+        assert_refused(name, Some(xml), &args, &want);
     }
 }
 

@@ -315,3 +315,46 @@ fn fuzz_regressions_stay_fixed() {
         root.display()
     );
 }
+
+/// A scene's `<figure src>` cannot reach outside the scene's directory tree, by `..`, by
+/// an absolute path or through a symbolic link; nothing of such a file is read or quoted.
+#[test]
+fn a_figure_outside_the_scene_directory_is_refused_unread() {
+    let dir = common::TempDir::new("figure-confined");
+    let scenes = dir.join("scenes");
+    let private = dir.join("private");
+    std::fs::create_dir_all(scenes.join("figs")).expect("dirs");
+    std::fs::create_dir_all(&private).expect("dirs");
+    let secret = private.join("x.xml");
+    std::fs::write(
+        &secret,
+        "<figure><joint name=\"TOKEN-abc123\" center=\"0 1 0\"/></figure>",
+    )
+    .expect("secret");
+    let inside = scenes.join("figs/boxman.x3d");
+    std::fs::copy(common::repo_path("scenes/figures/BoxMan.x3d"), &inside).expect("copy");
+    #[cfg(unix)]
+    std::os::unix::fs::symlink(&secret, scenes.join("figs/link.xml")).expect("symlink");
+    let scene = |src: &str| format!("<scene duration=\"1\"><figure src=\"{src}\"/><walk/></scene>");
+    let abs = secret.display().to_string();
+    let mut refused = vec!["../private/x.xml", abs.as_str()];
+    if cfg!(unix) {
+        refused.push("figs/link.xml");
+    }
+    for src in refused {
+        let path = scenes.join("s.xml");
+        std::fs::write(&path, scene(src)).expect("scene");
+        let e = strider::scene::load(&path).expect_err(src).to_string();
+        assert!(e.contains("outside the scene's directory"), "{src}: {e}");
+        assert!(!e.contains("TOKEN"), "{src}: the file was read: {e}");
+        // Allowed explicitly, it loads (as far as the figure's own checks go).
+        let e2 = strider::scene::load_with(&path, std::slice::from_ref(&private)).map(|_| ());
+        assert!(
+            !matches!(&e2, Err(e) if e.to_string().contains("outside the scene's directory")),
+            "{src}: {e2:?}"
+        );
+    }
+    let path = scenes.join("ok.xml");
+    std::fs::write(&path, scene("figs/boxman.x3d")).expect("scene");
+    strider::scene::load(&path).expect("a figure inside the scene's tree loads");
+}

@@ -10,7 +10,7 @@ use strider::hanim::JointName;
 use strider::xml::{self, Element, XmlLimits};
 
 fn data(name: &str) -> PathBuf {
-    common::data_path("x3d").join(name)
+    common::repo_path("scenes/figures").join(name)
 }
 
 fn parse_str(src: &str) -> Result<RawFigure, FigureError> {

@@ -20,6 +20,11 @@ pub struct Cli {
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
+    /// Also allow a scene's `<figure src>` to be a file in DIR (repeatable). By default a
+    /// figure must be inside the scene's own directory tree, so a scene from an untrusted
+    /// source cannot make strider read a file elsewhere.
+    #[arg(long = "figure-dir", value_name = "DIR", global = true)]
+    pub figure_dirs: Vec<PathBuf>,
 }
 
 /// Subcommands.
@@ -64,8 +69,8 @@ pub struct ExportArgs {
     pub frames: Option<String>,
 }
 
-fn export(args: &ExportArgs) -> anyhow::Result<()> {
-    let scene = load_scene(Some(&args.scene))?;
+fn export(args: &ExportArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
+    let scene = load_scene(Some(&args.scene), figure_dirs)?;
     let range = match &args.frames {
         Some(f) => parse_range(f)?,
         None => 0..scene.frame_count,
@@ -122,8 +127,8 @@ pub struct AnalyzeArgs {
     pub json: bool,
 }
 
-fn analyze(args: &AnalyzeArgs) -> anyhow::Result<()> {
-    let scene = load_scene(args.scene.as_deref())?;
+fn analyze(args: &AnalyzeArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
+    let scene = load_scene(args.scene.as_deref(), figure_dirs)?;
     // The motion first, so walk errors keep their own message.
     let animator = strider::motion::Animator::new(&scene)?;
     let report = strider::analyze::analyze_with(&scene, &animator, 1)?;
@@ -146,8 +151,8 @@ pub struct PlotArgs {
     pub output: PathBuf,
 }
 
-fn plot(args: &PlotArgs) -> anyhow::Result<()> {
-    let scene = load_scene(args.scene.as_deref())?;
+fn plot(args: &PlotArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
+    let scene = load_scene(args.scene.as_deref(), figure_dirs)?;
     let written = strider::plot::plot_scene(&scene, &args.output)
         .with_context(|| format!("plotting {}", scene.source))?;
     for path in &written {
@@ -224,9 +229,9 @@ pub fn parse_size(s: &str) -> anyhow::Result<(u32, u32)> {
 }
 
 /// Loads the scene argument or the built-in scene.
-pub fn load_scene(path: Option<&Path>) -> anyhow::Result<Scene> {
+pub fn load_scene(path: Option<&Path>, figure_dirs: &[PathBuf]) -> anyhow::Result<Scene> {
     match path {
-        Some(p) => Ok(scene::load(p)?),
+        Some(p) => Ok(scene::load_with(p, figure_dirs)?),
         None => Ok(scene::builtin()),
     }
 }
@@ -275,8 +280,8 @@ impl Drop for TermProgress {
     }
 }
 
-fn render(args: &RenderArgs) -> anyhow::Result<()> {
-    let mut scene = load_scene(args.scene.as_deref())?;
+fn render(args: &RenderArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
+    let mut scene = load_scene(args.scene.as_deref(), figure_dirs)?;
     if let Some(s) = &args.size {
         let (w, h) = parse_size(s)?;
         scene.image.width = w;
@@ -392,12 +397,12 @@ pub fn main() -> i32 {
     let result = match &cli.command {
         Command::Render(a) => {
             install_interrupt_handler();
-            render(a)
+            render(a, &cli.figure_dirs)
         }
         Command::Ik(a) => ik::run(a, &mut std::io::stdout().lock()),
-        Command::Analyze(a) => analyze(a),
-        Command::Export(a) => export(a),
-        Command::Plot(a) => plot(a),
+        Command::Analyze(a) => analyze(a, &cli.figure_dirs),
+        Command::Export(a) => export(a, &cli.figure_dirs),
+        Command::Plot(a) => plot(a, &cli.figure_dirs),
     };
     match result {
         Ok(()) => 0,

@@ -164,10 +164,19 @@ pub const DEFAULT_SCENE: &str = r##"<scene fps="30" duration="10">
 "##;
 
 /// Loads a scene file; relative figure paths resolve against the scene's directory.
+///
+/// A `<figure src>` must resolve (symbolic links followed) to a file inside the scene's
+/// directory tree: a scene from an untrusted source cannot make strider read, or quote in
+/// an error, a file elsewhere. [`load_with`] allows more directories.
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
+    load_with(path, &[])
+}
+
+/// As [`load`], with `figure_dirs` also allowed to hold the scene's figure file.
+pub fn load_with(path: &Path, figure_dirs: &[PathBuf]) -> Result<Scene, SceneError> {
     let bytes = xml::read_limited(path, XmlLimits::SCENE.max_bytes)?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    parse(&bytes, path, &base)
+    parse_within(&bytes, path, &base, figure_dirs)
 }
 
 /// The built-in default scene.
@@ -183,6 +192,17 @@ pub fn builtin() -> Scene {
 
 /// Parses scene XML. `file` names it in messages; `base` resolves relative paths.
 pub fn parse(src: &[u8], file: &Path, base: &Path) -> Result<Scene, SceneError> {
+    parse_within(src, file, base, &[])
+}
+
+/// As [`parse`], with `figure_dirs` also allowed to hold the figure file (besides `base`'s
+/// tree).
+pub fn parse_within(
+    src: &[u8],
+    file: &Path,
+    base: &Path,
+    figure_dirs: &[PathBuf],
+) -> Result<Scene, SceneError> {
     let root = xml::parse_document(src, file, XmlLimits::SCENE)?;
     if root.name != "scene" {
         return Err(root
@@ -218,7 +238,12 @@ pub fn parse(src: &[u8], file: &Path, base: &Path) -> Result<Scene, SceneError> 
             ))
             .into());
     }
-    let skeleton = Arc::new(parse_figure(root.single_child("figure")?, base, &root)?);
+    let skeleton = Arc::new(parse_figure(
+        root.single_child("figure")?,
+        base,
+        figure_dirs,
+        &root,
+    )?);
     let walk = match root.single_child("walk")? {
         Some(el) => {
             let attrs = parse_walk(el)?;
@@ -254,7 +279,12 @@ pub fn parse(src: &[u8], file: &Path, base: &Path) -> Result<Scene, SceneError> 
     })
 }
 
-fn parse_figure(el: Option<&Element>, base: &Path, root: &Element) -> Result<Skeleton, SceneError> {
+fn parse_figure(
+    el: Option<&Element>,
+    base: &Path,
+    figure_dirs: &[PathBuf],
+    root: &Element,
+) -> Result<Skeleton, SceneError> {
     let Some(el) = el else {
         return figure::builtin_skeleton(1.75).map_err(|source| SceneError::Figure {
             loc: root.loc.clone(),
@@ -277,9 +307,54 @@ fn parse_figure(el: Option<&Element>, base: &Path, root: &Element) -> Result<Ske
         None => figure::builtin_skeleton(height.unwrap_or(1.75)).map_err(wrap),
         Some(src) => {
             let path: PathBuf = base.join(src.value.trim());
+            confine(&path, src, base, figure_dirs)?;
             let raw = figure::load_file(&path).map_err(wrap)?;
             raw.build(height, &path.display().to_string()).map_err(wrap)
         }
+    }
+}
+
+/// Checks that the figure file `path` (named by the attribute `src`) lies inside `base` or
+/// one of `figure_dirs`, with every symbolic link followed.
+fn confine(
+    path: &Path,
+    src: &xml::Attr,
+    base: &Path,
+    figure_dirs: &[PathBuf],
+) -> Result<(), XmlError> {
+    let err = |why: String| XmlError {
+        loc: src.loc.clone(),
+        message: format!(
+            "`src` = `{}` {why}; a scene's figure must be a file inside the scene's directory{}",
+            xml::truncate(src.value.trim(), 80),
+            if figure_dirs.is_empty() {
+                String::new()
+            } else {
+                " or a directory allowed for figures".to_string()
+            }
+        ),
+    };
+    // A missing file is the figure loader's error (it names the path); only an existing
+    // file outside is refused here, before anything of it is read.
+    let Ok(file) = path.canonicalize() else {
+        return Ok(());
+    };
+    let dir = |d: &Path| {
+        let d = if d.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            d
+        };
+        d.canonicalize().ok()
+    };
+    let inside = std::iter::once(base)
+        .chain(figure_dirs.iter().map(PathBuf::as_path))
+        .filter_map(dir)
+        .any(|d| file.starts_with(&d));
+    if inside {
+        Ok(())
+    } else {
+        Err(err("resolves outside the scene's directory".to_string()))
     }
 }
 

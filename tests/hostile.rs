@@ -358,3 +358,36 @@ fn a_figure_outside_the_scene_directory_is_refused_unread() {
     std::fs::write(&path, scene("figs/boxman.x3d")).expect("scene");
     strider::scene::load(&path).expect("a figure inside the scene's tree loads");
 }
+
+/// An X3D file with 100 000 unknown joint names gets one short message (the first ten names
+/// with suggestions, then a count), not a 2.9 MB line after a minute of edit distances.
+#[test]
+fn a_flood_of_unknown_joint_names_gives_a_short_message() {
+    let dir = common::TempDir::new("x3d-unknown-flood");
+    let n = 100_000;
+    let joints: String = (0..n)
+        .map(|i| {
+            format!(
+                "<HAnimJoint name=\"bogus_{i}\" center=\"0 {} 0\"/>",
+                1.0 + i as f64 * 1e-6
+            )
+        })
+        .collect();
+    let doc = format!(
+        "<X3D><Scene><HAnimHumanoid name=\"h\"><HAnimJoint containerField=\"skeleton\" name=\"humanoid_root\" center=\"0 1 0\">{joints}</HAnimJoint></HAnimHumanoid></Scene></X3D>"
+    );
+    std::fs::write(dir.join("big.x3d"), doc).expect("x3d");
+    std::fs::write(
+        dir.join("s.xml"),
+        "<scene duration=\"1\"><figure src=\"big.x3d\"/></scene>",
+    )
+    .expect("scene");
+    let e = strider::scene::load(&dir.join("s.xml"))
+        .expect_err("unknown joints")
+        .to_string();
+    assert!(
+        e.contains("100000 joint names") && e.contains("and 99990 more"),
+        "{e:.300}"
+    );
+    assert!(e.len() < 2000, "{} bytes", e.len());
+}

@@ -815,9 +815,13 @@ pub fn parse_x3d(root: &Element) -> Result<RawFigure, FigureError> {
 
     if !w.unknown.is_empty() {
         let (_, loc) = &w.unknown[0];
-        let list: Vec<String> = w
+        // The first few, each with a suggestion (an edit-distance search over the table),
+        // then a count: a file with 100 000 unknown names gets a short message quickly.
+        const LISTED: usize = 10;
+        let mut list: Vec<String> = w
             .unknown
             .iter()
+            .take(LISTED)
             .map(|(name, l)| {
                 if name.is_empty() {
                     format!("a joint without name or DEF at {}:{}", l.line, l.col)
@@ -832,6 +836,9 @@ pub fn parse_x3d(root: &Element) -> Result<RawFigure, FigureError> {
                 }
             })
             .collect();
+        if w.unknown.len() > LISTED {
+            list.push(format!("and {} more", w.unknown.len() - LISTED));
+        }
         return Err(XmlError {
             loc: loc.clone(),
             message: format!(

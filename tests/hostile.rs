@@ -391,3 +391,32 @@ fn a_flood_of_unknown_joint_names_gives_a_short_message() {
     );
     assert!(e.len() < 2000, "{} bytes", e.len());
 }
+
+/// A contact sheet too large to write is refused before any frame is rendered.
+#[test]
+fn a_sheet_too_large_is_refused_before_rendering() {
+    let dir = common::TempDir::new("sheet-too-large");
+    let xml = "<scene fps=\"30\" duration=\"100\"><walk/></scene>";
+    let scene =
+        strider::scene::parse(xml.as_bytes(), std::path::Path::new("s.xml"), &dir).expect("scene");
+    let out = dir.join("sheet.png");
+    struct Counting(std::sync::atomic::AtomicUsize);
+    impl strider::pipeline::Progress for Counting {
+        fn tick(&self, _: usize, _: usize) {
+            self.0.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        }
+    }
+    let progress = Counting(Default::default());
+    let job = strider::Job {
+        scene: &scene,
+        range: 0..scene.frame_count,
+        output: &out,
+        format: strider::OutputFormat::Sheet,
+        sheet_frames: 3000,
+        cancel: Default::default(),
+    };
+    let e = strider::run(&job, &progress).expect_err("too large");
+    assert!(e.to_string().contains("sheet"), "{e}");
+    assert_eq!(progress.0.into_inner(), 0, "frames were rendered first");
+    assert!(!out.exists());
+}

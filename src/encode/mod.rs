@@ -57,7 +57,7 @@ pub use self::apng::ApngSink;
 pub use self::gif::{GifOptions, GifSink, Palette};
 pub use self::mp4::{Mp4Options, Mp4Sink};
 pub use self::png::{encode_png, encode_png_with, PngFilter, PngRows, PngSequenceSink};
-pub use self::sheet::{SheetOptions, SheetSink};
+pub use self::sheet::{check_sheet_fits, SheetOptions, SheetSink};
 
 /// Largest width or height accepted by any sink, in pixels.
 pub const MAX_DIMENSION: u32 = 16_384;

@@ -97,6 +97,45 @@ fn shrink(frame: &Frame<'_>, f: u32) -> OwnedFrame {
     }
 }
 
+/// The size in pixels (width, height) and column count of a sheet of `n` frames of
+/// `width × height` laid out with `options`.
+pub fn sheet_size(options: &SheetOptions, n: u32, width: u32, height: u32) -> (u64, u64, u32) {
+    let f = factor(width, options.max_cell_width);
+    let (cw, ch) = (u64::from(width.div_ceil(f)), u64::from(height.div_ceil(f)));
+    let cols = options
+        .columns
+        .unwrap_or_else(|| (f64::from(n).sqrt().ceil()) as u32)
+        .clamp(1, n.max(1));
+    let rows = n.div_ceil(cols).max(1);
+    let g = u64::from(options.gutter);
+    (
+        u64::from(cols) * cw + (u64::from(cols) + 1) * g,
+        u64::from(rows) * ch + (u64::from(rows) + 1) * g,
+        cols,
+    )
+}
+
+/// Checks before any frame is rendered that a sheet of `n` frames of `width × height`
+/// fits the largest PNG strider writes ([`SheetTooLarge`](EncodeError::SheetTooLarge)
+/// otherwise, naming `path`).
+pub fn check_sheet_fits(
+    path: &Path,
+    options: &SheetOptions,
+    n: u32,
+    width: u32,
+    height: u32,
+) -> Result<(), EncodeError> {
+    let (sw, sh, _) = sheet_size(options, n, width, height);
+    if sw > u64::from(MAX_DIMENSION) || sh > u64::from(MAX_DIMENSION) {
+        return Err(EncodeError::SheetTooLarge {
+            path: path.to_path_buf(),
+            width: sw,
+            height: sh,
+        });
+    }
+    Ok(())
+}
+
 impl SheetSink {
     /// A sheet at `path` (a `.png`; its directory is created if missing).
     pub fn new(path: impl AsRef<Path>, options: SheetOptions) -> Result<Self, EncodeError> {
@@ -116,20 +155,7 @@ impl SheetSink {
 
     /// The sheet's size in pixels for `n` frames of `width × height`.
     pub fn sheet_size(&self, n: u32, width: u32, height: u32) -> (u64, u64, u32) {
-        let f = factor(width, self.options.max_cell_width);
-        let (cw, ch) = (u64::from(width.div_ceil(f)), u64::from(height.div_ceil(f)));
-        let cols = self
-            .options
-            .columns
-            .unwrap_or_else(|| (f64::from(n).sqrt().ceil()) as u32)
-            .clamp(1, n.max(1));
-        let rows = n.div_ceil(cols).max(1);
-        let g = u64::from(self.options.gutter);
-        (
-            u64::from(cols) * cw + (u64::from(cols) + 1) * g,
-            u64::from(rows) * ch + (u64::from(rows) + 1) * g,
-            cols,
-        )
+        sheet_size(&self.options, n, width, height)
     }
 
     fn lock(&self) -> std::sync::MutexGuard<'_, SheetState> {

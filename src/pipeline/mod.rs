@@ -263,6 +263,17 @@ fn run_from(
     let scene = job.scene;
     let cancel = &job.cancel;
     let indices = job_indices(job);
+    if job.format == OutputFormat::Sheet {
+        // Known before any frame: refuse a sheet too large to write now, not after
+        // rendering its frames.
+        encode::check_sheet_fits(
+            job.output,
+            &encode::SheetOptions::default(),
+            u32::try_from(indices.len()).unwrap_or(u32::MAX),
+            scene.image.width,
+            scene.image.height,
+        )?;
+    }
     let timers = Timers::default();
     let pool = Pool {
         source,

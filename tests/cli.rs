@@ -75,7 +75,7 @@ fn scene_errors_say_where_and_what() {
         (
             "out-of-range",
             "<scene>\n  <walk velocity=\"9\"/>\n</scene>\n",
-            &["SCENE:2:9: `velocity` = 9 is out of range; valid: greater than 0 and at most 5 m/s"],
+            &["SCENE:2:9: `velocity` = 9 is out of range; valid: 0.1 to 5 m/s"],
         ),
         (
             "out-of-range-fps",

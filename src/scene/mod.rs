@@ -358,6 +358,28 @@ fn confine(
     }
 }
 
+/// The smallest `<walk>` values accepted (m/s, m, steps/min, s): slower, shorter or rarer
+/// steps are standing, not walking.
+pub const MIN_WALK: WalkMinimum = WalkMinimum {
+    velocity: 0.1,
+    step_length: 0.1,
+    step_frequency: 20.0,
+    double_support: 0.01,
+};
+
+/// See [`MIN_WALK`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WalkMinimum {
+    /// Velocity, m/s.
+    pub velocity: f64,
+    /// Step length, m.
+    pub step_length: f64,
+    /// Step frequency, steps/min.
+    pub step_frequency: f64,
+    /// Double-support time, s.
+    pub double_support: f64,
+}
+
 fn parse_walk(el: &Element) -> Result<WalkAttributes, XmlError> {
     el.check_attrs(&[
         "velocity",
@@ -387,12 +409,19 @@ fn parse_walk(el: &Element) -> Result<WalkAttributes, XmlError> {
         });
     }
     Ok(WalkAttributes {
-        velocity: el.positive("velocity", 5.0, "m/s")?,
-        step_length: el.positive("step-length", 3.0, "m")?,
+        // Lower bounds where a walk stops being one (a subnormal `velocity="1e-320"`
+        // rendered; `step-frequency="1e-320"` failed deep in the plan without naming it).
+        velocity: el.f64_in("velocity", MIN_WALK.velocity, 5.0, "m/s")?,
+        step_length: el.f64_in("step-length", MIN_WALK.step_length, 3.0, "m")?,
         // The 182 steps/min ceiling is checked where the laws are applied, so the message
-        // can state it with the other parameters; here only the type and sign.
-        step_frequency: el.positive("step-frequency", 1000.0, "steps/min")?,
-        double_support: el.positive("double-support", 10.0, "s")?,
+        // can state it with the other parameters.
+        step_frequency: el.f64_in(
+            "step-frequency",
+            MIN_WALK.step_frequency,
+            1000.0,
+            "steps/min",
+        )?,
+        double_support: el.f64_in("double-support", MIN_WALK.double_support, 10.0, "s")?,
         pelvic_rotation: el.f64_in("pelvic-rotation", 0.0, 30.0, "degrees")?,
         pelvic_tilt: el.f64_in("pelvic-tilt", 0.0, 30.0, "degrees")?,
         lateral_displacement: el.f64_in("lateral-displacement", 0.0, 0.3, "m")?,
@@ -539,7 +568,22 @@ mod tests {
         let e = parse_str("<scene><walk velocity=\"-1\"/></scene>")
             .unwrap_err()
             .to_string();
-        assert!(e.contains("greater than 0"), "{e}");
+        assert!(e.contains("valid: 0.1 to 5 m/s"), "{e}");
+        // Subnormal values are no walk either, and the message names the parameter.
+        for (attr, range) in [
+            ("velocity", "0.1 to 5 m/s"),
+            ("step-frequency", "20 to 1000 steps/min"),
+            ("step-length", "0.1 to 3 m"),
+            ("double-support", "0.01 to 10 s"),
+        ] {
+            let e = parse_str(&format!("<scene><walk {attr}=\"1e-320\"/></scene>"))
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains(&format!("`{attr}` = 1e-320")) && e.contains(range),
+                "{e}"
+            );
+        }
         let e = parse_str("<scene><image background=\"red\"/></scene>")
             .unwrap_err()
             .to_string();

@@ -134,7 +134,7 @@ fn cases() -> Vec<(&'static str, Vec<u8>, Option<&'static str>)> {
         (
             "1e308-velocity",
             b"<scene><walk velocity=\"1e308\"/></scene>".to_vec(),
-            Some("`velocity` = 1e308 is out of range; valid: greater than 0 and at most 5 m/s"),
+            Some("`velocity` = 1e308 is out of range; valid: 0.1 to 5 m/s"),
         ),
         (
             "1e9-frames",

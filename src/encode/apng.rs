@@ -17,6 +17,8 @@ use super::{check_fps, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
 struct ApngWriter {
     delay: (u16, u16),
     frame_count: u32,
+    /// Plays (the acTL `num_plays`): 0 loops forever.
+    plays: u32,
     /// The file, once started.
     file: Option<TimedWriter<BufWriter<File>>>,
     /// The next APNG sequence number (fcTL and fdAT chunks share one count).
@@ -61,6 +63,18 @@ impl ApngSink {
         first_index: u32,
         frame_count: u32,
     ) -> Result<Self, EncodeError> {
+        Self::with_plays(path, fps, first_index, frame_count, 0)
+    }
+
+    /// As [`new`](Self::new), playing the clip `plays` times (the acTL chunk's
+    /// `num_plays`; 0 loops forever, as [`new`](Self::new) does).
+    pub fn with_plays(
+        path: impl AsRef<Path>,
+        fps: f64,
+        first_index: u32,
+        frame_count: u32,
+        plays: u32,
+    ) -> Result<Self, EncodeError> {
         let path = path.as_ref().to_path_buf();
         check_fps(fps)?;
         if frame_count == 0 {
@@ -70,6 +84,7 @@ impl ApngSink {
         let writer = ApngWriter {
             delay: apng_delay(fps),
             frame_count,
+            plays,
             file: None,
             sequence: 0,
         };
@@ -99,7 +114,8 @@ impl InOrderFormat for ApngWriter {
         write_chunk(file, b"IHDR", &[&ihdr]).map_err(io)?;
         let mut actl = [0u8; 8];
         actl[..4].copy_from_slice(&self.frame_count.to_be_bytes());
-        // Plays: 0, loop forever.
+        // Plays: 0 loops forever.
+        actl[4..].copy_from_slice(&self.plays.to_be_bytes());
         write_chunk(file, b"acTL", &[&actl]).map_err(io)?;
         Ok(())
     }

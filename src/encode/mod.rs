@@ -333,7 +333,8 @@ pub struct SinkStats {
     /// Seconds spent writing: file creation, write, rename, or the pipe into ffmpeg (including
     /// waiting for ffmpeg to take the data and to finish).
     pub write_seconds: f64,
-    /// Bytes of output written (for MP4: raw bytes piped to ffmpeg).
+    /// Bytes of output written: the size on disk of what was written (for MP4, the
+    /// file ffmpeg wrote, counted when it finishes).
     pub bytes_written: u64,
 }
 
@@ -514,6 +515,8 @@ pub struct SinkOptions {
     pub gif: GifOptions,
     /// MP4 settings.
     pub mp4: Mp4Options,
+    /// APNG plays (the acTL `num_plays`): 0 (the default) loops forever.
+    pub apng_plays: u32,
     /// Contact sheet settings.
     pub sheet: SheetOptions,
 }
@@ -526,6 +529,7 @@ impl Default for SinkOptions {
             first_index: 0,
             gif: GifOptions::default(),
             mp4: Mp4Options::default(),
+            apng_plays: 0,
             sheet: SheetOptions::default(),
         }
     }
@@ -541,11 +545,12 @@ pub fn open_sink(
 ) -> Result<Box<dyn FrameSink>, EncodeError> {
     Ok(match format {
         OutputFormat::PngSequence => Box::new(PngSequenceSink::new(path)?),
-        OutputFormat::Apng => Box::new(ApngSink::new(
+        OutputFormat::Apng => Box::new(ApngSink::with_plays(
             path,
             options.fps,
             options.first_index,
             options.frame_count,
+            options.apng_plays,
         )?),
         OutputFormat::Gif => Box::new(
             GifSink::with_options(

@@ -57,7 +57,9 @@ struct Mp4Writer {
 
 /// An H.264 MP4 (yuv420p, so players and browsers take it) written by ffmpeg from raw RGBA on
 /// its stdin:
-/// `ffmpeg -f rawvideo -pix_fmt rgba -s WxH -r FPS -i - -c:v libx264 -pix_fmt yuv420p -f mp4 -y TMP`,
+/// `ffmpeg -f rawvideo -pix_fmt rgba -s WxH -r FPS -i - -c:v libx264
+/// -vf scale=out_color_matrix=bt709:out_range=tv -pix_fmt yuv420p` with BT.709 colour tags
+/// and `-movflags +faststart` (the `moov` index before `mdat`, for the web) `-f mp4 -y TMP`,
 /// where `TMP` is a new temporary beside the output (`.NAME.<pid>.<n>.tmp`, created by this
 /// sink with the exclusive-creation rule of every output before ffmpeg opens it), renamed on
 /// `finish`.
@@ -152,7 +154,13 @@ impl Mp4Writer {
             .arg(format!("{width}x{height}"))
             .arg("-r")
             .arg(format!("{}", self.fps))
-            .args(["-i", "-", "-an", "-c:v", "libx264", "-pix_fmt", "yuv420p"])
+            .args(["-i", "-", "-an", "-c:v", "libx264"])
+            // sRGB frames to BT.709 limited-range YUV (ffmpeg's default matrix is BT.601),
+            // tagged as such, so browsers show the colours that were rendered.
+            .args(["-vf", "scale=out_color_matrix=bt709:out_range=tv"])
+            .args(["-pix_fmt", "yuv420p"])
+            .args(["-colorspace", "bt709", "-color_primaries", "bt709"])
+            .args(["-color_trc", "bt709", "-color_range", "tv"])
             .arg("-preset")
             .arg(&self.options.preset)
             .arg("-crf")
@@ -161,6 +169,8 @@ impl Mp4Writer {
             .arg(self.options.threads.max(1).to_string())
             // No version strings in the container: same frames, same bytes.
             .args(["-fflags", "+bitexact", "-map_metadata", "-1"])
+            // The index (`moov`) before the data, so a browser plays while downloading.
+            .args(["-movflags", "+faststart"])
             .args(["-f", "mp4", "-y"])
             .arg(ctx.tmp)
             .stdin(Stdio::piped())
@@ -225,10 +235,7 @@ impl Mp4Writer {
         };
         ctx.counters.add_write(t.elapsed());
         match result {
-            Ok(()) => {
-                ctx.counters.add_bytes(data.len());
-                Ok(())
-            }
+            Ok(()) => Ok(()),
             Err(e) => {
                 // ffmpeg died: its stderr says why.
                 let err = match self.running.take() {
@@ -305,6 +312,12 @@ impl InOrderFormat for Mp4Writer {
         let t = Instant::now();
         let result = wait(ctx.path, running, false);
         ctx.counters.add_write(t.elapsed());
+        // The bytes of the file ffmpeg wrote (not the raw frames piped to it).
+        if result.is_ok() {
+            let len = std::fs::metadata(ctx.tmp).map_or(0, |m| m.len());
+            ctx.counters
+                .add_bytes(usize::try_from(len).unwrap_or(usize::MAX));
+        }
         result
     }
 

@@ -25,8 +25,9 @@ pub struct GifOptions {
     pub max_colors: u16,
     /// Write only the rectangle that changed since the previous frame (smaller files).
     pub delta: bool,
-    /// Loop forever (`true`, default) or play once.
-    pub repeat: bool,
+    /// How many times the clip plays: 0 (the default) loops forever, 1 plays once (no
+    /// loop extension), N plays N times (the NETSCAPE loop count N − 1).
+    pub plays: u16,
 }
 
 impl Default for GifOptions {
@@ -35,7 +36,7 @@ impl Default for GifOptions {
             dither: false,
             max_colors: 256,
             delta: true,
-            repeat: true,
+            plays: 0,
         }
     }
 }
@@ -52,7 +53,7 @@ type Cut = (u32, ::gif::Frame<'static>, Vec<u8>);
 struct GifWriter {
     fps: f64,
     delta: bool,
-    repeat: bool,
+    plays: u16,
     palette_bytes: Vec<u8>,
     encoder: Option<GifEncoder>,
     /// The previous frame's palette indices, for the changed rectangle.
@@ -116,7 +117,7 @@ impl GifSink {
         let writer = GifWriter {
             fps,
             delta: options.delta,
-            repeat: options.repeat,
+            plays: options.plays,
             palette_bytes: palette.to_rgb_bytes(),
             encoder: None,
             prev: Vec::new(),
@@ -188,10 +189,11 @@ impl InOrderFormat for GifWriter {
         let out = ctx.counters.timed(BufWriter::with_capacity(1 << 16, file));
         let mut enc = ::gif::Encoder::new(out, width as u16, height as u16, &self.palette_bytes)
             .map_err(|e| gif_err(ctx, e))?;
-        let repeat = if self.repeat {
-            ::gif::Repeat::Infinite
-        } else {
-            ::gif::Repeat::Finite(0)
+        // The NETSCAPE count is the number of repeats after the first play; `Finite(0)`
+        // writes no loop extension (one play).
+        let repeat = match self.plays {
+            0 => ::gif::Repeat::Infinite,
+            n => ::gif::Repeat::Finite(n - 1),
         };
         enc.set_repeat(repeat).map_err(|e| gif_err(ctx, e))?;
         self.encoder = Some(enc);

@@ -1,8 +1,6 @@
 //! Per-clip overlay data: the trajectory, contact and HUD samples and the footprints a
 //! clip's frames draw, sampled from the walk plan once before the frames.
 
-use std::ops::Range;
-
 use glam::DVec3;
 
 use crate::gait::plan::Contact;
@@ -90,8 +88,9 @@ fn hud_curves(plan: &WalkPlan, s: &Samples, hud: Hud) -> HudCurves {
     }
 }
 
-/// Builds the per-clip render data for frames `range` of `scene`.
-pub(crate) fn clip_data(scene: &Scene, animator: &Animator, range: &Range<usize>) -> ClipData {
+/// Builds the per-clip render data for a range of frames of `scene`.
+/// `times` are the scene times of the range's first and last frames, s.
+pub(crate) fn clip_data(scene: &Scene, animator: &Animator, times: (f64, f64)) -> ClipData {
     let sk = &scene.skeleton;
     let legs = legs_of(sk);
     let hip_width = match legs {
@@ -108,8 +107,7 @@ pub(crate) fn clip_data(scene: &Scene, animator: &Animator, range: &Range<usize>
         return clip;
     };
     let fps = scene.fps;
-    let t_a = range.start as f64 / fps;
-    let t_b = range.end.saturating_sub(1) as f64 / fps;
+    let (t_a, t_b) = times;
     let o = &scene.overlay;
     let mut back: f64 = 0.0;
     let mut fwd: f64 = 0.0;

@@ -2,7 +2,7 @@
 //!
 //! A [`FrameSource`] holds what is built once per scene (the motion, the per-clip overlay
 //! data); [`FrameSource::render_into`] runs one frame from its index alone: the time is
-//! `index / fps`, [`Animator::sample`] fills the frame's state once (pelvis, feet, leg
+//! `index / fps` (or, for a seamless loop, as its [`Timing`] says), [`Animator::sample`] fills the frame's state once (pelvis, feet, leg
 //! solutions, pose, world pose, camera follow point), and that state is handed explicitly
 //! to the camera and the renderer. Nothing is left in scratch for a later call to find:
 //! a [`Scratch`] is only reused for its allocations.
@@ -35,6 +35,133 @@ pub struct FrameSource<'a> {
     scene: &'a Scene,
     animator: Animator,
     clip: ClipData,
+    timing: Timing,
+}
+
+/// How a frame index maps to scene time: a pure function of (scene, index, timing), so
+/// each frame stays a pure function of its index whatever the timing.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Timing {
+    /// The scene's frames: frame `i` at `i / fps` seconds, `0..frame_count`.
+    #[default]
+    Scene,
+    /// A seamless loop: `count` frames spread over exactly `cycles` whole gait cycles of
+    /// the steady walk, frame `k` at `t0 + k · span / count` seconds, where
+    /// `span = cycles · t_cycle`; frame `count` (one past the last) is frame 0 moved
+    /// forward by `cycles` strides, so the clip loops without a jump.
+    Cycles {
+        /// Scene time of frame 0, s (inside the steady stretch).
+        t0: f64,
+        /// Length of the loop, s: `cycles` gait cycles.
+        span: f64,
+        /// Whole gait cycles in the loop.
+        cycles: u32,
+        /// Frames in the loop.
+        count: usize,
+    },
+}
+
+/// Why a loop of whole gait cycles cannot be made from a scene.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TimingError {
+    /// The scene has no `<walk>`.
+    #[error("{0}: --cycles needs a scene with a <walk>")]
+    NoWalk(String),
+    /// Zero cycles asked for.
+    #[error("--cycles 0: a loop needs at least one gait cycle")]
+    NoCycles,
+    /// The steady stretch is shorter than the cycles asked for.
+    #[error(
+        "{scene}: --cycles {cycles} needs {need:.3} s of steady walking ({cycles} × {t_cycle:.3} s \
+         cycles), but the steady stretch is {from:.3}..{to:.3} s"
+    )]
+    TooShort {
+        /// The scene.
+        scene: String,
+        /// Cycles asked for.
+        cycles: u32,
+        /// One gait cycle, s.
+        t_cycle: f64,
+        /// Seconds needed.
+        need: f64,
+        /// Start of the steady stretch, s.
+        from: f64,
+        /// End of the steady stretch, s.
+        to: f64,
+    },
+}
+
+impl Timing {
+    /// `cycles` whole gait cycles of `scene`'s steady walk (its plan: `animator.plan()`)
+    /// inside the steady stretch ([`WalkPlan::steady_span`](crate::gait::WalkPlan::steady_span)):
+    /// from 0 s when the walk is steady from the start, else from half the stretch's slack
+    /// (at most half a cycle) past its start; with
+    /// `round(cycles · t_cycle · fps)` frames (at least one).
+    pub fn cycles(scene: &Scene, animator: &Animator, cycles: u32) -> Result<Timing, TimingError> {
+        if cycles == 0 {
+            return Err(TimingError::NoCycles);
+        }
+        let Some(plan) = animator.plan() else {
+            return Err(TimingError::NoWalk(scene.source.clone()));
+        };
+        let t_cycle = plan.params().t_cycle;
+        let span = f64::from(cycles) * t_cycle;
+        let (from, to) = plan.steady_span();
+        let start = from.max(0.0);
+        let slack = to - start - span;
+        // Steady from 0 s: start there. After a start from standing, keep away from the
+        // transition's last traces (its cross-fade is ~1e-8 m off the periodic walk at the
+        // stretch's first instant): half the slack past it, at most half a cycle.
+        let t0 = if from <= 0.0 {
+            0.0
+        } else {
+            start + (0.5 * slack).clamp(0.0, 0.5 * t_cycle)
+        };
+        if slack.is_nan() || slack < 0.0 {
+            return Err(TimingError::TooShort {
+                scene: scene.source.clone(),
+                cycles,
+                t_cycle,
+                need: span,
+                from,
+                to,
+            });
+        }
+        let count = ((span * scene.fps).round() as usize).max(1);
+        Ok(Timing::Cycles {
+            t0,
+            span,
+            cycles,
+            count,
+        })
+    }
+
+    /// Scene time of frame `index`, s.
+    pub fn time(&self, scene: &Scene, index: usize) -> f64 {
+        match *self {
+            Timing::Scene => index as f64 / scene.fps,
+            Timing::Cycles {
+                t0, span, count, ..
+            } => t0 + index as f64 * span / count as f64,
+        }
+    }
+
+    /// Frames of the clip: the scene's `frame_count`, or the loop's.
+    pub fn frame_count(&self, scene: &Scene) -> usize {
+        match *self {
+            Timing::Scene => scene.frame_count,
+            Timing::Cycles { count, .. } => count,
+        }
+    }
+
+    /// Playback rate of the clip, frames/s: the scene's fps, or the loop's frames over its
+    /// span (within half a frame of the scene's).
+    pub fn fps(&self, scene: &Scene) -> f64 {
+        match *self {
+            Timing::Scene => scene.fps,
+            Timing::Cycles { span, count, .. } => count as f64 / span,
+        }
+    }
 }
 
 /// Per-worker scratch: reused across frames so a frame allocates nothing new. Holds no
@@ -65,12 +192,52 @@ impl<'a> FrameSource<'a> {
     /// Builds the motion for `scene`, with overlay data for frames `range` only.
     pub fn for_range(scene: &'a Scene, range: Range<usize>) -> Result<FrameSource<'a>, FrameError> {
         let animator = Animator::new(scene)?;
-        let clip = clip::clip_data(scene, &animator, &range);
-        Ok(FrameSource {
+        Ok(FrameSource::from_parts(
+            scene,
+            animator,
+            range,
+            Timing::Scene,
+        ))
+    }
+
+    /// Frames `range` of `scene` under `timing` (see [`Timing::cycles`], which needs the
+    /// motion first: `Animator::new(scene)`), with overlay data for those frames.
+    pub fn from_parts(
+        scene: &'a Scene,
+        animator: Animator,
+        range: Range<usize>,
+        timing: Timing,
+    ) -> FrameSource<'a> {
+        let times = if range.is_empty() {
+            (0.0, 0.0)
+        } else {
+            (
+                timing.time(scene, range.start),
+                timing.time(scene, range.end - 1),
+            )
+        };
+        let clip = clip::clip_data(scene, &animator, times);
+        FrameSource {
             scene,
             animator,
             clip,
-        })
+            timing,
+        }
+    }
+
+    /// How frame indices map to time.
+    pub fn timing(&self) -> Timing {
+        self.timing
+    }
+
+    /// Frames this source has: the scene's, or the loop's (see [`Timing::frame_count`]).
+    pub fn frame_count(&self) -> usize {
+        self.timing.frame_count(self.scene)
+    }
+
+    /// Scene time of frame `index`, s.
+    pub fn time(&self, index: usize) -> f64 {
+        self.timing.time(self.scene, index)
     }
 
     /// The scene.
@@ -107,9 +274,10 @@ impl<'a> FrameSource<'a> {
         Pixmap::new(img.width, img.height).ok_or(FrameError::Alloc(img.width, img.height))
     }
 
-    /// The motion of frame `index` (time `index / fps`): fills `state` once.
+    /// The motion of frame `index` (time `index / fps`, or as [`Timing`] says): fills
+    /// `state` once.
     pub fn sample(&self, index: usize, state: &mut FrameState) {
-        let t = index as f64 / self.scene.fps;
+        let t = self.time(index);
         self.animator.sample(&self.scene.skeleton, t, state);
     }
 

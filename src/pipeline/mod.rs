@@ -1,7 +1,7 @@
 //! The headless pipeline: for each frame index, pose → camera → raster → encode → write.
 //!
-//! Each frame is a pure function of (scene, index): time is `index / fps`, never an
-//! accumulated step. Output goes through an [`crate::encode`] sink:
+//! Each frame is a pure function of (scene, index): time is `index / fps` (or, for a
+//! seamless loop, as the source's [`Timing`] says), never an accumulated step. Output goes through an [`crate::encode`] sink:
 //!
 //! * sinks that take frames in any order (PNG sequence, contact sheet) get them straight
 //!   from the rayon workers, one pixmap per worker;
@@ -29,7 +29,7 @@ use rayon::prelude::*;
 use tiny_skia::Pixmap;
 
 pub use self::stats::{peak_memory, Stats};
-pub use crate::frame::{FrameError, FrameSource, FrameTimes, Scratch};
+pub use crate::frame::{FrameError, FrameSource, FrameTimes, Scratch, Timing, TimingError};
 
 use crate::encode::{self, EncodeError, Frame, FrameOrder, FrameSink, OutputFormat, SinkOptions};
 use crate::scene::Scene;
@@ -238,7 +238,7 @@ pub fn run(job: &Job<'_>, progress: &dyn Progress) -> Result<Stats, PipelineErro
     job.cancel.check()?;
     let started = Instant::now();
     let source = FrameSource::for_range(job.scene, job.range.clone())?;
-    run_from(job, &source, progress, started)
+    run_from(job, &source, progress, started, &SinkOptions::default())
 }
 
 /// As [`run`], with the frame source already built (for `job.scene`, with overlay data
@@ -249,9 +249,22 @@ pub fn run_with(
     source: &FrameSource<'_>,
     progress: &dyn Progress,
 ) -> Result<Stats, PipelineError> {
-    check_range(&job.range, job.scene.frame_count)?;
+    run_with_options(job, source, progress, &SinkOptions::default())
+}
+
+/// As [`run_with`], with the format settings of `options` (GIF, MP4, APNG loop count);
+/// its `fps`, `frame_count` and `first_index` are ignored (the run sets them from the
+/// job and the source's [`Timing`]). The range is checked against the source's frame
+/// count ([`FrameSource::frame_count`]: the scene's, or a seamless loop's).
+pub fn run_with_options(
+    job: &Job<'_>,
+    source: &FrameSource<'_>,
+    progress: &dyn Progress,
+    options: &SinkOptions,
+) -> Result<Stats, PipelineError> {
+    check_range(&job.range, source.frame_count())?;
     job.cancel.check()?;
-    run_from(job, source, progress, Instant::now())
+    run_from(job, source, progress, Instant::now(), options)
 }
 
 fn run_from(
@@ -259,6 +272,7 @@ fn run_from(
     source: &FrameSource<'_>,
     progress: &dyn Progress,
     started: Instant,
+    base_options: &SinkOptions,
 ) -> Result<Stats, PipelineError> {
     let scene = job.scene;
     let cancel = &job.cancel;
@@ -288,10 +302,10 @@ fn run_from(
     };
     let frames: Vec<Frame<'_>> = samples.iter().map(Frame::from_pixmap).collect();
     let options = SinkOptions {
-        fps: scene.fps,
+        fps: source.timing().fps(scene),
         frame_count: u32::try_from(indices.len()).unwrap_or(u32::MAX),
         first_index: u32::try_from(indices[0]).unwrap_or(u32::MAX),
-        ..SinkOptions::default()
+        ..base_options.clone()
     };
     let sink = encode::open_sink(job.format, job.output, &options, &frames)?;
     drop(frames);

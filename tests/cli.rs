@@ -57,9 +57,14 @@ fn render(name: &str, xml: Option<&str>, args: &[&str]) -> (Output, String, Path
 /// Asserts a refused render: exit code 1, `error: ` + every `want` (with `SCENE`
 /// replaced by the scene path) on stderr, and no output directory.
 fn assert_refused(name: &str, xml: Option<&str>, args: &[&str], want: &[&str]) {
+    assert_refused_with(1, name, xml, args, want)
+}
+
+/// As [`assert_refused`], with exit code `code` (2 for usage errors).
+fn assert_refused_with(code: i32, name: &str, xml: Option<&str>, args: &[&str], want: &[&str]) {
     let (o, file, out) = render(name, xml, args);
     let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(1), "{name}: {err}");
+    assert_eq!(o.status.code(), Some(code), "{name}: {err}");
     assert!(err.starts_with("error: "), "{name}: {err}");
     for w in want {
         let w = w.replace("SCENE", &file);
@@ -322,10 +327,10 @@ fn frames_and_size_are_validated_before_work() {
         ),
         (&["--frames", "5..5"], "the range is empty or reversed"),
         (&["--frames", "9..3"], "the range is empty or reversed"),
-        (&["--frames", "5.."], "end `` is not a whole number"),
-        (&["--frames", "..5"], "start `` is not a whole number"),
+        (&["--frames", "300.."], "frame 300 is past the last frame"),
+        (&["--frames", ".."], "give at least one end"),
         (&["--frames", "-3..4"], "start `-3` is not a whole number"),
-        (&["--frames", "1-4"], "expected A..B"),
+        (&["--frames", "1-4"], "expected N (one frame), A..B"),
         (
             &["--frames", "99999999999999999999999..1"],
             "is not a whole number",
@@ -348,7 +353,8 @@ fn frames_and_size_are_validated_before_work() {
     ];
     for (args, want) in cases {
         let t0 = Instant::now();
-        assert_refused(&format!("args{}", args.join("_")), None, args, &[want]);
+        // Usage errors exit 2.
+        assert_refused_with(2, &format!("args{}", args.join("_")), None, args, &[want]);
         assert!(t0.elapsed() < Duration::from_secs(5), "{args:?}: slow");
     }
 }
@@ -375,7 +381,7 @@ fn existing_output_is_kept() {
         .arg(&out)
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     assert_eq!(
         files_in(&out),
         ["frame_0000.png", "frame_0001.png", "notes.txt"]

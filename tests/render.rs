@@ -110,7 +110,7 @@ fn stats_are_one_line_of_json_with_every_stage() {
             "0..3",
             "--size",
             "64x48",
-            "--stats",
+            "--stats-file",
             stats.to_str().expect("utf-8"),
         ],
         None,

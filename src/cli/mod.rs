@@ -1,21 +1,52 @@
 //! The command line: argument definitions and dispatch. `main.rs` only calls [`main`].
 
+pub mod frames;
 pub mod ik;
+pub mod info;
+pub mod outputs;
 
 use std::io::IsTerminal;
-use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context};
+use anyhow::Context;
 use clap::{Parser, Subcommand};
 
-use strider::encode::OutputFormat;
+use strider::encode::{OutputFormat, SinkOptions};
 use strider::pipeline::{self, Progress};
 use strider::scene::{self, Scene};
 
+use self::frames::{parse_frames, FrameSpec};
+
+/// The exit codes, shown under `--help` (and in the README).
+pub const EXIT_CODES: &str = "\
+Exit codes:
+  0    done
+  1    the run failed (one `error: …` line on stderr: a bad scene, an unwritable output, ffmpeg …)
+  2    usage error: unknown flags, bad values (--frames 5..x, --size 10, --format jpg,
+       --sheet-frames 0, --quality 99 …), a frame range outside the scene, an output path
+       that is an input of the run
+  130  interrupted (SIGINT/SIGTERM): frames in flight finish, no partial file is left";
+
+/// A usage error: a bad command-line value or combination; the process exits 2.
+#[derive(Debug)]
+pub struct Usage(pub String);
+
+impl std::fmt::Display for Usage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Usage {}
+
+/// A [`Usage`] error as an `anyhow::Error`.
+pub fn usage(msg: impl Into<String>) -> anyhow::Error {
+    anyhow::Error::new(Usage(msg.into()))
+}
+
 /// strider: realistic human walking from a few locomotion parameters, rendered headless.
 #[derive(Debug, Parser)]
-#[command(name = "strider", version, about, long_about = None)]
+#[command(name = "strider", version, about, long_about = None, after_help = EXIT_CODES)]
 pub struct Cli {
     /// What to do.
     #[command(subcommand)]
@@ -25,16 +56,25 @@ pub struct Cli {
 /// Subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Render a scene (or the built-in default walk) to frames.
+    /// Render a scene (or the built-in default walk) to frames, a still, a clip or a sheet.
+    #[command(after_help = EXIT_CODES)]
     Render(RenderArgs),
+    /// Describe a scene: frames, fps, duration, image size, figure, walk parameters, gait
+    /// cycle and steady stretch (what a CI matrix needs to size its shards).
+    #[command(after_help = EXIT_CODES)]
+    Info(info::InfoArgs),
     /// Solve one limb with its root at the origin (scripting and debugging).
+    #[command(after_help = EXIT_CODES)]
     Ik(ik::IkArgs),
     /// Measure a scene's walk: timing, foot slide, clearance, pelvis, knee and hip curves.
+    #[command(after_help = EXIT_CODES)]
     Analyze(AnalyzeArgs),
     /// Export a scene's motion (world joint positions per frame) to a file.
+    #[command(after_help = EXIT_CODES)]
     Export(ExportArgs),
     /// Plot a scene's walk: ankle velocity and distance (the paper's Fig. 1), knee and hip
     /// flexion against normative curves, as PNG figures.
+    #[command(after_help = EXIT_CODES)]
     Plot(PlotArgs),
 }
 
@@ -59,18 +99,24 @@ pub struct ExportArgs {
     /// is ever left.
     #[arg(short = 'o', long = "output", value_name = "FILE")]
     pub output: PathBuf,
-    /// Half-open frame range A..B (A included, B excluded), e.g. `0..240`.
-    #[arg(long, value_name = "A..B", allow_hyphen_values = true)]
+    /// Frames: `N` (one), `A..B` (A included, B excluded), `A..` or `..B`; default all.
+    #[arg(long, value_name = "N|A..B", allow_hyphen_values = true)]
     pub frames: Option<String>,
 }
 
 fn export(args: &ExportArgs) -> anyhow::Result<()> {
+    let spec = args
+        .frames
+        .as_deref()
+        .map(parse_frames)
+        .transpose()
+        .map_err(usage)?;
+    outputs::check_outputs(Some(&args.scene), &[("-o", &args.output)])?;
     let scene = load_scene(Some(&args.scene))?;
-    let range = match &args.frames {
-        Some(f) => parse_range(f)?,
-        None => 0..scene.frame_count,
-    };
-    pipeline::check_range(&range, scene.frame_count)?;
+    let range = spec
+        .unwrap_or(FrameSpec::Span(None, None))
+        .resolve(scene.frame_count)
+        .map_err(usage)?;
     let animator = strider::motion::Animator::new(&scene)?;
     for w in animator.warnings() {
         eprintln!("{w}");
@@ -156,69 +202,102 @@ fn plot(args: &PlotArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// `--format` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FormatArg {
+    /// A PNG sequence in a directory (`OUT/frame_0000.png`, …).
+    #[value(alias = "png-sequence", alias = "pngs")]
+    Png,
+    /// One animated PNG.
+    Apng,
+    /// One animated GIF.
+    Gif,
+    /// H.264 MP4 through ffmpeg.
+    Mp4,
+    /// A contact sheet (one `.png`).
+    Sheet,
+}
+
+impl FormatArg {
+    fn name(self) -> &'static str {
+        match self {
+            FormatArg::Png => "png",
+            FormatArg::Apng => "apng",
+            FormatArg::Gif => "gif",
+            FormatArg::Mp4 => "mp4",
+            FormatArg::Sheet => "sheet",
+        }
+    }
+}
+
 /// `strider render`.
 #[derive(Debug, clap::Args)]
 pub struct RenderArgs {
     /// Scene file (XML). Without it, the built-in default scene is rendered.
     pub scene: Option<PathBuf>,
-    /// Output: a directory for a PNG sequence (`OUT/frame_0000.png`, …), or a `.apng`,
-    /// `.gif` or `.mp4` file, or (with `--format sheet`) a `.png` contact sheet.
+    /// Output: a directory for a PNG sequence (`OUT/frame_0000.png`, …), a `.png` for one
+    /// frame (a still), a `.apng`, `.gif` or `.mp4` file, or (with `--format sheet`) a
+    /// `.png` contact sheet.
     #[arg(short = 'o', long = "output", value_name = "OUT")]
     pub output: PathBuf,
-    /// Output format; without it, chosen from OUT (directory → png, .apng, .gif, .mp4).
-    #[arg(long, value_name = "png|apng|gif|mp4|sheet")]
-    pub format: Option<String>,
-    /// Frames on a contact sheet, spread evenly over the range.
+    /// Output format; without it, chosen from OUT (directory → png, one-frame .png → still,
+    /// .apng, .gif, .mp4).
+    #[arg(long, value_enum)]
+    pub format: Option<FormatArg>,
+    /// Frames on a contact sheet, spread evenly over the range (at least 1).
     #[arg(long, value_name = "N", default_value_t = 12)]
     pub sheet_frames: usize,
-    /// Print timings and peak memory as one line of JSON on stderr, or write it to FILE.
-    #[arg(long, value_name = "FILE", num_args = 0..=1, default_missing_value = "-")]
-    pub stats: Option<PathBuf>,
-    /// Half-open frame range A..B (A included, B excluded), e.g. `0..240`.
-    #[arg(long, value_name = "A..B", allow_hyphen_values = true)]
+    /// Print timings, bytes written and peak memory as one line of JSON on stderr.
+    #[arg(long)]
+    pub stats: bool,
+    /// Write the `--stats` JSON line to FILE (it must not be an input or the output).
+    #[arg(long, value_name = "FILE")]
+    pub stats_file: Option<PathBuf>,
+    /// Frames: `N` (one), `A..B` (A included, B excluded), `A..` or `..B`; default all.
+    #[arg(long, value_name = "N|A..B", allow_hyphen_values = true)]
     pub frames: Option<String>,
     /// Image size WxH in pixels, overriding the scene's, e.g. `1280x720`.
     #[arg(long, value_name = "WxH")]
     pub size: Option<String>,
-}
-
-/// Parses `A..B` (half-open).
-pub fn parse_range(s: &str) -> anyhow::Result<Range<usize>> {
-    let Some((a, b)) = s.split_once("..") else {
-        bail!("--frames `{s}`: expected A..B, e.g. 0..240 (A included, B excluded)");
-    };
-    let num = |x: &str, which: &str| -> anyhow::Result<usize> {
-        x.trim().parse::<usize>().map_err(|_| {
-            anyhow::anyhow!("--frames `{s}`: {which} `{x}` is not a whole number ≥ 0; expected A..B, e.g. 0..240")
-        })
-    };
-    let (a, b) = (num(a, "start")?, num(b, "end")?);
-    if a >= b {
-        bail!("--frames `{s}`: the range is empty or reversed; A must be less than B");
-    }
-    Ok(a..b)
+    /// Render N whole gait cycles of the steady walk, frame times spread over exactly N
+    /// cycles, so a GIF/APNG/MP4 loops without a jump (`--frames` then counts the loop's
+    /// frames).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub cycles: Option<u32>,
+    /// PNG sequence: first remove the `frame_NNNN.png` files in OUT outside the rendered
+    /// range (nothing else is touched).
+    #[arg(long)]
+    pub clean: bool,
+    /// MP4 quality: the x264 CRF, 0 (lossless) to 51 (worst); default 20.
+    #[arg(long, value_name = "CRF", value_parser = clap::value_parser!(u8).range(0..=51))]
+    pub quality: Option<u8>,
+    /// GIF/APNG: how many times the clip plays; 0 (the default) loops forever.
+    #[arg(long = "loop", value_name = "N", default_value_t = 0)]
+    pub loop_count: u16,
 }
 
 /// Parses `WxH`.
 pub fn parse_size(s: &str) -> anyhow::Result<(u32, u32)> {
     let Some((w, h)) = s.split_once(['x', 'X']) else {
-        bail!("--size `{s}`: expected WxH in pixels, e.g. 1280x720");
+        return Err(usage(format!(
+            "--size `{s}`: expected WxH in pixels, e.g. 1280x720"
+        )));
     };
     let side = |x: &str| -> anyhow::Result<u32> {
         match x.trim().parse::<u32>() {
             Ok(v) if (1..=scene::MAX_SIDE).contains(&v) => Ok(v),
-            _ => bail!(
+            _ => Err(usage(format!(
                 "--size `{s}`: `{x}` is not a whole number of pixels from 1 to {}",
                 scene::MAX_SIDE
-            ),
+            ))),
         }
     };
     let (w, h) = (side(w)?, side(h)?);
     if u64::from(w) * u64::from(h) > scene::MAX_PIXELS {
-        bail!(
+        return Err(usage(format!(
             "--size `{s}`: {w}×{h} exceeds the limit of {} pixels per frame",
             scene::MAX_PIXELS
-        );
+        )));
     }
     Ok((w, h))
 }
@@ -275,41 +354,131 @@ impl Drop for TermProgress {
     }
 }
 
+/// What `render` writes: a pipeline format, or one PNG still.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Target {
+    Format(OutputFormat),
+    Still,
+}
+
+fn is_png_file(path: &Path) -> bool {
+    !path.is_dir()
+        && path
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+}
+
 fn render(args: &RenderArgs) -> anyhow::Result<()> {
+    // Every command-line value first: a usage error costs nothing and writes nothing.
+    let spec = args
+        .frames
+        .as_deref()
+        .map(parse_frames)
+        .transpose()
+        .map_err(usage)?;
+    let size = args.size.as_deref().map(parse_size).transpose()?;
+    if args.sheet_frames == 0 {
+        return Err(usage(
+            "--sheet-frames 0: a contact sheet needs at least one frame",
+        ));
+    }
+    let mut outs: Vec<(&str, &Path)> = vec![("-o", &args.output)];
+    if let Some(f) = &args.stats_file {
+        outs.push(("--stats-file", f));
+    }
+    outputs::check_outputs(args.scene.as_deref(), &outs)?;
     let mut scene = load_scene(args.scene.as_deref())?;
-    if let Some(s) = &args.size {
-        let (w, h) = parse_size(s)?;
+    if let Some((w, h)) = size {
         scene.image.width = w;
         scene.image.height = h;
     }
-    let range = match &args.frames {
-        Some(f) => parse_range(f)?,
-        None => 0..scene.frame_count,
-    };
-    pipeline::check_range(&range, scene.frame_count)?;
-    if args.sheet_frames == 0 {
-        bail!("--sheet-frames 0: a contact sheet needs at least one frame");
-    }
-    let format = OutputFormat::from_path_and_flag(&args.output, args.format.as_deref())?;
+    let spec = spec.unwrap_or(FrameSpec::Span(None, None));
     // The motion, built once: unreachable goals and paths are warnings; say them, then
-    // render anyway.
-    let source = pipeline::FrameSource::for_range(&scene, range.clone())?;
-    for w in source.animator().warnings() {
+    // render anyway. Without --cycles the range is checked first (it needs no motion).
+    let (animator, timing, range) = match args.cycles {
+        None => {
+            let range = spec.resolve(scene.frame_count).map_err(usage)?;
+            let animator = strider::motion::Animator::new(&scene)?;
+            (animator, pipeline::Timing::Scene, range)
+        }
+        Some(n) => {
+            let animator = strider::motion::Animator::new(&scene)?;
+            let timing =
+                pipeline::Timing::cycles(&scene, &animator, n).map_err(|e| usage(e.to_string()))?;
+            let range = spec.resolve(timing.frame_count(&scene)).map_err(usage)?;
+            (animator, timing, range)
+        }
+    };
+    let target = if args.format.is_none() && is_png_file(&args.output) {
+        if range.len() != 1 {
+            return Err(usage(format!(
+                "{}: a .png output is one still image, but {} frames were asked for: pass \
+                 --frames N for one frame, --format sheet for a contact sheet or --format apng \
+                 for an animated PNG, or give a directory for a PNG sequence",
+                args.output.display(),
+                range.len()
+            )));
+        }
+        Target::Still
+    } else {
+        let flag = args.format.map(FormatArg::name);
+        Target::Format(
+            OutputFormat::from_path_and_flag(&args.output, flag)
+                .map_err(|e| usage(e.to_string()))?,
+        )
+    };
+    if args.clean && target != Target::Format(OutputFormat::PngSequence) {
+        return Err(usage(
+            "--clean applies to a PNG sequence (a directory output)",
+        ));
+    }
+    if target == Target::Format(OutputFormat::PngSequence) {
+        let (w, h) = (scene.image.width, scene.image.height);
+        let count = timing.frame_count(&scene);
+        if args.clean {
+            let removed = outputs::clean_frames(&args.output, &range)?;
+            if removed > 0 {
+                eprintln!(
+                    "removed {removed} frame file(s) outside {}..{} from {}",
+                    range.start,
+                    range.end,
+                    args.output.display()
+                );
+            }
+        } else if let Some(w) = outputs::stale_frames_warning(&args.output, &range, count, (w, h)) {
+            eprintln!("{w}");
+        }
+    }
+    for w in animator.warnings() {
         eprintln!("{w}");
     }
-    let job = pipeline::Job {
-        scene: &scene,
-        range: range.clone(),
-        output: &args.output,
-        format,
-        sheet_frames: args.sheet_frames,
-        cancel: cancel().clone(),
+    let source = pipeline::FrameSource::from_parts(&scene, animator, range.clone(), timing);
+    let stats = match target {
+        Target::Still => outputs::write_still(&source, range.start, &args.output)?,
+        Target::Format(format) => {
+            let job = pipeline::Job {
+                scene: &scene,
+                range: range.clone(),
+                output: &args.output,
+                format,
+                sheet_frames: args.sheet_frames,
+                cancel: cancel().clone(),
+            };
+            let mut options = SinkOptions::default();
+            if let Some(q) = args.quality {
+                options.mp4.crf = q;
+            }
+            options.gif.plays = args.loop_count;
+            options.apng_plays = u32::from(args.loop_count);
+            let progress = TermProgress::new(pipeline::job_indices(&job).len());
+            // No context wrapper: pipeline errors already start with the file (and
+            // line:column) they are about, which is what a reader of a CI log looks for first.
+            let stats = pipeline::run_with_options(&job, &source, &progress, &options)?;
+            drop(progress);
+            stats
+        }
     };
-    let progress = TermProgress::new(pipeline::job_indices(&job).len());
-    // No context wrapper: pipeline errors already start with the file (and line:column)
-    // they are about, which is what a reader of a CI log looks for first.
-    let stats = pipeline::run_with(&job, &source, &progress)?;
-    drop(progress);
     eprintln!(
         "rendered {} frames in {:.3} s ({:.0} frames/s) to {}",
         stats.frames,
@@ -317,11 +486,15 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         stats.fps(),
         args.output.display()
     );
-    match args.stats.as_deref() {
-        None => {}
-        Some(p) if p == Path::new("-") => eprintln!("{}", stats.to_json()),
-        Some(p) => std::fs::write(p, format!("{}\n", stats.to_json()))
-            .with_context(|| format!("writing --stats {}", p.display()))?,
+    if args.stats {
+        eprintln!("{}", stats.to_json());
+    }
+    if let Some(p) = &args.stats_file {
+        strider::encode::atomic::write_atomically(p, |out| {
+            use std::io::Write;
+            writeln!(out, "{}", stats.to_json()).map_err(anyhow::Error::from)
+        })
+        .with_context(|| format!("writing --stats-file {}", p.display()))?;
     }
     Ok(())
 }
@@ -394,6 +567,7 @@ pub fn main() -> i32 {
             install_interrupt_handler();
             render(a)
         }
+        Command::Info(a) => info::run(a),
         Command::Ik(a) => ik::run(a, &mut std::io::stdout().lock()),
         Command::Analyze(a) => analyze(a),
         Command::Export(a) => export(a),
@@ -405,6 +579,8 @@ pub fn main() -> i32 {
             eprintln!("error: {}", error_chain(&e));
             if cancel().is_cancelled() {
                 130
+            } else if e.downcast_ref::<Usage>().is_some() {
+                2
             } else {
                 1
             }

@@ -223,6 +223,23 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
     parse(&bytes, path, &base)
 }
 
+/// The files a scene file reads: the scene itself, then the figure file its
+/// `<figure src="…">` names (resolved against the scene's directory, as [`load`] does), if
+/// any. For a command line that must not write over its inputs.
+pub fn input_files(path: &Path) -> Result<Vec<PathBuf>, SceneError> {
+    let bytes = xml::read_limited(path, XmlLimits::SCENE.max_bytes)?;
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let root = xml::parse_document(&bytes, path, XmlLimits::SCENE)?;
+    let mut files = vec![path.to_path_buf()];
+    if let Some(src) = root
+        .single_child("figure")?
+        .and_then(|figure| figure.attr("src"))
+    {
+        files.push(base.join(src.value.trim()));
+    }
+    Ok(files)
+}
+
 /// The built-in default scene.
 pub fn builtin() -> Scene {
     // The built-in scene is a constant this crate tests; failing to parse it is a bug.

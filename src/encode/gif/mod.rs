@@ -273,9 +273,8 @@ impl InOrderFormat for GifWriter {
             });
         };
         // The trailer and the flush go through the timed writer, which counts them.
-        enc.into_inner()
-            .and_then(|mut w| w.flush())
-            .map_err(|e| io_err(ctx.tmp, e))
+        let mut w = enc.into_inner().map_err(|e| gif_err(ctx, e))?;
+        w.flush().map_err(|e| io_err(ctx.tmp, e))
     }
 
     fn discard(&mut self) {

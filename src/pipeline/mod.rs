@@ -14,7 +14,7 @@
 //!   first.
 //!
 //! The output bytes are independent of the thread count. On an error or an interrupt
-//! ([`INTERRUPTED`], set by the command line's SIGINT/SIGTERM handler) the sink is aborted:
+//! (the job's [`Cancel`], set by the command line's SIGINT/SIGTERM handler) the sink is aborted:
 //! no temporary or partial file is left.
 
 mod stats;

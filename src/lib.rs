@@ -3,7 +3,8 @@
 //!
 //! Pipeline, one module per stage, data flowing one way:
 //! scene XML ([`scene`]) → skeleton ([`figure`], [`skeleton`]) → motion ([`motion`]) →
-//! camera projection ([`camera`]) → raster ([`render`]) → encode ([`encode`]); the
+//! camera projection (`camera`) → raster (`render`, tiny-skia and the crate's own
+//! band rasteriser; both crate-private) → encode ([`encode`]); the
 //! per-frame job that runs them for one frame index is [`frame`], the scheduling of a
 //! whole render [`pipeline`].
 //!

@@ -12,7 +12,7 @@
 //! * It is created with `O_CREAT | O_EXCL` ([`OpenOptions::create_new`]): an existing file
 //!   or a symlink planted at that name is never opened, followed or truncated; the next
 //!   name is tried instead.
-//! * [`TempPath`] removes the temporary when it is dropped without [`TempPath::commit`]:
+//! * `TempPath` removes the temporary when it is dropped without `TempPath::commit`:
 //!   on every error path, on an early return and when unwinding from a panic.
 //!
 //! It lives under `encode` because the encoders are most of its users; `cli` and `plot`

@@ -5,7 +5,7 @@
 //! * `ankle_distance.png` — Fig. 1 (c), (d): distance travelled by each ankle, with the
 //!   ease-in/ease-out of every step.
 //! * `knee.png`, `hip.png` — the walk's left knee and hip flexion over the normalised
-//!   cycle, measured on the posed figure by [`crate::analyze`], against the normative mean
+//!   cycle, measured on the posed figure by [`crate::analyze()`], against the normative mean
 //!   ±1 SD (`assets/gait/SOURCES.md`), with the walk's toe-off marked.
 //!
 //! The ankle curves come from the walk plan ([`WalkPlan::foot`]): the targets the legs are

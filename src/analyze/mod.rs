@@ -5,6 +5,8 @@
 //! while one of them is within [`CONTACT_HEIGHT`] of it. Events are located between frames
 //! by linear interpolation of the lowest point's height.
 
+pub mod upper;
+
 use std::fmt::Write as _;
 
 use glam::DVec3;
@@ -122,6 +124,8 @@ pub struct GaitReport {
     pub still_at_start: f64,
     /// How long the figure stands still at the end, s (within 0.1 mm of the last sample).
     pub still_at_end: f64,
+    /// Upper-body measures (trunk, neck and head, arms), see [`upper`].
+    pub upper: upper::UpperReport,
 }
 
 /// A joint this close (m) to where it was counts as still.
@@ -187,6 +191,7 @@ pub fn analyze_with(
     let mut knee = Vec::with_capacity(n);
     let mut hip = Vec::with_capacity(n);
     let mut joints: Vec<Vec<DVec3>> = Vec::with_capacity(n);
+    let mut upper = upper::UpperSampler::new(sk);
     let legs = [sk.leg(Side::Left), sk.leg(Side::Right)];
     let Some(lleg) = legs[0] else {
         return Err(AnalyzeError::NoWalk);
@@ -210,6 +215,7 @@ pub fn analyze_with(
         let thigh = world.rot[0].inverse() * (k - h);
         hip.push(thigh.z.atan2(-thigh.y).to_degrees());
         joints.push(world.pos.clone());
+        upper.push(&world);
     }
     let mut rep = GaitReport {
         frames: n,
@@ -414,6 +420,7 @@ pub fn analyze_with(
     rep.typical_velocity_jump = all.get(all.len() / 2).copied().unwrap_or(0.0);
     rep.max_velocity_jump = worst;
     rep.steady_span = (steady_a, steady_b);
+    rep.upper = upper.finish(sk, dt, &steady);
     // Standing still: every joint within STILL of the first (last) sample.
     let near = |a: &[DVec3], b: &[DVec3]| a.iter().zip(b).all(|(p, q)| p.distance(*q) <= STILL);
     if let (Some(first), Some(last)) = (joints.first(), joints.last()) {
@@ -463,7 +470,7 @@ impl GaitReport {
         }
         let _ = write!(
             s,
-            "\"lowest_foot_mm\":{:.4},\"pelvis_vertical_cm\":{:.3},\"pelvis_lateral_cm\":{:.3},\"knee_stance_peak_deg\":{:.3},\"knee_swing_peak_deg\":{:.3},\"knee_swing_peak_pct\":{:.1},\"hip_range_deg\":{:.3},\"knee_rms_deg\":{:.3},\"knee_offset_deg\":{:.3},\"hip_rms_deg\":{:.3},\"hip_offset_deg\":{:.3},\"steady_from_s\":{:.4},\"steady_to_s\":{:.4},\"still_at_start_s\":{:.4},\"still_at_end_s\":{:.4},\"max_velocity_jump_m_per_s\":{:.5},\"max_velocity_jump_joint\":\"{}\",\"knee_curve_deg\":{},\"hip_curve_deg\":{}}}",
+            "\"lowest_foot_mm\":{:.4},\"pelvis_vertical_cm\":{:.3},\"pelvis_lateral_cm\":{:.3},\"knee_stance_peak_deg\":{:.3},\"knee_swing_peak_deg\":{:.3},\"knee_swing_peak_pct\":{:.1},\"hip_range_deg\":{:.3},\"knee_rms_deg\":{:.3},\"knee_offset_deg\":{:.3},\"hip_rms_deg\":{:.3},\"hip_offset_deg\":{:.3},\"steady_from_s\":{:.4},\"steady_to_s\":{:.4},\"still_at_start_s\":{:.4},\"still_at_end_s\":{:.4},\"max_velocity_jump_m_per_s\":{:.5},\"max_velocity_jump_joint\":\"{}\",\"knee_curve_deg\":{},\"hip_curve_deg\":{},\"upper\":{{{}}}}}",
             self.lowest_foot_mm,
             self.pelvis_vertical_cm,
             self.pelvis_lateral_cm,
@@ -482,7 +489,8 @@ impl GaitReport {
             self.max_velocity_jump.0,
             self.max_velocity_jump.1,
             json_list(&self.knee_curve),
-            json_list(&self.hip_curve)
+            json_list(&self.hip_curve),
+            self.upper.json_members()
         );
         s
     }
@@ -539,6 +547,7 @@ impl GaitReport {
             "steady walking     {:.2} – {:.2} s (the cycle measures above)",
             self.steady_span.0, self.steady_span.1
         );
+        s.push_str(&self.upper.to_text());
         if self.still_at_start > 0.0 || self.still_at_end > 0.0 {
             let _ = writeln!(
                 s,

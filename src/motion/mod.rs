@@ -2,18 +2,17 @@
 //!
 //! A scene without `<walk>` stands in its rest pose. With `<walk>`, the [`WalkPlan`]
 //! gives the pelvis and foot targets, the legs are solved by analytical IK (hip, knee,
-//! ankle), the toes stay flat while the heel rises, the arms swing opposite to the legs
-//! from keyframed angle curves, and the spine and head counter-rotate so the head stays
-//! steady. A scene's explicit curves (`<path>`, `<keyframes>`, `<goal>`) are applied on
+//! ankle), the toes stay flat while the heel rises, and the thorax, head and arms follow
+//! mean curves of real walkers by gait phase ([`upper_body`]). A scene's explicit curves (`<path>`, `<keyframes>`, `<goal>`) are applied on
 //! top, see [`script`].
 
 pub mod script;
+pub mod upper_body;
 
 use glam::{DQuat, DVec3};
 
-use crate::curves::{CurveError, EulerKey, KeyframeTrack};
+use crate::curves::CurveError;
 use crate::gait::{PlanError, WalkPlan, WalkSample};
-use crate::hanim::JointName;
 use crate::scene::Scene;
 use crate::skeleton::{Pose, Side, Skeleton, WorldPose};
 
@@ -28,6 +27,9 @@ pub enum MotionError {
         /// What is wrong.
         source: PlanError,
     },
+    /// The shipped upper-body curves do not parse (a bug: a test holds them).
+    #[error("{0}")]
+    Data(#[from] upper_body::UpperDataError),
     /// A keyframe curve could not be built.
     #[error("keyframes: {0}")]
     Curve(#[from] CurveError),
@@ -72,24 +74,11 @@ impl FrameState {
     }
 }
 
-/// Arm joints of one side and their swing curves.
-#[derive(Debug, Clone)]
-struct ArmTracks {
-    shoulder: usize,
-    elbow: usize,
-    shoulder_track: KeyframeTrack,
-    elbow_track: KeyframeTrack,
-}
-
 #[derive(Debug, Clone)]
 struct Walk {
     plan: WalkPlan,
-    arms: Vec<ArmTracks>,
     legs: [(usize, usize, usize, Option<usize>); 2],
-    spine: Option<usize>,
-    head: Option<usize>,
-    /// The head's ancestors from the root down (precomputed: no allocation per frame).
-    head_chain: Vec<usize>,
+    upper: upper_body::UpperBody,
 }
 
 /// Evaluates the scene's motion at any time.
@@ -180,38 +169,8 @@ impl Animator {
                 })
         };
         let legs = [leg(Side::Left)?, leg(Side::Right)?];
-        let mut arms = Vec::new();
-        for side in Side::BOTH {
-            if let Some(arm) = sk.arm(side) {
-                let (s, e) = arm_tracks(&plan, side, scene.duration)?;
-                arms.push(ArmTracks {
-                    shoulder: arm.shoulder,
-                    elbow: arm.elbow,
-                    shoulder_track: s,
-                    elbow_track: e,
-                });
-            }
-        }
-        Ok(Some(Walk {
-            plan,
-            arms,
-            legs,
-            spine: sk.index_of(JointName::Vl5),
-            head: sk.index_of(JointName::Skullbase),
-            head_chain: sk
-                .index_of(JointName::Skullbase)
-                .map(|h| {
-                    let mut chain = Vec::new();
-                    let mut j = sk.parents()[h];
-                    while let Some(p) = j {
-                        chain.push(p);
-                        j = sk.parents()[p];
-                    }
-                    chain.reverse();
-                    chain
-                })
-                .unwrap_or_default(),
-        }))
+        let upper = upper_body::UpperBody::new(sk, &plan)?;
+        Ok(Some(Walk { plan, legs, upper }))
     }
 
     /// The walk plan, when the scene walks.
@@ -250,24 +209,7 @@ impl Animator {
                 pose.local[toe] = DQuat::from_rotation_x(-foot.toe_bend);
             }
         }
-        // The thorax counter-rotates against the pelvis (arms and shoulders swing
-        // opposite to it) and stays upright against the list.
-        if let Some(spine) = walk.spine {
-            let thorax = DQuat::from_rotation_y(-0.6 * pelvis.yaw);
-            pose.local[spine] = prot.inverse() * thorax;
-        }
-        for arm in &walk.arms {
-            pose.local[arm.shoulder] = arm.shoulder_track.rotation(t);
-            pose.local[arm.elbow] = arm.elbow_track.rotation(t);
-        }
-        // The head looks straight ahead, level: its world rotation is the identity.
-        if let Some(head) = walk.head {
-            let mut parent_world = DQuat::IDENTITY;
-            for &p in &walk.head_chain {
-                parent_world *= pose.local[p];
-            }
-            pose.local[head] = parent_world.inverse().normalize();
-        }
+        walk.upper.pose(plan, t, prot, &mut pose.local);
     }
 
     /// The pelvis position averaged over one gait cycle centred on `t`, for following
@@ -297,61 +239,6 @@ impl Animator {
         self.pose_at(skeleton, t, pose);
         skeleton.forward(pose, world);
     }
-}
-
-/// Keyframed arm swing for one side: shoulder flexion opposite to the same-side leg, the
-/// elbow bending more as the arm comes forward. Amplitude grows with speed, and with the
-/// plan's activity as the figure starts from standing or comes to a stop (the arms hang
-/// when it stands). Keys every eighth of a cycle over the whole scene, interpolated by
-/// Catmull–Rom splines.
-fn arm_tracks(
-    plan: &WalkPlan,
-    side: Side,
-    duration: f64,
-) -> Result<(KeyframeTrack, KeyframeTrack), MotionError> {
-    let p = plan.params();
-    let speed = (p.velocity / 1.3).clamp(0.3, 2.0);
-    let swing = (16.0 * speed).clamp(4.0, 30.0).to_radians();
-    let elbow_mean = (16.0 + 6.0 * speed).to_radians();
-    let elbow_stand = 12f64.to_radians();
-    let elbow_amp = (8.0 * speed).clamp(2.0, 16.0).to_radians();
-    let abduct = match side {
-        Side::Left => 6f64.to_radians(),
-        Side::Right => -6f64.to_radians(),
-    };
-    // Arms lag the legs by ~5 % of the cycle.
-    let phase0 = match side {
-        Side::Left => 0.0,
-        Side::Right => std::f64::consts::PI,
-    } + 0.05 * std::f64::consts::TAU;
-    let tc = p.t_cycle;
-    let per_cycle = 8;
-    let step = tc / per_cycle as f64;
-    let origin = plan.origin();
-    // Keys on the cycle's eighths from before the scene starts to after it ends.
-    let first = ((-origin - tc) / step).floor() as i64;
-    let last = ((duration + tc - origin) / step).ceil() as i64;
-    let mut sh = Vec::new();
-    let mut el = Vec::new();
-    for k in first..=last {
-        let t = origin + k as f64 * step;
-        // The arms join in a quarter cycle after the legs (and stop a quarter cycle after
-        // them): two key intervals, so a figure standing still before a start keeps its
-        // arms exactly still until then (a Catmull–Rom segment moves once its next key
-        // does).
-        let a = plan.activity(t - 0.25 * tc);
-        let c = (std::f64::consts::TAU * (t - origin) / tc - phase0).cos();
-        // +x swings the arm back: at its own leg's heel strike the arm is back.
-        sh.push(EulerKey::new(
-            t,
-            a * swing * c - 2f64.to_radians(),
-            0.0,
-            abduct,
-        ));
-        let mean = elbow_stand + a * (elbow_mean - elbow_stand);
-        el.push(EulerKey::new(t, -(mean - a * elbow_amp * c), 0.0, 0.0));
-    }
-    Ok((KeyframeTrack::new(&sh, 0.0)?, KeyframeTrack::new(&el, 0.0)?))
 }
 
 #[cfg(test)]

@@ -35,7 +35,7 @@ fn inside(f: &AnkleCurves, i: usize, c: Contact) -> bool {
 }
 
 #[test]
-fn the_command_writes_four_pngs_of_the_documented_size_and_no_temp_files() {
+fn the_command_writes_every_png_of_the_documented_size_and_no_temp_files() {
     let dir = temp_dir("cli").join("nested");
     let out = strider(&[
         "plot".as_ref(),
@@ -55,7 +55,7 @@ fn the_command_writes_four_pngs_of_the_documented_size_and_no_temp_files() {
     names.sort();
     let mut want: Vec<String> = plot::FILES.iter().map(|s| s.to_string()).collect();
     want.sort();
-    assert_eq!(names, want, "exactly the four figures, no temporary files");
+    assert_eq!(names, want, "exactly the figures, no temporary files");
     for name in plot::FILES {
         let img = image::open(dir.join(name)).expect("decodes as PNG");
         assert_eq!(
@@ -285,4 +285,34 @@ fn plots_never_follow_planted_links_and_parallel_runs_leave_complete_figures() {
         "only the figures and the planted links"
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_upper_body_figures_plot_the_walk_against_the_normative_curves() {
+    for name in ["trunk.png", "shoulder.png", "elbow.png"] {
+        assert!(plot::FILES.contains(&name), "{name}");
+    }
+    let figures = plot::render_plots(&strider::scene::builtin()).expect("plots");
+    assert_eq!(figures.len(), plot::FILES.len());
+    let by_name = |n: &str| {
+        figures
+            .iter()
+            .find(|(f, _)| *f == n)
+            .map(|(_, p)| p.data().to_vec())
+            .expect("figure")
+    };
+    let [trunk, shoulder, elbow] = ["trunk.png", "shoulder.png", "elbow.png"].map(by_name);
+    assert!(trunk != shoulder && shoulder != elbow && trunk != elbow);
+    // The curves behind them: whole cycles of the walk's upper body.
+    let r = strider::analyze::analyze(&strider::scene::builtin(), 4).expect("analysis");
+    for (what, c) in [
+        ("trunk lean", &r.upper.trunk_lean_curve),
+        ("arm", &r.upper.arm_curve),
+        ("elbow", &r.upper.elbow_curve),
+    ] {
+        assert_eq!(c.len(), 51, "{what}");
+        assert!((c[0] - c[50]).abs() < 1.0, "{what}: the cycle closes");
+    }
+    // The arm swings forward mid-cycle (its own heel strike finds it back).
+    assert!(r.upper.arm_curve[0] < -10.0 && r.upper.arm_curve[23] > 10.0);
 }

@@ -420,7 +420,7 @@ pub fn analyze_with(
     rep.typical_velocity_jump = all.get(all.len() / 2).copied().unwrap_or(0.0);
     rep.max_velocity_jump = worst;
     rep.steady_span = (steady_a, steady_b);
-    rep.upper = upper.finish(sk, dt, &steady);
+    rep.upper = upper.finish(sk, dt, &steady, &rep.feet[0].heel_strikes, (s0, s1));
     // Standing still: every joint within STILL of the first (last) sample.
     let near = |a: &[DVec3], b: &[DVec3]| a.iter().zip(b).all(|(p, q)| p.distance(*q) <= STILL);
     if let (Some(first), Some(last)) = (joints.first(), joints.last()) {

@@ -55,6 +55,13 @@ pub struct UpperReport {
     pub elbow_range: (f64, f64),
     /// Largest per-sample velocity change of an upper-body joint, m/s, and the joint.
     pub max_velocity_jump: (f64, String),
+    /// Trunk lean over the normalised left cycle (51 samples, 0–100 % from the left heel
+    /// strike, steady strides averaged), degrees; empty without a whole steady stride.
+    pub trunk_lean_curve: Vec<f64>,
+    /// Left arm angle against the trunk line over the left cycle, degrees (+ forward).
+    pub arm_curve: Vec<f64>,
+    /// Left elbow flexion over the left cycle, degrees.
+    pub elbow_curve: Vec<f64>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -176,13 +183,53 @@ impl UpperSampler {
     }
 
     /// The measures: ranges over the samples where `steady(i)` holds, the velocity jump
-    /// over all samples, `dt` seconds apart, of the figure `skeleton`.
+    /// over all samples, `dt` seconds apart, of the figure `skeleton`; the cycle curves
+    /// over the left strides (between consecutive `left_strikes`, s) within `span` (s).
     pub fn finish(
         &self,
         skeleton: &Skeleton,
         dt: f64,
         steady: &dyn Fn(usize) -> bool,
+        left_strikes: &[f64],
+        span: (f64, f64),
     ) -> UpperReport {
+        let mut rep = self.measure(skeleton, dt, steady);
+        let n = self.rows.len();
+        let mut curves = [vec![0.0; 51], vec![0.0; 51], vec![0.0; 51]];
+        let mut cycles = 0;
+        for w in left_strikes.windows(2) {
+            let (t0, t1) = (w[0], w[1]);
+            if !(t0 >= span.0 && t1 <= span.1) || n < 2 {
+                continue;
+            }
+            let [lean, arm, elbow] = &mut curves;
+            for (j, ((l, a), e)) in lean.iter_mut().zip(arm).zip(elbow).enumerate() {
+                let x = (t0 + (t1 - t0) * j as f64 / 50.0) / dt;
+                let i = (x.floor().max(0.0) as usize).min(n - 2);
+                let f = x - i as f64;
+                let (p, q) = (&self.rows[i], &self.rows[i + 1]);
+                let lerp = |u: f64, v: f64| u * (1.0 - f) + v * f;
+                *l += lerp(p.lean, q.lean);
+                *a += lerp(p.arms[0], q.arms[0]);
+                *e += lerp(p.elbows[0], q.elbows[0]);
+            }
+            cycles += 1;
+        }
+        if cycles > 0 {
+            for c in curves.iter_mut() {
+                for v in c.iter_mut() {
+                    *v /= cycles as f64;
+                }
+            }
+            let [lean, arm, elbow] = curves;
+            rep.trunk_lean_curve = lean;
+            rep.arm_curve = arm;
+            rep.elbow_curve = elbow;
+        }
+        rep
+    }
+
+    fn measure(&self, skeleton: &Skeleton, dt: f64, steady: &dyn Fn(usize) -> bool) -> UpperReport {
         let rows: Vec<&Row> = self
             .rows
             .iter()
@@ -278,7 +325,7 @@ impl UpperReport {
         let mut s = String::new();
         let _ = write!(
             s,
-            "\"trunk_lean_range_deg\":{:.3},\"trunk_lean_mean_deg\":{:.3},\"trunk_obliquity_range_deg\":{:.3},\"thorax_pelvis_rotation_range_deg\":{:.3},\"pelvis_rotation_range_deg\":{:.3},\"thorax_pelvis_correlation\":{:.4},\"neck_from_vertical_max_deg\":{:.3},\"head_ahead_min_cm\":{:.3},\"head_ahead_max_cm\":{:.3},\"head_pitch_range_deg\":{:.3},\"arm_forward_max_deg\":{:.3},\"arm_back_max_deg\":{:.3},\"elbow_min_deg\":{:.3},\"elbow_max_deg\":{:.3},\"max_velocity_jump_m_per_s\":{:.5},\"max_velocity_jump_joint\":\"{}\"",
+            "\"trunk_lean_range_deg\":{:.3},\"trunk_lean_mean_deg\":{:.3},\"trunk_obliquity_range_deg\":{:.3},\"thorax_pelvis_rotation_range_deg\":{:.3},\"pelvis_rotation_range_deg\":{:.3},\"thorax_pelvis_correlation\":{:.4},\"neck_from_vertical_max_deg\":{:.3},\"head_ahead_min_cm\":{:.3},\"head_ahead_max_cm\":{:.3},\"head_pitch_range_deg\":{:.3},\"arm_forward_max_deg\":{:.3},\"arm_back_max_deg\":{:.3},\"elbow_min_deg\":{:.3},\"elbow_max_deg\":{:.3},\"max_velocity_jump_m_per_s\":{:.5},\"max_velocity_jump_joint\":\"{}\",\"trunk_lean_curve_deg\":{},\"arm_curve_deg\":{},\"elbow_curve_deg\":{}",
             self.trunk_lean_range,
             self.trunk_lean_mean,
             self.trunk_obliquity_range,
@@ -295,6 +342,9 @@ impl UpperReport {
             self.elbow_range.1,
             self.max_velocity_jump.0,
             self.max_velocity_jump.1,
+            super::json_list(&self.trunk_lean_curve),
+            super::json_list(&self.arm_curve),
+            super::json_list(&self.elbow_curve),
         );
         s
     }

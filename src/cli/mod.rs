@@ -141,7 +141,8 @@ pub struct PlotArgs {
     /// Scene file (XML). Without it, the built-in default scene.
     pub scene: Option<PathBuf>,
     /// Output directory (created if missing) for `ankle_velocity.png`,
-    /// `ankle_distance.png`, `knee.png` and `hip.png`.
+    /// `ankle_distance.png`, `knee.png`, `hip.png`, `trunk.png`, `shoulder.png` and
+    /// `elbow.png`.
     #[arg(short = 'o', long = "output", value_name = "DIR")]
     pub output: PathBuf,
 }

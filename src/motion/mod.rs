@@ -3,8 +3,8 @@
 //! A scene without `<walk>` stands in its rest pose. With `<walk>`, the [`WalkPlan`]
 //! gives the pelvis and foot targets, the legs are solved by analytical IK (hip, knee,
 //! ankle), the toes stay flat while the heel rises, and the thorax, head and arms follow
-//! mean curves of real walkers by gait phase ([`upper_body`]). A scene's explicit curves (`<path>`, `<keyframes>`, `<goal>`) are applied on
-//! top, see [`script`].
+//! mean curves of real walkers by gait phase ([`upper_body`]). A scene's explicit curves
+//! (`<path>`, `<keyframes>`, `<goal>`) are applied on top, see [`script`].
 
 pub mod script;
 pub mod upper_body;

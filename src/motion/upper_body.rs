@@ -145,8 +145,8 @@ pub struct CycleCurve {
 }
 
 impl CycleCurve {
-    /// Least-squares fit of [`HARMONICS`] harmonics to samples on a uniform grid over one
-    /// cycle; a last sample equal to the first (100 % = 0 %) is dropped.
+    /// Least-squares fit of [`HARMONICS`] harmonics to samples on a uniform grid from 0 to
+    /// 100 % of the cycle, both ends included (the last sample, 100 % = 0 %, is dropped).
     pub fn fit(samples: &[f64]) -> CycleCurve {
         let n = samples.len().saturating_sub(1).max(1);
         let s = &samples[..n.min(samples.len())];

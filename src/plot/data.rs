@@ -1,10 +1,10 @@
 //! The data `strider plot` draws, computed from the scene's walk: the ankle curves of the
-//! walk plan (Fig. 1 of the paper) and the knee and hip flexion of the posed figure against
-//! the normative curves.
+//! walk plan (Fig. 1 of the paper) and the knee and hip flexion, the trunk lean, the arm and
+//! the elbow of the posed figure against the normative curves.
 
 use crate::analyze;
 use crate::gait::{Contact, WalkPlan};
-use crate::motion::Animator;
+use crate::motion::{upper_body, Animator};
 use crate::scene::Scene;
 use crate::skeleton::Side;
 
@@ -98,7 +98,7 @@ pub(super) struct JointCurves {
     pub sd: Vec<f64>,
 }
 
-/// Everything the four figures show.
+/// Everything the figures show.
 #[derive(Debug, Clone, PartialEq)]
 pub(super) struct WalkCurves {
     /// The ankle figures' data.
@@ -107,6 +107,12 @@ pub(super) struct WalkCurves {
     pub knee: JointCurves,
     /// Left hip flexion.
     pub hip: JointCurves,
+    /// Trunk lean (hip midpoint → shoulder midpoint from vertical, + forward).
+    pub trunk: JointCurves,
+    /// Left arm (shoulder → elbow) against the trunk line, + forward.
+    pub shoulder: JointCurves,
+    /// Left elbow flexion.
+    pub elbow: JointCurves,
     /// Toe-off, % of the cycle (the walk plan's stance over its cycle).
     pub toe_off: f64,
 }
@@ -142,10 +148,80 @@ pub(super) fn walk_curves(scene: &Scene) -> Result<WalkCurves, PlotError> {
         mean: norm.iter().map(|s| s.hip).collect(),
         sd: norm.iter().map(|s| s.hip_sd).collect(),
     };
+    let upper = upper_norms(&report)?;
+    let [trunk, shoulder, elbow] = upper;
     Ok(WalkCurves {
         ankles,
         knee,
         hip,
+        trunk,
+        shoulder,
+        elbow,
         toe_off,
     })
+}
+
+/// The upper-body figures' curves: the walk's (measured by [`crate::analyze::upper`]) and
+/// Van Criekinge et al. 2023's mean curves (Plug-in-Gait) with offsets for geometric
+/// angles: the thorax tilt's excursion about the walk's mean lean, with a band of ±1 SD of
+/// the trunk's sagittal range (Chung et al. 2010: 4.0 ± 1.8°, the band scales the
+/// excursion by 1 ± 1.8 / 4.0); the shoulder flexion centred on the trunk line; the elbow
+/// flexion from [`upper_body::ELBOW_MIN`]. The source gives no between-subject SD for the
+/// arm: those bands are empty.
+fn upper_norms(report: &analyze::GaitReport) -> Result<[JointCurves; 3], PlotError> {
+    let data = upper_body::UpperBodyData::shipped()
+        .map_err(|e| PlotError::Motion(crate::motion::MotionError::Data(e)))?;
+    let col = |name: &str| {
+        data.column(name)
+            .map(<[f64]>::to_vec)
+            .map_err(|e| PlotError::Motion(crate::motion::MotionError::Data(e)))
+    };
+    let norm_pct: Vec<f64> = (0..51).map(|i| 2.0 * i as f64).collect();
+    let walk_pct = |v: &[f64]| -> Vec<f64> {
+        (0..v.len())
+            .map(|i| 100.0 * i as f64 / (v.len().max(2) - 1) as f64)
+            .collect()
+    };
+    let u = &report.upper;
+    let mean_of = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let range_of = |v: &[f64]| {
+        v.iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+                (lo.min(x), hi.max(x))
+            })
+    };
+    // Trunk: the thorax tilt's excursion about the walk's mean lean.
+    let tilt = col("thorax_tilt_deg")?;
+    let tm = mean_of(&tilt[..50]);
+    let walk_mean = if u.trunk_lean_curve.is_empty() {
+        0.0
+    } else {
+        mean_of(&u.trunk_lean_curve[..u.trunk_lean_curve.len() - 1])
+    };
+    let trunk = JointCurves {
+        pct: walk_pct(&u.trunk_lean_curve),
+        walk: u.trunk_lean_curve.clone(),
+        norm_pct: norm_pct.clone(),
+        mean: tilt.iter().map(|v| walk_mean + v - tm).collect(),
+        sd: tilt.iter().map(|v| (v - tm).abs() * 1.8 / 4.0).collect(),
+    };
+    let flex = col("shoulder_flex_deg")?;
+    let (lo, hi) = range_of(&flex);
+    let shoulder = JointCurves {
+        pct: walk_pct(&u.arm_curve),
+        walk: u.arm_curve.clone(),
+        norm_pct: norm_pct.clone(),
+        mean: flex.iter().map(|v| v - 0.5 * (lo + hi)).collect(),
+        sd: vec![0.0; flex.len()],
+    };
+    let el = col("elbow_flex_deg")?;
+    let (lo, _) = range_of(&el);
+    let elbow = JointCurves {
+        pct: walk_pct(&u.elbow_curve),
+        walk: u.elbow_curve.clone(),
+        norm_pct,
+        mean: el.iter().map(|v| upper_body::ELBOW_MIN + v - lo).collect(),
+        sd: vec![0.0; el.len()],
+    };
+    Ok([trunk, shoulder, elbow])
 }

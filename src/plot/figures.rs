@@ -11,7 +11,7 @@ use crate::gait::Contact;
 use crate::render::text::{Anchor, HAlign, TextRenderer, VAlign};
 use crate::skeleton::Side;
 
-/// Renders the four figures of [`FILES`], in order, from the walk's curves.
+/// Renders the figures of [`FILES`], in order, from the walk's curves.
 pub(super) fn render(curves: &WalkCurves) -> Vec<(&'static str, Pixmap)> {
     let mut text = TextRenderer::new();
     let knee = JointFigure {
@@ -19,12 +19,47 @@ pub(super) fn render(curves: &WalkCurves) -> Vec<(&'static str, Pixmap)> {
         joint: "Knee",
         curves: &curves.knee,
         toe_off: curves.toe_off,
+        y_label: "",
+        walk_label: "",
+        norm_label: "normative mean",
+        band_label: Some("±1 SD (Fukuchi et al. 2018)"),
     };
     let hip = JointFigure {
         title: "Hip flexion over the gait cycle",
         joint: "Hip",
         curves: &curves.hip,
         toe_off: curves.toe_off,
+        ..knee
+    };
+    let trunk = JointFigure {
+        title: "Trunk lean over the gait cycle",
+        joint: "Trunk",
+        curves: &curves.trunk,
+        toe_off: curves.toe_off,
+        y_label: "Trunk lean, + forward (°)",
+        walk_label: "strider walk (hip–shoulder line)",
+        norm_label: "Van Criekinge 2023 thorax",
+        band_label: Some("±1 SD of the range (Chung 2010)"),
+    };
+    let shoulder = JointFigure {
+        title: "Arm swing over the gait cycle",
+        joint: "Shoulder",
+        curves: &curves.shoulder,
+        toe_off: curves.toe_off,
+        y_label: "Left arm vs trunk line, + forward (°)",
+        walk_label: "strider walk (left arm)",
+        norm_label: "Van Criekinge 2023, centred",
+        band_label: None,
+    };
+    let elbow = JointFigure {
+        title: "Elbow flexion over the gait cycle",
+        joint: "Elbow",
+        curves: &curves.elbow,
+        toe_off: curves.toe_off,
+        y_label: "Elbow flexion (°)",
+        walk_label: "strider walk (left elbow)",
+        norm_label: "Van Criekinge 2023, from 4°",
+        band_label: None,
     };
     vec![
         (
@@ -37,6 +72,9 @@ pub(super) fn render(curves: &WalkCurves) -> Vec<(&'static str, Pixmap)> {
         ),
         (FILES[2], joint_figure(&knee, &mut text)),
         (FILES[3], joint_figure(&hip, &mut text)),
+        (FILES[4], joint_figure(&trunk, &mut text)),
+        (FILES[5], joint_figure(&shoulder, &mut text)),
+        (FILES[6], joint_figure(&elbow, &mut text)),
     ]
 }
 
@@ -197,6 +235,14 @@ struct JointFigure<'a> {
     curves: &'a JointCurves,
     /// Toe-off, % of the cycle.
     toe_off: f64,
+    /// The vertical axis's label; empty for "<joint> flexion (°)".
+    y_label: &'a str,
+    /// The walk's legend entry; empty for "strider walk (left <joint>)".
+    walk_label: &'a str,
+    /// The normative curve's legend entry.
+    norm_label: &'a str,
+    /// The band's legend entry; `None` draws no band (no SD in the source).
+    band_label: Option<&'a str>,
 }
 
 fn joint_figure(f: &JointFigure<'_>, text: &mut TextRenderer) -> Pixmap {
@@ -229,18 +275,24 @@ fn joint_figure(f: &JointFigure<'_>, text: &mut TextRenderer) -> Pixmap {
         y,
     };
     c.title(f.title);
-    let walk_label = format!("strider walk (left {})", f.joint.to_lowercase());
-    c.legend(
-        &[
-            (Key::Line(LEFT, 2.4, false), walk_label.as_str()),
-            (Key::Line(NORM, 1.6, true), "normative mean"),
-            (Key::Swatch(BAND), "±1 SD (Fukuchi et al. 2018)"),
-        ],
-        PLOT_TOP - 26.0,
-    );
+    let walk_label = if f.walk_label.is_empty() {
+        format!("strider walk (left {})", f.joint.to_lowercase())
+    } else {
+        f.walk_label.to_string()
+    };
+    let mut keys = vec![
+        (Key::Line(LEFT, 2.4, false), walk_label.as_str()),
+        (Key::Line(NORM, 1.6, true), f.norm_label),
+    ];
+    if let Some(b) = f.band_label {
+        keys.push((Key::Swatch(BAND), b));
+    }
+    c.legend(&keys, PLOT_TOP - 26.0);
     c.vspan(&panel, 0.0, f.toe_off, STANCE);
     c.grid(&panel);
-    c.band(&panel, norm_pct, &lo_band, &hi_band, BAND);
+    if f.band_label.is_some() {
+        c.band(&panel, norm_pct, &lo_band, &hi_band, BAND);
+    }
     c.line(&panel, norm_pct, mean, NORM, 1.6, true);
     c.vline(&panel, f.toe_off, MUTED, 1.2, true);
     c.line(&panel, pct, walk, LEFT, 2.4, false);
@@ -281,12 +333,12 @@ fn joint_figure(f: &JointFigure<'_>, text: &mut TextRenderer) -> Pixmap {
             v: VAlign::Bottom,
         },
     );
-    c.vtext(
-        &format!("{} flexion (°)", f.joint),
-        22.0,
-        0.5 * (panel.top + panel.bottom),
-        LABEL_PX,
-    );
+    let y_label = if f.y_label.is_empty() {
+        format!("{} flexion (°)", f.joint)
+    } else {
+        f.y_label.to_string()
+    };
+    c.vtext(&y_label, 22.0, 0.5 * (panel.top + panel.bottom), LABEL_PX);
     c.text.draw_on(
         &mut c.pixmap,
         "Gait cycle (% from heel strike)",

@@ -7,6 +7,11 @@
 //! * `knee.png`, `hip.png` — the walk's left knee and hip flexion over the normalised
 //!   cycle, measured on the posed figure by [`crate::analyze`], against the normative mean
 //!   ±1 SD (`assets/gait/SOURCES.md`), with the walk's toe-off marked.
+//! * `trunk.png`, `shoulder.png`, `elbow.png` — the trunk line's lean, the left arm
+//!   against the trunk line and the left elbow flexion over the cycle, measured by
+//!   [`crate::analyze::upper`], against Van Criekinge et al. 2023's mean curves with
+//!   geometric offsets (the trunk with a band from Chung et al. 2010's range SD; the source
+//!   has no SD for the arm).
 //!
 //! The ankle curves come from the walk plan ([`WalkPlan::foot`]): the targets the legs are
 //! solved for, before any `<path>`/`<keyframes>` script. Every figure is [`WIDTH`]×[`HEIGHT`].
@@ -43,11 +48,14 @@ pub const SAMPLE_RATE: f64 = 240.0;
 /// Gait cycles shown by the ankle figures.
 pub const CYCLES: f64 = 2.0;
 /// The files `strider plot` writes, in order.
-pub const FILES: [&str; 4] = [
+pub const FILES: [&str; 7] = [
     "ankle_velocity.png",
     "ankle_distance.png",
     "knee.png",
     "hip.png",
+    "trunk.png",
+    "shoulder.png",
+    "elbow.png",
 ];
 
 /// Errors of `strider plot`.
@@ -78,7 +86,7 @@ pub enum PlotError {
     Encode(#[from] EncodeError),
 }
 
-/// Renders the four figures of the scene (see the module documentation), in the order of
+/// Renders the figures of the scene (see the module documentation), in the order of
 /// [`FILES`]. Nothing is written.
 pub fn render_plots(scene: &Scene) -> Result<Vec<(&'static str, Pixmap)>, PlotError> {
     let curves = data::walk_curves(scene)?;

@@ -5,6 +5,8 @@
 //! while one of them is within [`CONTACT_HEIGHT`] of it. Events are located between frames
 //! by linear interpolation of the lowest point's height.
 
+pub mod legs;
+
 use std::fmt::Write as _;
 
 use glam::DVec3;
@@ -122,6 +124,8 @@ pub struct GaitReport {
     pub still_at_start: f64,
     /// How long the figure stands still at the end, s (within 0.1 mm of the last sample).
     pub still_at_end: f64,
+    /// Leg and pelvis measures (geometric angles, shapes against the norms).
+    pub legs: legs::LegsReport,
 }
 
 /// A joint this close (m) to where it was counts as still.
@@ -414,6 +418,15 @@ pub fn analyze_with(
     rep.typical_velocity_jump = all.get(all.len() / 2).copied().unwrap_or(0.0);
     rep.max_velocity_jump = worst;
     rep.steady_span = (steady_a, steady_b);
+    let all_strikes: Vec<f64> = strikes.iter().map(|s| s.0).collect();
+    rep.legs = legs::measure(
+        scene,
+        animator,
+        rate,
+        (steady_a, steady_b),
+        &rep.feet[0].heel_strikes,
+        &all_strikes,
+    );
     // Standing still: every joint within STILL of the first (last) sample.
     let near = |a: &[DVec3], b: &[DVec3]| a.iter().zip(b).all(|(p, q)| p.distance(*q) <= STILL);
     if let (Some(first), Some(last)) = (joints.first(), joints.last()) {
@@ -484,6 +497,8 @@ impl GaitReport {
             json_list(&self.knee_curve),
             json_list(&self.hip_curve)
         );
+        s.pop();
+        let _ = write!(s, ",\"legs\":{{{}}}}}", self.legs.json_members());
         s
     }
 
@@ -546,6 +561,7 @@ impl GaitReport {
                 self.still_at_start, self.still_at_end
             );
         }
+        s.push_str(&self.legs.to_text());
         s
     }
 }

@@ -289,15 +289,57 @@ fn default_limits(name: JointName) -> JointLimits {
     }
 }
 
+/// Fore-aft offset of the built-in figure's skull base from the shoulders' midpoint, m
+/// (+Z forward): the head sits over the shoulders, as in the standing posture of adults
+/// (the H-Anim 200x default puts it 6.2 cm ahead, a forward head).
+pub const BUILTIN_HEAD_AHEAD: f64 = 0.01;
+
+/// The built-in figure's rest centre of `name`, humanoid frame, metres: the H-Anim 200x
+/// default centre ([`JOINTS`]), except where the defaults do not stand straight.
+///
+/// * **Legs**: the defaults put the knee 3 cm ahead of the hip–ankle line (an 18° bent
+///   knee at rest). The knee and the ankle are re-placed on the line from the hip towards
+///   the default ankle, at the default thigh and shank lengths (the bone lengths are kept;
+///   the ankle comes down 1.1 cm and forward 0.1 cm, the contact sites stay on the ground).
+/// * **Head**: the skull base moves back over the shoulders, [`BUILTIN_HEAD_AHEAD`] ahead
+///   of their midpoint (same height).
+pub fn builtin_center(name: JointName) -> DVec3 {
+    let c = |n: JointName| DVec3::from_array(JOINTS[n as usize].center);
+    let straight = |hip: JointName, knee: JointName, ankle: JointName, second: bool| {
+        let (h, k, a) = (c(hip), c(knee), c(ankle));
+        let u = (a - h).normalize();
+        let thigh = k.distance(h);
+        let shank = a.distance(k);
+        if second {
+            h + u * (thigh + shank)
+        } else {
+            h + u * thigh
+        }
+    };
+    use JointName as J;
+    match name {
+        J::LKnee => straight(J::LHip, J::LKnee, J::LAnkle, false),
+        J::LAnkle => straight(J::LHip, J::LKnee, J::LAnkle, true),
+        J::RKnee => straight(J::RHip, J::RKnee, J::RAnkle, false),
+        J::RAnkle => straight(J::RHip, J::RKnee, J::RAnkle, true),
+        J::Skullbase => {
+            let s = c(J::Skullbase);
+            let mid_z = 0.5 * (c(J::LShoulder).z + c(J::RShoulder).z);
+            DVec3::new(s.x, s.y, mid_z + BUILTIN_HEAD_AHEAD)
+        }
+        _ => c(name),
+    }
+}
+
 /// The built-in figure as a raw tree: H-Anim LOA1 joints at the 200x default centres
-/// (1.7504 m tall), with the default limits, plus heel and toe sites.
+/// (1.7504 m tall) straightened where they stand bent ([`builtin_center`]), with the
+/// default limits, plus heel and toe sites.
 pub fn builtin_raw() -> RawFigure {
     fn build(name: JointName) -> RawJoint {
-        let c = JOINTS[name as usize].center;
         RawJoint {
             name,
             loc: None,
-            center: DVec3::new(c[0], c[1], c[2]),
+            center: builtin_center(name),
             limits: default_limits(name),
             children: LOA1
                 .iter()

@@ -83,7 +83,8 @@ fn comfortable_walk_has_human_knee_and_hip_curves() {
     );
     let (peak, at) = r.knee_swing_peak;
     assert!(
-        (55.0..=65.0).contains(&peak) && (70.0..=76.0).contains(&at),
+        // Issue #14's target: 58–68° at 70–76 %.
+        (58.0..=68.0).contains(&peak) && (70.0..=76.0).contains(&at),
         "swing knee {peak}° at {at} %"
     );
     assert!(r.knee_rms.0 < 8.0, "knee RMS {}", r.knee_rms.0);

@@ -106,10 +106,7 @@ fn shape(curve: &[f64], norm: &[f64]) -> Shape {
     }
     let mean = d.iter().sum::<f64>() / d.len() as f64;
     let rmse = (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / d.len() as f64).sqrt();
-    Shape {
-        rmse,
-        offset: mean,
-    }
+    Shape { rmse, offset: mean }
 }
 
 /// Sagittal angle of `v` from `reference` (both projected on the y–z plane), degrees,
@@ -120,7 +117,14 @@ fn sagittal(v: DVec3) -> (f64, f64) {
 
 /// Largest value of `c` over the grid indices `range` and its percent.
 fn peak(c: &[f64], range: std::ops::RangeInclusive<usize>, max: bool) -> (f64, f64) {
-    let mut best = (if max { f64::NEG_INFINITY } else { f64::INFINITY }, 0.0);
+    let mut best = (
+        if max {
+            f64::NEG_INFINITY
+        } else {
+            f64::INFINITY
+        },
+        0.0,
+    );
     for j in range {
         let v = c[j];
         if (max && v > best.0) || (!max && v < best.0) {
@@ -298,11 +302,14 @@ pub fn measure(
         if t0 - half < steady.0 || t1 > steady.1 {
             continue;
         }
-        let (a, b) = (((t0 - half) / dt).ceil() as usize, ((t1 - half) / dt) as usize);
+        let (a, b) = (
+            ((t0 - half) / dt).ceil() as usize,
+            ((t1 - half) / dt) as usize,
+        );
         let mut best = (f64::INFINITY, t0);
-        for i in a..=b.min(n - 1) {
-            if root[i].y < best.0 {
-                best = (root[i].y, i as f64 * dt);
+        for (i, r) in root.iter().enumerate().take(b.min(n - 1) + 1).skip(a) {
+            if r.y < best.0 {
+                best = (r.y, i as f64 * dt);
             }
         }
         let p = 100.0 * (best.1 - t0) / tc;

@@ -15,8 +15,28 @@ pub const MAX_STEP_FREQUENCY: f64 = 182.0;
 /// Default velocity when a `<walk>` gives none of velocity, step length or frequency, m/s.
 pub const DEFAULT_VELOCITY: f64 = 1.3;
 
-/// Default pelvic rotation amplitude, degrees (Saunders et al.).
+/// Pelvic rotation amplitude of Saunders et al. (1953), the paper's value, degrees. It is
+/// no longer the default: modern gait labs measure about twice that (see
+/// [`default_pelvic_rotation`]); a `<walk pelvic-rotation="3"/>` gives the paper's walk.
 pub const DEFAULT_PELVIC_ROTATION: f64 = 3.0;
+
+/// Pelvic rotation range (peak to peak) of adults at their comfortable speed, degrees:
+/// the WBDS overground median (Fukuchi et al. 2018, `assets/gait/SOURCES.md`), 13.7°.
+pub const COMFORTABLE_PELVIC_ROTATION_RANGE: f64 = 13.7;
+
+/// The comfortable speed that range is taken at, m/s (the WBDS young adults overground).
+pub const COMFORTABLE_SPEED: f64 = 1.3;
+
+/// Default pelvic rotation amplitude (half the range) for a walk at `velocity` m/s,
+/// degrees: half of [`COMFORTABLE_PELVIC_ROTATION_RANGE`] at [`COMFORTABLE_SPEED`],
+/// growing with speed as `(v / 1.3)^0.8` (the range rises from the "Free" to the
+/// "VeryFast" speed class of Schwartz et al. 2008 by ×1.8, and hardly changes below
+/// "Free"), the speed ratio clamped to 0.5–2. 6.85° at 1.3 m/s, 8.9° at 1.8 m/s, 5.1° at
+/// 0.9 m/s. Saunders' 3° ([`DEFAULT_PELVIC_ROTATION`]) is the paper's value.
+pub fn default_pelvic_rotation(velocity: f64) -> f64 {
+    let ratio = (velocity / COMFORTABLE_SPEED).clamp(0.5, 2.0);
+    0.5 * COMFORTABLE_PELVIC_ROTATION_RANGE * ratio.powf(0.8)
+}
 
 /// Default pelvic tilt (list) amplitude, degrees (the paper).
 pub const DEFAULT_PELVIC_TILT: f64 = 5.0;
@@ -299,7 +319,7 @@ impl GaitParams {
             t_swing: t_step - t_ds,
             pelvic_rotation: spec
                 .pelvic_rotation
-                .unwrap_or(DEFAULT_PELVIC_ROTATION)
+                .unwrap_or_else(|| default_pelvic_rotation(v))
                 .to_radians(),
             pelvic_tilt: spec.pelvic_tilt.unwrap_or(DEFAULT_PELVIC_TILT).to_radians(),
             lateral_displacement: lateral,

@@ -13,6 +13,10 @@ use crate::skeleton::Side;
 /// Harmonics of the cycle kept in the pelvis height.
 pub const HEIGHT_HARMONICS: usize = 8;
 
+/// Knee flexion a swing leg about to land may reach its landing point with, radians: real
+/// legs land on a nearly straight knee (0–5°).
+const LANDING_KNEE: f64 = 1.0 * std::f64::consts::PI / 180.0;
+
 impl WalkPlan {
     /// The pelvis's forward travel at `t`, m from the rest position.
     fn travel(&self, t: f64) -> f64 {
@@ -88,7 +92,8 @@ impl WalkPlan {
                 let lead = 0.4 * p.t_swing;
                 if remaining < lead {
                     let landing = self.stance_foot(side, k + 1, 0.0);
-                    if let Some(y) = self.height_for(side, &pelvis, landing.ankle, l) {
+                    let reach = self.knee_distance(side, LANDING_KNEE);
+                    if let Some(y) = self.height_for(side, &pelvis, landing.ankle, reach) {
                         ceiling = ceiling.min(y + 0.3 * smoothstep(remaining / lead).powi(2));
                     }
                 }
@@ -162,6 +167,13 @@ impl WalkPlan {
     }
 
     /// Fits the pelvis height series to the raw constraint height over one cycle.
+    ///
+    /// The series follows the raw height as closely as its harmonics allow while staying
+    /// at or below it (a leg's reach is a ceiling): where a fit rises above the raw height
+    /// the target is lowered there, locally, and the series fitted again, until what is
+    /// left above is under 0.1 mm; that remainder is then taken off the mean. Lowering the
+    /// whole series by its worst overshoot instead would crouch every stance knee: near a
+    /// straight knee, 5 mm of pelvis height is ~12° of knee flexion.
     pub(super) fn fit_height(&mut self) {
         let n = 256;
         let tc = self.params.t_cycle;
@@ -170,23 +182,39 @@ impl WalkPlan {
         let raw: Vec<f64> = (0..n)
             .map(|i| self.pelvis_raw(o + i as f64 * tc / n as f64).position.y)
             .collect();
-        let mut coef = vec![0.0; 2 * HEIGHT_HARMONICS + 1];
-        coef[0] = raw.iter().sum::<f64>() / n as f64;
-        for k in 1..=HEIGHT_HARMONICS {
-            let (mut a, mut b) = (0.0, 0.0);
-            for (i, y) in raw.iter().enumerate() {
-                let (s, c) = (k as f64 * w * i as f64 * tc / n as f64).sin_cos();
-                a += y * c;
-                b += y * s;
+        let fit = |target: &[f64]| {
+            let mut coef = vec![0.0; 2 * HEIGHT_HARMONICS + 1];
+            coef[0] = target.iter().sum::<f64>() / n as f64;
+            for k in 1..=HEIGHT_HARMONICS {
+                let (mut a, mut b) = (0.0, 0.0);
+                for (i, y) in target.iter().enumerate() {
+                    let (s, c) = (k as f64 * w * i as f64 * tc / n as f64).sin_cos();
+                    a += y * c;
+                    b += y * s;
+                }
+                coef[2 * k - 1] = 2.0 * a / n as f64;
+                coef[2 * k] = 2.0 * b / n as f64;
             }
-            coef[2 * k - 1] = 2.0 * a / n as f64;
-            coef[2 * k] = 2.0 * b / n as f64;
+            coef
+        };
+        let mut target = raw.clone();
+        let mut over = 0.0f64;
+        for _ in 0..200 {
+            self.height_series = fit(&target);
+            over = 0.0;
+            for (i, r) in raw.iter().enumerate() {
+                let d = self.pelvis(o + i as f64 * tc / n as f64).position.y - r;
+                if d > 0.0 {
+                    target[i] -= d;
+                }
+                over = over.max(d);
+            }
+            if over < 1e-4 {
+                break;
+            }
         }
-        self.height_series = coef;
-        // The raw height never exceeds a leg's reach; where the smooth one does, lower it.
-        let over = (0..n)
-            .map(|i| self.pelvis(o + i as f64 * tc / n as f64).position.y - raw[i])
-            .fold(0.0f64, f64::max);
+        // The raw height never exceeds a leg's reach; where the smooth one still does,
+        // lower it.
         self.height_series[0] -= over;
     }
 

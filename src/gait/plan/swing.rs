@@ -237,7 +237,7 @@ impl WalkPlan {
             self.swing_from(side, k, a_to, &interior, &sigmas, a_hs, v_to, t_to, t_hs1)?;
         // Clearance: lift the interior control points until the lowest point of the foot
         // stays above the clearance in mid swing.
-        for _ in 0..6 {
+        for _ in 0..12 {
             let mut lift = vec![0.0f64; interior.len()];
             let mut any = false;
             for n in 1..40 {

@@ -250,33 +250,6 @@ pub fn measure(
         }
         rep.cycles += 1;
     }
-    if rep.cycles == 0 {
-        return rep;
-    }
-    for c in curves.iter_mut() {
-        for v in c.iter_mut() {
-            *v /= rep.cycles as f64;
-        }
-    }
-    let pct = |p: f64| ((p / 100.0) * (GRID - 1) as f64).round() as usize;
-    let knee = &curves[0];
-    rep.knee_heel_strike = knee[0];
-    rep.knee_terminal = peak(knee, pct(94.0)..=GRID - 1, true).0;
-    rep.knee_50 = knee[pct(50.0)];
-    rep.knee_loading_peak = peak(knee, 0..=pct(30.0), true);
-    let lp = pct(rep.knee_loading_peak.1);
-    rep.knee_midstance_min = peak(knee, lp..=pct(50.0), false).0;
-    rep.knee_swing_peak = peak(knee, pct(50.0)..=GRID - 1, true);
-    let hip = &curves[1];
-    let (lo, lo_pct) = peak(hip, 0..=GRID - 1, false);
-    let (hi, _) = peak(hip, 0..=GRID - 1, true);
-    rep.hip_range = hi - lo;
-    rep.hip_extension_peak_pct = lo_pct;
-    rep.hip_flexion_peak_pct = peak(hip, pct(60.0)..=GRID - 1, true).1;
-    rep.knee_shape = shape(knee, &norm_column(NORMATIVE_CSV, 3));
-    rep.hip_shape = shape(hip, &norm_column(NORMATIVE_CSV, 1));
-    rep.ankle_shape = shape(&curves[2], &norm_column(NORMATIVE_CSV, 5));
-    rep.foot_pitch_shape = shape(&curves[3], &norm_column(FOOT_PITCH_CSV, 1));
     // The pelvis over the steady stretch.
     let steady_i: Vec<usize> = (0..n)
         .filter(|&i| (steady.0..=steady.1).contains(&(i as f64 * dt)))
@@ -318,6 +291,33 @@ pub fn measure(
     if after.0.is_finite() {
         rep.pelvis_min_after_strike_pct = after;
     }
+    if rep.cycles == 0 {
+        return rep;
+    }
+    for c in curves.iter_mut() {
+        for v in c.iter_mut() {
+            *v /= rep.cycles as f64;
+        }
+    }
+    let pct = |p: f64| ((p / 100.0) * (GRID - 1) as f64).round() as usize;
+    let knee = &curves[0];
+    rep.knee_heel_strike = knee[0];
+    rep.knee_terminal = peak(knee, pct(94.0)..=GRID - 1, true).0;
+    rep.knee_50 = knee[pct(50.0)];
+    rep.knee_loading_peak = peak(knee, 0..=pct(30.0), true);
+    let lp = pct(rep.knee_loading_peak.1);
+    rep.knee_midstance_min = peak(knee, lp..=pct(50.0), false).0;
+    rep.knee_swing_peak = peak(knee, pct(50.0)..=GRID - 1, true);
+    let hip = &curves[1];
+    let (lo, lo_pct) = peak(hip, 0..=GRID - 1, false);
+    let (hi, _) = peak(hip, 0..=GRID - 1, true);
+    rep.hip_range = hi - lo;
+    rep.hip_extension_peak_pct = lo_pct;
+    rep.hip_flexion_peak_pct = peak(hip, pct(60.0)..=GRID - 1, true).1;
+    rep.knee_shape = shape(knee, &norm_column(NORMATIVE_CSV, 3));
+    rep.hip_shape = shape(hip, &norm_column(NORMATIVE_CSV, 1));
+    rep.ankle_shape = shape(&curves[2], &norm_column(NORMATIVE_CSV, 5));
+    rep.foot_pitch_shape = shape(&curves[3], &norm_column(FOOT_PITCH_CSV, 1));
     rep.curves = curves;
     rep
 }
@@ -371,6 +371,33 @@ impl LegsReport {
     /// Human-readable lines.
     pub fn to_text(&self) -> String {
         let mut s = String::new();
+        if self.cycles == 0 {
+            let _ = writeln!(
+                s,
+                "legs (geometric)   n/a (no whole steady left cycle in the clip)"
+            );
+        } else {
+            s.push_str(&self.cycle_text());
+        }
+        let _ = writeln!(
+            s,
+            "pelvis             rotation range {:.1}°, vertical {:.2} cm, lowest {:.1}–{:.1} % after heel strike",
+            self.pelvis_rotation_range,
+            self.pelvis_vertical_cm,
+            self.pelvis_min_after_strike_pct.0,
+            self.pelvis_min_after_strike_pct.1
+        );
+        let _ = writeln!(
+            s,
+            "leg velocity jump  {:8.4} m/s ({} at {:.3} s)",
+            self.max_velocity_jump.0, self.max_velocity_jump.1, self.max_velocity_jump.2
+        );
+        s
+    }
+
+    /// The lines of the cycle measures.
+    fn cycle_text(&self) -> String {
+        let mut s = String::new();
         let _ = writeln!(
             s,
             "legs (geometric)   knee {:.1}° at heel strike, {:.1}° loading peak at {:.1} %, {:.1}° mid-stance min, {:.1}° at 50 %, {:.1}° swing peak at {:.1} %, ≤ {:.1}° at 94–100 %",
@@ -399,19 +426,6 @@ impl LegsReport {
             self.ankle_shape.offset,
             self.foot_pitch_shape.rmse,
             self.foot_pitch_shape.offset
-        );
-        let _ = writeln!(
-            s,
-            "pelvis             rotation range {:.1}°, vertical {:.2} cm, lowest {:.1}–{:.1} % after heel strike",
-            self.pelvis_rotation_range,
-            self.pelvis_vertical_cm,
-            self.pelvis_min_after_strike_pct.0,
-            self.pelvis_min_after_strike_pct.1
-        );
-        let _ = writeln!(
-            s,
-            "leg velocity jump  {:8.4} m/s ({} at {:.3} s)",
-            self.max_velocity_jump.0, self.max_velocity_jump.1, self.max_velocity_jump.2
         );
         s
     }

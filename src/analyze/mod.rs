@@ -6,6 +6,7 @@
 //! by linear interpolation of the lowest point's height.
 
 pub mod upper;
+pub mod legs;
 
 use std::fmt::Write as _;
 
@@ -126,6 +127,8 @@ pub struct GaitReport {
     pub still_at_end: f64,
     /// Upper-body measures (trunk, neck and head, arms), see [`upper`].
     pub upper: upper::UpperReport,
+    /// Leg and pelvis measures (geometric angles, shapes against the norms).
+    pub legs: legs::LegsReport,
 }
 
 /// A joint this close (m) to where it was counts as still.
@@ -421,6 +424,15 @@ pub fn analyze_with(
     rep.max_velocity_jump = worst;
     rep.steady_span = (steady_a, steady_b);
     rep.upper = upper.finish(sk, dt, &steady, &rep.feet[0].heel_strikes, (s0, s1));
+    let all_strikes: Vec<f64> = strikes.iter().map(|s| s.0).collect();
+    rep.legs = legs::measure(
+        scene,
+        animator,
+        rate,
+        (steady_a, steady_b),
+        &rep.feet[0].heel_strikes,
+        &all_strikes,
+    );
     // Standing still: every joint within STILL of the first (last) sample.
     let near = |a: &[DVec3], b: &[DVec3]| a.iter().zip(b).all(|(p, q)| p.distance(*q) <= STILL);
     if let (Some(first), Some(last)) = (joints.first(), joints.last()) {
@@ -492,6 +504,8 @@ impl GaitReport {
             json_list(&self.hip_curve),
             self.upper.json_members()
         );
+        s.pop();
+        let _ = write!(s, ",\"legs\":{{{}}}}}", self.legs.json_members());
         s
     }
 
@@ -555,6 +569,7 @@ impl GaitReport {
                 self.still_at_start, self.still_at_end
             );
         }
+        s.push_str(&self.legs.to_text());
         s
     }
 }

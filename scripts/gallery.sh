@@ -18,4 +18,5 @@ strider render scenes/three-quarter.xml -o docs/img/three-quarter.png --frames 4
 strider render scenes/overlays.xml -o docs/img/overlays.png --frames 50 --size 480x360
 strider render scenes/top.xml -o docs/img/top.png --frames 55 --size 480x360
 strider render scenes/walk_start_stop.xml -o docs/img/start_stop.png --format sheet --sheet-frames 12 --size 320x180
+strider render -o docs/img/walk_after.png --format sheet --sheet-frames 8 --frames 120..154 --size 320x240
 strider plot -o docs/img

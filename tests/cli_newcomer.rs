@@ -134,7 +134,7 @@ fn stats_takes_no_value_and_never_swallows_the_scene() {
 fn no_output_may_be_an_input_or_another_output() {
     let d = tmp_dir("inputs");
     std::fs::create_dir_all(d.join("figures")).unwrap();
-    std::fs::copy("tests/data/x3d/BoxMan.x3d", d.join("figures/BoxMan.x3d")).unwrap();
+    std::fs::copy("scenes/figures/BoxMan.x3d", d.join("figures/BoxMan.x3d")).unwrap();
     let scene = d.join("scene.xml");
     std::fs::write(
         &scene,

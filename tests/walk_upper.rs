@@ -72,7 +72,6 @@ fn the_thorax_counter_rotates_against_the_pelvis() {
 /// Needs the pelvis rotation from data (the other half of issue #14: the plan's pelvis
 /// still turns a fixed ±3°, which leaves thorax − pelvis at 9.9°).
 #[test]
-#[ignore = "needs the walk-legs half of issue #14 (pelvis rotation from data)"]
 fn thorax_minus_pelvis_rotation_is_in_the_normal_range() {
     for name in COMFORTABLE {
         let u = upper(name);
@@ -90,7 +89,6 @@ fn thorax_minus_pelvis_rotation_is_in_the_normal_range() {
 /// of issue #14): the skull base rides on the spine joint of the built-in figure, so its
 /// offset from the shoulders is the rest pose's (18.8° and 6.2 cm forward today).
 #[test]
-#[ignore = "needs the walk-legs half of issue #14 (head over the shoulders in the rest pose)"]
 fn the_head_is_over_the_shoulders() {
     for name in COMFORTABLE {
         let u = upper(name);

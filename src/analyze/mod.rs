@@ -5,8 +5,8 @@
 //! while one of them is within [`CONTACT_HEIGHT`] of it. Events are located between frames
 //! by linear interpolation of the lowest point's height.
 
-pub mod upper;
 pub mod legs;
+pub mod upper;
 
 use std::fmt::Write as _;
 

@@ -81,7 +81,7 @@ pub struct LegsReport {
     /// Largest change of any leg joint's velocity between consecutive samples over the
     /// whole clip, m/s, the joint, and the time, s.
     pub max_velocity_jump: (f64, String, f64),
-    /// The normalised curves (left leg, [`GRID`] samples, 0–100 %), degrees: knee, hip,
+    /// The normalised curves (left leg, `GRID` samples, 0–100 %), degrees: knee, hip,
     /// ankle, foot pitch.
     pub curves: [Vec<f64>; 4],
 }

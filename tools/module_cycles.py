@@ -25,7 +25,8 @@ A child module that imports from its parent `mod.rs` while the `mod.rs` imports 
 a cycle too: to have none, a `mod.rs` may use its children, and they each other, but not
 the other way up.
 
-Test code (`#[cfg(test)]` items) counts unless --ignore-tests. --edges lists every edge.
+Test code (`#[cfg(test)]` items, and files declared `#[cfg(test)] mod x;`) counts unless
+--ignore-tests. --edges lists every edge.
 Exit status: 0 when there is no cycle, 1 when there is one, 2 on a usage error.
 """
 
@@ -403,8 +404,19 @@ def main():
     rel = lambda f: os.path.relpath(f, folder)
     graph = {}
     evidence = {}
+    # Files that are test code as a whole: declared `#[cfg(test)] mod name;` by their parent.
+    test_files = set()
+    if args.ignore_tests:
+        for f in files:
+            with open(f, encoding="utf-8") as fh:
+                text = strip_comments_and_strings(fh.read())
+            base = os.path.dirname(f) if os.path.basename(f) in ("mod.rs", "lib.rs", "main.rs") \
+                else os.path.splitext(f)[0]
+            for m in re.finditer(r"#\[cfg\(test\)\]\s*(?:pub(?:\s*\([^)]*\))?\s+)?mod\s+(" + IDENT + r")\s*;", text):
+                for cand in (os.path.join(base, m.group(1) + ".rs"), os.path.join(base, m.group(1), "mod.rs")):
+                    test_files.add(os.path.abspath(cand))
     for f in files:
-        edges = file_edges(crate, f, args.ignore_tests)
+        edges = {} if os.path.abspath(f) in test_files else file_edges(crate, f, args.ignore_tests)
         graph[f] = set()
         for t, where in edges.items():
             if t.startswith(folder + os.sep) and t in set(files):

@@ -20,7 +20,7 @@ use std::fmt::Write as _;
 
 use glam::DVec3;
 
-use super::NORMATIVE_CSV;
+use super::norms::NORMATIVE_CSV;
 use crate::motion::Animator;
 use crate::scene::Scene;
 use crate::skeleton::{Pose, Side, Skeleton, WorldPose};

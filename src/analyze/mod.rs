@@ -5,7 +5,9 @@
 //! while one of them is within [`CONTACT_HEIGHT`] of it. Events are located between frames
 //! by linear interpolation of the lowest point's height.
 
+mod json;
 pub mod legs;
+mod norms;
 pub mod upper;
 
 use std::fmt::Write as _;
@@ -19,8 +21,8 @@ use crate::skeleton::{Pose, Side, Skeleton, WorldPose};
 /// A foot point this close to the ground (m) counts as touching it.
 pub const CONTACT_HEIGHT: f64 = 0.0005;
 
-/// Normative curves shipped with strider (see `assets/gait/SOURCES.md`).
-pub const NORMATIVE_CSV: &str = include_str!("../../assets/gait/normative.csv");
+use json::{json_list, json_opt};
+pub use norms::NORMATIVE_CSV;
 
 /// One normative curve sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -445,19 +447,6 @@ pub fn analyze_with(
         rep.still_at_end = (n - 1).saturating_sub(moved) as f64 * dt;
     }
     Ok(rep)
-}
-
-/// A measurement that may be missing, as JSON (`null` when missing).
-fn json_opt(v: Option<f64>) -> String {
-    match v {
-        Some(v) if v.is_finite() => format!("{v:.4}"),
-        _ => "null".to_string(),
-    }
-}
-
-fn json_list(v: &[f64]) -> String {
-    let items: Vec<String> = v.iter().map(|x| format!("{x:.3}")).collect();
-    format!("[{}]", items.join(","))
 }
 
 impl GaitReport {

@@ -342,9 +342,9 @@ impl UpperReport {
             self.elbow_range.1,
             self.max_velocity_jump.0,
             self.max_velocity_jump.1,
-            super::json_list(&self.trunk_lean_curve),
-            super::json_list(&self.arm_curve),
-            super::json_list(&self.elbow_curve),
+            super::json::json_list(&self.trunk_lean_curve),
+            super::json::json_list(&self.arm_curve),
+            super::json::json_list(&self.elbow_curve),
         );
         s
     }

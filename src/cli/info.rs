@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use super::load_scene;
+use super::common::load_scene;
 
 /// `strider info`.
 #[derive(Debug, clap::Args)]

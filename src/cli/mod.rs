@@ -1,5 +1,7 @@
 //! The command line: argument definitions and dispatch. `main.rs` only calls [`main`].
 
+mod common;
+pub use common::{cancel, load_scene, usage, Usage};
 pub mod frames;
 pub mod ik;
 pub mod info;
@@ -13,7 +15,7 @@ use clap::{Parser, Subcommand};
 
 use strider::encode::{OutputFormat, SinkOptions};
 use strider::pipeline::{self, Progress};
-use strider::scene::{self, Scene};
+use strider::scene;
 
 use self::frames::{parse_frames, FrameSpec};
 
@@ -26,23 +28,6 @@ Exit codes:
        --sheet-frames 0, --quality 99 …), a frame range outside the scene, an output path
        that is an input of the run
   130  interrupted (SIGINT/SIGTERM): frames in flight finish, no partial file is left";
-
-/// A usage error: a bad command-line value or combination; the process exits 2.
-#[derive(Debug)]
-pub struct Usage(pub String);
-
-impl std::fmt::Display for Usage {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for Usage {}
-
-/// A [`Usage`] error as an `anyhow::Error`.
-pub fn usage(msg: impl Into<String>) -> anyhow::Error {
-    anyhow::Error::new(Usage(msg.into()))
-}
 
 /// strider: realistic human walking from a few locomotion parameters, rendered headless.
 #[derive(Debug, Parser)]
@@ -308,14 +293,6 @@ pub fn parse_size(s: &str) -> anyhow::Result<(u32, u32)> {
     Ok((w, h))
 }
 
-/// Loads the scene argument or the built-in scene.
-pub fn load_scene(path: Option<&Path>, figure_dirs: &[PathBuf]) -> anyhow::Result<Scene> {
-    match path {
-        Some(p) => Ok(scene::load_with(p, figure_dirs)?),
-        None => Ok(scene::builtin()),
-    }
-}
-
 struct TermProgress {
     bar: Option<indicatif::ProgressBar>,
     every: usize,
@@ -503,12 +480,6 @@ fn render(args: &RenderArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
         .with_context(|| format!("writing --stats-file {}", p.display()))?;
     }
     Ok(())
-}
-
-/// The flag the signal handler sets and every command's work polls.
-fn cancel() -> &'static pipeline::Cancel {
-    static CANCEL: std::sync::OnceLock<pipeline::Cancel> = std::sync::OnceLock::new();
-    CANCEL.get_or_init(pipeline::Cancel::new)
 }
 
 /// SIGINT/SIGTERM while rendering: stop starting frames; frames in flight finish their

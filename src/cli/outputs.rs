@@ -8,7 +8,7 @@ use std::time::Instant;
 use strider::encode::{self, Frame, PngSequenceSink};
 use strider::pipeline::{self, FrameSource, Stats};
 
-use super::usage;
+use super::common::usage;
 
 /// `path` made absolute with symbolic links and `..` resolved as far as it exists (an
 /// output usually does not exist yet: its parent is resolved and its name appended).
@@ -172,7 +172,7 @@ pub fn clean_frames(dir: &Path, range: &Range<usize>) -> anyhow::Result<usize> {
 /// writes for that frame), through a temporary and a rename.
 pub fn write_still(source: &FrameSource<'_>, index: usize, path: &Path) -> anyhow::Result<Stats> {
     let started = Instant::now();
-    let cancel = super::cancel();
+    let cancel = super::common::cancel();
     cancel.check()?;
     let mut scratch = source.scratch()?;
     let mut pixmap = source.new_pixmap()?;

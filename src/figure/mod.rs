@@ -19,97 +19,20 @@
 //! +Y up, +Z forward, +X the figure's left, origin on the ground between the feet), as in
 //! H-Anim. Joint names are H-Anim 1.1, 200x or V2 spellings.
 
+mod error;
+mod raw;
 pub mod x3d;
+
+pub use error::FigureError;
+pub use raw::{RawFigure, RawJoint, RawMesh, RawSite};
 
 use std::path::Path;
 
 use glam::DVec3;
 
 use crate::hanim::{JointName, DEFAULT_HEIGHT, JOINTS};
-use crate::skeleton::{JointLimits, JointSpec, Side, Skeleton, SkeletonError};
-use crate::xml::{self, Element, FileError, Loc, XmlError, XmlLimits};
-
-/// One joint of a raw (not yet validated) figure tree.
-#[derive(Debug, Clone)]
-pub struct RawJoint {
-    /// The joint.
-    pub name: JointName,
-    /// Where it was declared, for error messages (`None` for built-in figures).
-    pub loc: Option<Loc>,
-    /// Absolute rest centre, humanoid frame, metres.
-    pub center: DVec3,
-    /// Limits, radians.
-    pub limits: JointLimits,
-    /// Child joints.
-    pub children: Vec<RawJoint>,
-}
-
-/// A site declared on a raw figure.
-#[derive(Debug, Clone)]
-pub struct RawSite {
-    /// Site name.
-    pub name: String,
-    /// Joint whose segment carries it.
-    pub joint: JointName,
-    /// Absolute rest position, humanoid frame, metres.
-    pub position: DVec3,
-}
-
-/// A rigid triangle mesh carried by one joint's segment (from X3D segment geometry).
-#[derive(Debug, Clone, PartialEq)]
-pub struct RawMesh {
-    /// Joint whose segment carries the mesh.
-    pub joint: JointName,
-    /// Vertex rest positions: absolute, humanoid frame, metres (after the X3D humanoid's
-    /// transform), unscaled (multiply by [`RawFigure::scale_for`] like the joint centres).
-    pub vertices: Vec<DVec3>,
-    /// Triangles as indices into `vertices`, in the file's winding order.
-    pub triangles: Vec<[u32; 3]>,
-}
-
-/// A raw figure: a joint tree, sites, optional segment meshes and an optional declared
-/// height.
-#[derive(Debug, Clone)]
-pub struct RawFigure {
-    /// The root joint.
-    pub root: RawJoint,
-    /// Sites.
-    pub sites: Vec<RawSite>,
-    /// Declared body height, metres (top of the head above the ground).
-    pub height: Option<f64>,
-    /// Segment geometry per joint (empty for figures without geometry).
-    pub meshes: Vec<RawMesh>,
-}
-
-/// Errors loading a figure.
-#[derive(Debug, thiserror::Error)]
-pub enum FigureError {
-    /// The file could not be read.
-    #[error(transparent)]
-    File(#[from] FileError),
-    /// The XML is malformed or has an invalid element, attribute or value.
-    #[error(transparent)]
-    Xml(#[from] XmlError),
-    /// The joint tree is not a valid skeleton.
-    #[error("{file}: {source}")]
-    Skeleton {
-        /// The figure file.
-        file: String,
-        /// What is wrong.
-        source: SkeletonError,
-    },
-    /// A requested body height is not usable.
-    #[error("figure height {0} m is out of range; valid: 0.3 to 3.0 m")]
-    Height(f64),
-    /// The figure lacks joints or contact sites the walk needs.
-    #[error("{file}: this figure cannot walk: it lacks {}; a walking figure needs HumanoidRoot, l_hip, l_knee, l_ankle, r_hip, r_knee, r_ankle and heel/toe sites (derived from the ankles when absent)", missing.join(", "))]
-    NotWalkable {
-        /// The figure file.
-        file: String,
-        /// The missing joints (`l_knee`) and sites (`site l_heel`).
-        missing: Vec<String>,
-    },
-}
+use crate::skeleton::{JointLimits, JointSpec, Side, Skeleton};
+use crate::xml::{self, Element, Loc, XmlError, XmlLimits};
 
 /// Checks that a skeleton has everything the walk needs, naming what is missing.
 pub fn check_walkable(skeleton: &Skeleton, file: &str) -> Result<(), FigureError> {

@@ -51,7 +51,8 @@ use std::collections::{HashMap, HashSet};
 
 use glam::{DAffine3, DQuat, DVec3};
 
-use super::{FigureError, RawFigure, RawJoint, RawMesh, RawSite};
+use super::error::FigureError;
+use super::raw::{RawFigure, RawJoint, RawMesh, RawSite};
 use crate::hanim::JointName;
 use crate::skeleton::{JointLimits, Side};
 use crate::xml::{self, Attr, Element, Loc, XmlError};

@@ -6,42 +6,17 @@
 //! mean curves of real walkers by gait phase ([`upper_body`]). A scene's explicit curves
 //! (`<path>`, `<keyframes>`, `<goal>`) are applied on top, see [`script`].
 
+mod error;
 pub mod script;
 pub mod upper_body;
 
+pub use error::MotionError;
+
 use glam::{DQuat, DVec3};
 
-use crate::curves::CurveError;
 use crate::gait::{PlanError, WalkPlan, WalkSample};
 use crate::scene::Scene;
 use crate::skeleton::{Pose, Side, Skeleton, WorldPose};
-
-/// Errors building the motion of a scene.
-#[derive(Debug, thiserror::Error)]
-pub enum MotionError {
-    /// The figure cannot walk, or the plan failed.
-    #[error("{loc}<walk>: {source}")]
-    Plan {
-        /// `file:line:col: ` of the `<walk>` element, or empty.
-        loc: String,
-        /// What is wrong.
-        source: PlanError,
-    },
-    /// The shipped upper-body curves do not parse (a bug: a test holds them).
-    #[error("{0}")]
-    Data(#[from] upper_body::UpperDataError),
-    /// A keyframe curve could not be built.
-    #[error("keyframes: {0}")]
-    Curve(#[from] CurveError),
-    /// The scene's script cannot be applied to the figure.
-    #[error("{loc}: {message}")]
-    Script {
-        /// `file:line:col` of the element.
-        loc: String,
-        /// What is wrong.
-        message: String,
-    },
-}
 
 /// The state of one frame, filled by [`Animator::sample`]. Caller-owned and reused from
 /// frame to frame for its allocations; every field is overwritten by each sample.

@@ -28,7 +28,7 @@ use crate::scene::Script;
 use crate::skeleton::{Pose, Skeleton, WorldPose};
 use crate::xml::Loc;
 
-use super::MotionError;
+use super::error::MotionError;
 
 /// Misses below this are not reported, metres.
 pub const MISS_WARNING: f64 = 1e-6;

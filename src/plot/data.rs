@@ -8,7 +8,8 @@ use crate::motion::{upper_body, Animator};
 use crate::scene::Scene;
 use crate::skeleton::Side;
 
-use super::{PlotError, CYCLES, SAMPLE_RATE};
+use super::error::PlotError;
+use super::sizes::{CYCLES, SAMPLE_RATE};
 
 /// One ankle's curves, sampled at the times of [`AnkleSeries::time`].
 #[derive(Debug, Clone, Default, PartialEq)]

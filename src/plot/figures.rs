@@ -6,7 +6,7 @@ use tiny_skia::{ColorU8, Pixmap};
 
 use super::chart::{Axis, Canvas, Key, Panel, INK, LABEL_PX, LEGEND_PX, TICK_PX};
 use super::data::{AnkleCurves, AnkleSeries, JointCurves, WalkCurves};
-use super::{FILES, HEIGHT, WIDTH};
+use super::sizes::{FILES, HEIGHT, WIDTH};
 use crate::gait::Contact;
 use crate::render::text::{Anchor, HAlign, TextRenderer, VAlign};
 use crate::skeleton::Side;

@@ -24,7 +24,12 @@
 
 mod chart;
 mod data;
+mod error;
 mod figures;
+mod sizes;
+
+pub use self::error::PlotError;
+pub use self::sizes::{CYCLES, FILES, HEIGHT, SAMPLE_RATE, WIDTH};
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -33,58 +38,9 @@ use tiny_skia::Pixmap;
 
 pub use self::data::{ankle_series, AnkleCurves, AnkleSeries};
 
-use crate::analyze::AnalyzeError;
 use crate::encode::atomic::write_atomically;
-use crate::encode::{encode_png, EncodeError, Frame};
-use crate::motion::MotionError;
+use crate::encode::{encode_png, Frame};
 use crate::scene::Scene;
-
-/// Width of every figure, pixels.
-pub const WIDTH: u32 = 800;
-/// Height of every figure, pixels.
-pub const HEIGHT: u32 = 500;
-/// Sampling rate of the ankle curves, Hz.
-pub const SAMPLE_RATE: f64 = 240.0;
-/// Gait cycles shown by the ankle figures.
-pub const CYCLES: f64 = 2.0;
-/// The files `strider plot` writes, in order.
-pub const FILES: [&str; 7] = [
-    "ankle_velocity.png",
-    "ankle_distance.png",
-    "knee.png",
-    "hip.png",
-    "trunk.png",
-    "shoulder.png",
-    "elbow.png",
-];
-
-/// Errors of `strider plot`.
-#[derive(Debug, thiserror::Error)]
-pub enum PlotError {
-    /// The scene has no walk.
-    #[error("the scene has no <walk>: nothing to plot")]
-    NoWalk,
-    /// The motion could not be built.
-    #[error(transparent)]
-    Motion(#[from] MotionError),
-    /// The knee and hip curves could not be measured.
-    #[error("measuring the knee and hip curves")]
-    Analyze(#[from] AnalyzeError),
-    /// The output path exists and is not a directory.
-    #[error("{0}: exists and is not a directory; give a directory for the plots")]
-    NotADirectory(String),
-    /// Creating the directory or writing a file failed.
-    #[error("{path}: {source}")]
-    Write {
-        /// The file or directory.
-        path: String,
-        /// The operating system's reason.
-        source: std::io::Error,
-    },
-    /// PNG encoding failed.
-    #[error(transparent)]
-    Encode(#[from] EncodeError),
-}
 
 /// Renders the figures of the scene (see the module documentation), in the order of
 /// [`FILES`]. Nothing is written.

@@ -8,10 +8,11 @@ use std::io::{BufWriter, Write};
 use std::path::Path;
 use std::time::Instant;
 
+use super::error::EncodeError;
+use super::frame::{check_fps, Frame, FrameOrder, FrameSink, SinkStats};
 use super::in_order::{Ctx, InOrder, InOrderFormat};
 use super::png::{encode_png_with, idat_data, write_chunk, PngFilter};
 use super::util::{io_err, prepare_file_output, TimedWriter};
-use super::{check_fps, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
 
 /// The APNG file's steps: header, one frame after another, trailer.
 struct ApngWriter {

@@ -17,8 +17,9 @@ use std::sync::{Mutex, MutexGuard};
 use std::time::Instant;
 
 use super::atomic::TempPath;
+use super::error::EncodeError;
+use super::frame::{Frame, SinkStats};
 use super::util::{check_size, commit, create_temp, SinkCounters};
-use super::{EncodeError, Frame, SinkStats};
 
 /// Holds items that arrived before their turn, by index, so an in-order writer can take
 /// them in any order and still produce the same bytes.

@@ -7,9 +7,10 @@ use std::process::{Child, ChildStdin, Command, Stdio};
 use std::thread::JoinHandle;
 use std::time::Instant;
 
+use super::error::EncodeError;
+use super::frame::{check_fps, Frame, FrameOrder, FrameSink, SinkStats};
 use super::in_order::{Ctx, InOrder, InOrderFormat};
 use super::util::{prepare_file_output, OwnedFrame};
-use super::{check_fps, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
 
 /// How much of ffmpeg's stderr is kept for error messages, in bytes.
 const STDERR_TAIL: usize = 4096;

@@ -8,8 +8,9 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use super::atomic::TempPath;
+use super::error::EncodeError;
+use super::frame::{BandSource, Frame, FrameOrder, FrameSink, SinkStats};
 use super::util::{commit, create_temp, ensure_dir, io_err, remove_quietly, SinkCounters};
-use super::{BandSource, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
 
 /// PNG row filter used by [`encode_png_with`].
 ///

@@ -6,11 +6,13 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::Instant;
 
+use super::error::EncodeError;
+use super::frame::{Frame, FrameOrder, FrameSink, SinkStats};
+use super::limits::MAX_DIMENSION;
 use super::png::{encode_png_with, PngFilter};
 use super::util::{
     check_size, commit, create_temp, io_err, prepare_file_output, OwnedFrame, SinkCounters,
 };
-use super::{EncodeError, Frame, FrameOrder, FrameSink, SinkStats, MAX_DIMENSION};
 
 /// Contact sheet settings.
 #[derive(Debug, Clone, PartialEq, Eq)]

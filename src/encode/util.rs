@@ -10,7 +10,8 @@ use std::time::{Duration, Instant};
 
 pub(crate) use super::atomic::parent_dir;
 use super::atomic::TempPath;
-use super::{EncodeError, Frame, SinkStats};
+use super::error::EncodeError;
+use super::frame::{Frame, SinkStats};
 
 /// Checks that `path` can become an output file: not a directory, and its parent exists (it is
 /// created if missing) and is a directory.

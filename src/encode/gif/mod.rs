@@ -11,9 +11,10 @@ use std::time::Instant;
 
 pub use self::palette::Palette;
 
+use super::error::EncodeError;
+use super::frame::{check_fps, Frame, FrameOrder, FrameSink, SinkStats};
 use super::in_order::{Ctx, InOrder, InOrderFormat, Reorder};
 use super::util::{io_err, prepare_file_output, TimedWriter};
-use super::{check_fps, EncodeError, Frame, FrameOrder, FrameSink, SinkStats};
 
 /// GIF settings.
 #[derive(Debug, Clone, PartialEq, Eq)]

@@ -13,7 +13,7 @@
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
-use crate::encode::Frame;
+use crate::encode::frame::Frame;
 
 /// Number of RGB555 bins in the look-up table.
 const BINS: usize = 1 << 15;

@@ -94,19 +94,20 @@ pub struct ExportArgs {
     pub frames: Option<String>,
 }
 
-fn export(args: &ExportArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
-    let spec = args
-        .frames
-        .as_deref()
+/// The `--frames` value (all frames when absent); a bad one is a usage error.
+fn frames_arg(frames: Option<&str>) -> anyhow::Result<FrameSpec> {
+    Ok(frames
         .map(parse_frames)
         .transpose()
-        .map_err(usage)?;
+        .map_err(usage)?
+        .unwrap_or(FrameSpec::Span(None, None)))
+}
+
+fn export(args: &ExportArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
+    let spec = frames_arg(args.frames.as_deref())?;
     outputs::check_outputs(Some(&args.scene), &[("-o", &args.output)])?;
     let scene = load_scene(Some(&args.scene), figure_dirs)?;
-    let range = spec
-        .unwrap_or(FrameSpec::Span(None, None))
-        .resolve(scene.frame_count)
-        .map_err(usage)?;
+    let range = spec.resolve(scene.frame_count).map_err(usage)?;
     let animator = strider::motion::Animator::new(&scene)?;
     for w in animator.warnings() {
         eprintln!("{w}");
@@ -354,12 +355,7 @@ fn is_png_file(path: &Path) -> bool {
 
 fn render(args: &RenderArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
     // Every command-line value first: a usage error costs nothing and writes nothing.
-    let spec = args
-        .frames
-        .as_deref()
-        .map(parse_frames)
-        .transpose()
-        .map_err(usage)?;
+    let spec = frames_arg(args.frames.as_deref())?;
     let size = args.size.as_deref().map(parse_size).transpose()?;
     if args.sheet_frames == 0 {
         return Err(usage(
@@ -376,7 +372,6 @@ fn render(args: &RenderArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
         scene.image.width = w;
         scene.image.height = h;
     }
-    let spec = spec.unwrap_or(FrameSpec::Span(None, None));
     // The motion, built once: unreachable goals and paths are warnings; say them, then
     // render anyway. Without --cycles the range is checked first (it needs no motion).
     let (animator, timing, range) = match args.cycles {

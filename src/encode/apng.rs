@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use super::error::EncodeError;
 use super::frame::{check_fps, Frame, FrameOrder, FrameSink, SinkStats};
-use super::in_order::{Ctx, InOrder, InOrderFormat};
+use super::in_order::{delegate_to_core, Ctx, InOrder, InOrderFormat};
 use super::png::{encode_png_with, idat_data, write_chunk, PngFilter};
 use super::util::{io_err, prepare_file_output, TimedWriter};
 
@@ -191,28 +191,10 @@ impl FrameSink for ApngSink {
         self.core.feed(index, frame, data).map(drop)
     }
 
-    fn finish(&self) -> Result<SinkStats, EncodeError> {
-        self.core.finish()
-    }
-
-    fn abort(&self) {
-        self.core.cleanup();
-    }
-
-    fn cleanup(&self) {
-        self.core.cleanup();
-    }
-
-    fn stats(&self) -> SinkStats {
-        self.core.stats()
-    }
+    delegate_to_core!();
 
     fn order(&self) -> FrameOrder {
         FrameOrder::InOrderConcurrent
-    }
-
-    fn path(&self) -> &Path {
-        self.core.path()
     }
 }
 

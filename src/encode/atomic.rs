@@ -223,37 +223,11 @@ pub fn write_atomically<E: From<AtomicError>>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::encode::util::ScratchDir;
     use std::io::Write;
 
-    /// A fresh directory for one test.
-    /// A fresh directory for one test, removed when dropped.
-    struct Scratch(PathBuf);
-
-    impl std::ops::Deref for Scratch {
-        type Target = PathBuf;
-        fn deref(&self) -> &PathBuf {
-            &self.0
-        }
-    }
-
-    impl AsRef<Path> for Scratch {
-        fn as_ref(&self) -> &Path {
-            &self.0
-        }
-    }
-
-    impl Drop for Scratch {
-        fn drop(&mut self) {
-            let _ = fs::remove_dir_all(&self.0);
-        }
-    }
-
-    fn scratch(name: &str) -> Scratch {
-        let dir =
-            std::env::temp_dir().join(format!("strider-atomic-{}-{name}", std::process::id()));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).expect("scratch dir");
-        Scratch(dir)
+    fn scratch(name: &str) -> ScratchDir {
+        ScratchDir::new(&format!("atomic-{name}"))
     }
 
     fn listing(dir: &Path) -> Vec<String> {

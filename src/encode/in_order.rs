@@ -424,10 +424,38 @@ impl<F: InOrderFormat> std::fmt::Debug for InOrder<F> {
     }
 }
 
+/// The [`FrameSink`](super::FrameSink) methods an in-order sink hands straight to its
+/// [`InOrder`] core in `self.core` (finish, abort, cleanup, stats, path); each format writes
+/// only `write` and `order`.
+macro_rules! delegate_to_core {
+    () => {
+        fn finish(&self) -> Result<SinkStats, EncodeError> {
+            self.core.finish()
+        }
+
+        fn abort(&self) {
+            self.core.cleanup();
+        }
+
+        fn cleanup(&self) {
+            self.core.cleanup();
+        }
+
+        fn stats(&self) -> SinkStats {
+            self.core.stats()
+        }
+
+        fn path(&self) -> &Path {
+            self.core.path()
+        }
+    };
+}
+pub(super) use delegate_to_core;
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::encode::util::io_err;
+    use crate::encode::util::{io_err, ScratchDir};
     use std::io::Write;
 
     /// A format that writes each frame's first byte, in turn.
@@ -465,34 +493,8 @@ mod tests {
         }
     }
 
-    /// A fresh directory for one test, removed when dropped.
-    struct Scratch(PathBuf);
-
-    impl std::ops::Deref for Scratch {
-        type Target = PathBuf;
-        fn deref(&self) -> &PathBuf {
-            &self.0
-        }
-    }
-
-    impl AsRef<Path> for Scratch {
-        fn as_ref(&self) -> &Path {
-            &self.0
-        }
-    }
-
-    impl Drop for Scratch {
-        fn drop(&mut self) {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
-
-    fn scratch(name: &str) -> Scratch {
-        let dir =
-            std::env::temp_dir().join(format!("strider-in-order-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("scratch dir");
-        Scratch(dir)
+    fn scratch(name: &str) -> ScratchDir {
+        ScratchDir::new(&format!("in-order-{name}"))
     }
 
     const PX: [u8; 4] = [0, 0, 0, 255];

@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use super::error::EncodeError;
 use super::frame::{check_fps, Frame, FrameOrder, FrameSink, SinkStats};
-use super::in_order::{Ctx, InOrder, InOrderFormat};
+use super::in_order::{delegate_to_core, Ctx, InOrder, InOrderFormat};
 use super::util::{prepare_file_output, OwnedFrame};
 
 /// How much of ffmpeg's stderr is kept for error messages, in bytes.
@@ -371,28 +371,10 @@ impl FrameSink for Mp4Sink {
             .map(drop)
     }
 
-    fn finish(&self) -> Result<SinkStats, EncodeError> {
-        self.core.finish()
-    }
-
-    fn abort(&self) {
-        self.core.cleanup();
-    }
-
-    fn cleanup(&self) {
-        self.core.cleanup();
-    }
-
-    fn stats(&self) -> SinkStats {
-        self.core.stats()
-    }
+    delegate_to_core!();
 
     fn order(&self) -> FrameOrder {
         FrameOrder::InOrder
-    }
-
-    fn path(&self) -> &Path {
-        self.core.path()
     }
 }
 

@@ -13,7 +13,7 @@ pub use self::palette::Palette;
 
 use super::error::EncodeError;
 use super::frame::{check_fps, Frame, FrameOrder, FrameSink, SinkStats};
-use super::in_order::{Ctx, InOrder, InOrderFormat, Reorder};
+use super::in_order::{delegate_to_core, Ctx, InOrder, InOrderFormat, Reorder};
 use super::util::{io_err, prepare_file_output, TimedWriter};
 
 /// GIF settings.
@@ -326,27 +326,9 @@ impl FrameSink for GifSink {
         written
     }
 
-    fn finish(&self) -> Result<SinkStats, EncodeError> {
-        self.core.finish()
-    }
-
-    fn abort(&self) {
-        self.core.cleanup();
-    }
-
-    fn cleanup(&self) {
-        self.core.cleanup();
-    }
-
-    fn stats(&self) -> SinkStats {
-        self.core.stats()
-    }
+    delegate_to_core!();
 
     fn order(&self) -> FrameOrder {
         FrameOrder::InOrderConcurrent
-    }
-
-    fn path(&self) -> &Path {
-        self.core.path()
     }
 }

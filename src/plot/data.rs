@@ -129,7 +129,7 @@ pub(super) fn walk_curves(scene: &Scene) -> Result<WalkCurves, PlotError> {
     let ankles = plan_series(plan);
     // Sample the figure at ≥ 120 Hz so events and curves are well resolved.
     let per_frame = (120.0 / scene.fps).ceil().max(1.0) as usize;
-    let report = analyze::analyze(scene, per_frame)?;
+    let report = analyze::analyze_with(scene, &animator, per_frame)?;
     let toe_off = 100.0 * plan.params().t_stance / plan.params().t_cycle;
     let norm = analyze::normative();
     let pct: Vec<f64> = (0..report.knee_curve.len())

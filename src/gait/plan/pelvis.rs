@@ -7,15 +7,24 @@
 use glam::DVec3;
 
 use super::steps::Phase;
-use super::{smoothstep, PelvisTarget, WalkPlan};
+use super::{smoothstep, stance, Contact, PelvisTarget, WalkPlan};
 use crate::skeleton::Side;
 
 /// Harmonics of the cycle kept in the pelvis height.
-pub const HEIGHT_HARMONICS: usize = 8;
+pub const HEIGHT_HARMONICS: usize = 16;
 
 /// Knee flexion a swing leg about to land may reach its landing point with, radians: real
 /// legs land on a nearly straight knee (0–5°).
 const LANDING_KNEE: f64 = 1.0 * std::f64::consts::PI / 180.0;
+
+/// Least knee flexion a stance leg is ever asked to hold, radians: near full extension the
+/// knee angle is ill-conditioned (1 mm of reach is several degrees), so the pelvis never
+/// pulls a stance knee straighter than this.
+const STANCE_KNEE_MIN: f64 = 3.0 * std::f64::consts::PI / 180.0;
+
+/// How much further than nominal a trailing foot may roll before its leg caps the pelvis
+/// (in units of the nominal toe-off roll; 0.3 ≈ 16° of heel rise).
+const PRESWING_EXTRA_ROLL: f64 = 0.3;
 
 impl WalkPlan {
     /// The pelvis's forward travel at `t`, m from the rest position.
@@ -74,9 +83,8 @@ impl WalkPlan {
         let mut weight = 0.0;
         let mut ceiling = f64::INFINITY;
         for side in Side::BOTH {
-            // Never straighter than 5°: the knee must not snap straight (near full
-            // extension 1 mm of reach is ~5° of knee).
-            let l = self.knee_distance(side, 5f64.to_radians());
+            // Never straighter than STANCE_KNEE_MIN: the knee must not snap straight.
+            let l = self.knee_distance(side, STANCE_KNEE_MIN);
             let handover = 0.5 * p.t_ds;
             let (k, tau) = match self.phase(side, t) {
                 Phase::Stance { k, tau } => (k, tau),
@@ -93,13 +101,29 @@ impl WalkPlan {
                 if remaining < lead {
                     let landing = self.stance_foot(side, k + 1, 0.0);
                     let reach = self.knee_distance(side, LANDING_KNEE);
-                    if let Some(y) = self.height_for(side, &pelvis, landing.ankle, reach) {
+                    // The leg must reach its landing point when it lands, from where the
+                    // hip will be then, not from where it is now (which would pull the
+                    // pelvis down before heel strike instead of in double support).
+                    let at_strike = self.pelvis_flat(t + remaining);
+                    if let Some(y) = self.height_for(side, &at_strike, landing.ankle, reach) {
                         ceiling = ceiling.min(y + 0.3 * smoothstep(remaining / lead).powi(2));
                     }
                 }
                 continue;
             }
             let foot = self.stance_foot(side, k, tau);
+            // A trailing foot may roll further than nominal (up to PRESWING_EXTRA_ROLL more,
+            // ramped in from heel off): the pelvis is asked for with the foot rolled that
+            // far, so its heel rises to keep the knee on target instead of the pelvis
+            // dropping for it (`stance_foot_adjusted` then rolls it as far as it needs).
+            let capped = if foot.contact == Contact::Ball && !last {
+                let f = tau / p.t_stance;
+                let extra = PRESWING_EXTRA_ROLL * stance::heel_rise_ramp(f);
+                let roll = (stance::nominal_roll(f) + extra).min(stance::MAX_ROLL);
+                self.rolled_foot(side, k, roll)
+            } else {
+                foot
+            };
             let knee = self.knee_target(side, k, tau / p.t_stance, t);
             let d = self.knee_distance(side, knee);
             // The weight passes to the leading leg in the first half of double support (a
@@ -112,14 +136,14 @@ impl WalkPlan {
             } else {
                 1.0
             };
-            if let Some(y) = self.height_for(side, &pelvis, foot.ankle, d) {
+            if let Some(y) = self.height_for(side, &pelvis, capped.ankle, d) {
                 weighted += w * y;
                 weight += w;
             }
             // A trailing leg in pre-swing rolls its foot as far as it needs (see
             // `stance_foot_adjusted`), so its cap is lifted out of the way, smoothly, once the
             // other foot is down.
-            if let Some(y) = self.height_for(side, &pelvis, foot.ankle, l) {
+            if let Some(y) = self.height_for(side, &pelvis, capped.ankle, l) {
                 let release = if last {
                     0.0
                 } else {
@@ -268,7 +292,7 @@ mod tests {
             assert!(smooth <= raw + 1e-12, "t = {t}: {smooth} above {raw}");
             gap = gap.max(raw - smooth);
         }
-        // … and close to it: eight harmonics follow the constraint height within a few cm.
+        // … and close to it: sixteen harmonics follow the constraint height within a few cm.
         assert!(gap < 0.03, "{gap}");
     }
 

@@ -11,12 +11,13 @@ use super::{smoothstep, Contact, FootTarget, PelvisTarget, WalkPlan};
 use crate::curves::{CurveError, TimedCardinal};
 use crate::skeleton::Side;
 
-/// Foot pitch at heel strike (toe up), radians.
-const HEEL_STRIKE_PITCH: f64 = 18.0 * std::f64::consts::PI / 180.0;
+/// Foot pitch at heel strike (toe up), radians (WBDS foot pitch: 21° at heel strike).
+const HEEL_STRIKE_PITCH: f64 = 21.0 * std::f64::consts::PI / 180.0;
 /// Hind-foot pitch at toe off (heel up), radians.
 const TOE_OFF_PITCH: f64 = 52.0 * std::f64::consts::PI / 180.0;
-/// Foot flat, as a fraction of stance (≈ 10 % of the cycle at comfortable speed).
-const FOOT_FLAT: f64 = 0.16;
+/// Foot flat, as a fraction of stance (≈ 12 % of the cycle at comfortable speed, as the
+/// WBDS foot-pitch curve reaches 0°).
+const FOOT_FLAT: f64 = 0.19;
 /// Heel off, as a fraction of stance (≈ 37 % of the cycle).
 const HEEL_OFF: f64 = 0.55;
 /// Start of the toe rocker, as a fraction of stance (pre-swing, ≈ 53 % of the cycle).
@@ -24,16 +25,41 @@ const TOE_ROCK: f64 = 0.85;
 /// Furthest the trailing foot rolls in pre-swing, in units of the nominal toe-off roll
 /// (1.6 ≈ 83° of hind-foot pitch). Past it the hip would need the ankle to whip round the
 /// ball faster than a foot does; the leg straightens and the toe leaves the ground instead.
-const MAX_ROLL: f64 = 1.6;
+pub(super) const MAX_ROLL: f64 = 1.6;
 /// Pitch of the toes about the toe tip at toe off, radians.
 const TOE_ROCK_PITCH: f64 = 30.0 * std::f64::consts::PI / 180.0;
 /// Knee flexion of a figure standing still, radians (relaxed, not locked).
 const STAND_KNEE: f64 = 6.0 * std::f64::consts::PI / 180.0;
 
 /// Roll of the foot after heel off by fraction of stance (0 → 1 at toe off).
-fn nominal_roll(f: f64) -> f64 {
-    // The heel rises slowly at first and fastest just before toe off, as in real gait.
-    smoothstep((f - HEEL_OFF) / (1.0 - HEEL_OFF)).powf(1.3)
+pub(super) fn nominal_roll(f: f64) -> f64 {
+    // The heel rises slowly at first and fastest at toe off, as in real gait: a fit
+    // (within 2° of pitch) of the WBDS foot-pitch curve from heel off (≈ 34 % of the cycle:
+    // −1°) through opposite heel strike (50 %: −10°) to toe off (61 %: −51°). It leaves
+    // foot flat with zero rate (C¹) and is monotone.
+    let u = ((f - HEEL_OFF) / (1.0 - HEEL_OFF)).clamp(0.0, 1.0);
+    let u2 = u * u;
+    0.435 * u2 + 0.087 * u2 * u + 0.478 * u2 * u2 * u
+}
+
+/// 0 at heel off → 1 at toe off, smoothly (zero rate at both ends), by fraction of stance.
+pub(super) fn heel_rise_ramp(f: f64) -> f64 {
+    smoothstep((f - HEEL_OFF) / (1.0 - HEEL_OFF))
+}
+
+/// Heel-rocker pitch fraction at `u` (0 at heel strike → 1 at foot flat): 1 → 0, fastest at
+/// heel strike and easing onto the flat foot (a cubic Hermite with end slopes −1 and 0), as
+/// the WBDS foot pitch falls: 21°, 17.7°, 13.1°, 8.3°, 4.1°, 1.2° every 2 % of the cycle.
+pub(super) fn heel_rocker(u: f64) -> f64 {
+    let u = u.clamp(0.0, 1.0);
+    let (u2, u3) = (u * u, u * u * u);
+    (2.0 * u3 - 3.0 * u2 + 1.0) - (u3 - 2.0 * u2 + u)
+}
+
+/// Rate of the heel-rocker pitch at heel strike, radians per second of a stance lasting
+/// `t_stance` s (negative: the toes come down). The swing foot lands rotating at this rate.
+pub(super) fn heel_strike_pitch_rate(t_stance: f64) -> f64 {
+    -HEEL_STRIKE_PITCH / (FOOT_FLAT * t_stance)
 }
 
 /// Rotation of the foot for a pitch (positive = toe up) about the figure's left axis.
@@ -104,7 +130,7 @@ impl WalkPlan {
             f = FOOT_FLAT;
         }
         if f < FOOT_FLAT {
-            let pitch = HEEL_STRIKE_PITCH * (1.0 - smoothstep(f / FOOT_FLAT));
+            let pitch = HEEL_STRIKE_PITCH * heel_rocker(f / FOOT_FLAT);
             let rot = pitch_rotation(pitch);
             // The heel stays where it was with the foot flat: no sliding.
             return FootTarget {
@@ -132,7 +158,7 @@ impl WalkPlan {
     /// toes stay flat; late in the roll the toes themselves tip about the toe tip, lifting
     /// the ball, which is what lets the knee flex towards toe off. The ball (while the toes
     /// are flat) and the toe tip never move: no sliding.
-    fn rolled_foot(&self, side: Side, k: i64, roll: f64) -> FootTarget {
+    pub(super) fn rolled_foot(&self, side: Side, k: i64, roll: f64) -> FootTarget {
         let geo = &self.legs[side.index()];
         let plant = self.plant(side, k);
         let pitch = -TOE_OFF_PITCH * roll;

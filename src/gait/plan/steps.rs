@@ -15,7 +15,7 @@ use crate::skeleton::Side;
 /// Step width between the two feet's centre lines, m per m of body height.
 const STEP_WIDTH: f64 = 0.11 / 1.75;
 /// At heel strike the leading ankle is this fraction of the step ahead of its hip.
-pub(super) const PLANT_LEAD: f64 = 0.42;
+pub(super) const PLANT_LEAD: f64 = 0.48;
 
 /// Sideways position of each foot's centre line (`x`, m; left positive), by
 /// [`Side::index`], for a figure `body_height` metres tall.
@@ -39,9 +39,10 @@ impl WalkPlan {
     pub(super) fn place_steps(&mut self) {
         let params = self.params;
         let root_rest = self.root_rest;
-        // At heel strike the leading ankle is ~42 % of a step ahead of its hip (a thigh
-        // ~20° forward of vertical with the knee straight), the trailing one ~58 % behind:
-        // real walkers reach further forward than back.
+        // At heel strike the leading ankle is ~48 % of a step ahead of its hip, with the
+        // knee nearly straight, the trailing one ~52 % behind with its heel up: the two legs
+        // share the step so that neither has to crouch (with 42 % the trailing leg, on
+        // the WBDS heel rise, pulled the pelvis down and bent the landing knee to 34°).
         self.plant_z0 =
             self.legs[0].hip_from_root.z + root_rest.z + PLANT_LEAD * params.step_length;
         if self.timeline.start_at.is_some() {

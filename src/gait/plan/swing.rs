@@ -11,7 +11,8 @@ use glam::{DQuat, DVec3};
 
 use super::steps::Phase;
 use super::{
-    ankle_euler, euler_quat, smoothstep, Contact, FootTarget, PelvisTarget, PlanError, WalkPlan,
+    ankle_euler, euler_quat, smoothstep, stance, Contact, FootTarget, PelvisTarget, PlanError,
+    WalkPlan,
 };
 use crate::curves::{
     fit_velocity, ArcLengthTable, CardinalSpline, CurveError, TimedCardinal, VelocityCurve,
@@ -21,6 +22,16 @@ use crate::skeleton::Side;
 
 /// Smallest clearance of the swing foot's lowest point in mid swing, m per m of height.
 const CLEARANCE: f64 = 0.012 / 1.75;
+
+/// Least knee flexion a swing leg reaches for its path with, radians (the stance legs'
+/// least, so the leg lands on the knee it reached with).
+const SWING_KNEE_MIN: f64 = 3.0 * std::f64::consts::PI / 180.0;
+
+/// Width of the soft reach limit of a swing ankle, m.
+const REACH_SOFTNESS: f64 = 0.002;
+
+/// Most the landing foot pitches toes-up beyond its heel-strike pitch before contact, rad.
+const LANDING_EXTRA_PITCH: f64 = 0.5 * std::f64::consts::PI / 180.0;
 
 /// One swing, from toe off to the next heel strike (the steady one is built for the stride
 /// leaving cycle 0 and moved forward by whole strides).
@@ -37,6 +48,9 @@ pub(super) struct SwingPath {
     /// World rotation of the foot at toe off and at heel strike.
     foot_at_toe_off: DQuat,
     foot_at_heel_strike: DQuat,
+    /// What the soft reach limit takes off the landing point at heel strike (world, m),
+    /// added back over the last fifth of the swing so the foot lands exactly on it.
+    land_correction: DVec3,
 }
 
 /// A swing that stands still at the origin, in the plan until the real ones are built.
@@ -51,6 +65,7 @@ pub(super) fn placeholder() -> Result<SwingPath, PlanError> {
         toe_bend_at_toe_off: 0.0,
         foot_at_toe_off: DQuat::IDENTITY,
         foot_at_heel_strike: DQuat::IDENTITY,
+        land_correction: DVec3::ZERO,
     })
 }
 
@@ -116,7 +131,9 @@ impl WalkPlan {
     ) -> FootTarget {
         let p = &self.params;
         let s = sw.s0 + sw.timing.distance(since);
-        let ankle = sw.table.spline().eval(sw.table.param_at(s)) + shift;
+        let path = sw.table.spline().eval(sw.table.param_at(s)) + shift;
+        let ankle = self.within_reach(side, pelvis, path)
+            + sw.land_correction * smoothstep((since / p.t_swing - 0.8) / 0.2);
         let ankle_e = sw.ankle_euler.eval(since);
         let free = FootTarget {
             ankle,
@@ -130,10 +147,19 @@ impl WalkPlan {
         let sigma = since / p.t_swing;
         let leave = smoothstep(sigma / 0.3);
         let land = smoothstep((sigma - 0.8) / 0.2);
+        // The foot lands already turning toes-down at the heel rocker's rate (C¹ at heel
+        // strike): before it, the landing orientation is the heel-strike pitch plus a
+        // little more toe-up that decays into that rate (at most LANDING_EXTRA_PITCH; real
+        // feet peak ~1.5° above their heel-strike pitch just before contact, but more here
+        // turns the heel on the ground before contact, a measurable slide).
+        let rate = -stance::heel_strike_pitch_rate(p.t_stance);
+        let before = since - p.t_swing;
+        let extra = LANDING_EXTRA_PITCH * (1.0 - (rate * before / LANDING_EXTRA_PITCH).exp());
+        let landing = sw.foot_at_heel_strike * DQuat::from_rotation_x(-extra);
         let rotation = sw
             .foot_at_toe_off
             .slerp(relative, leave)
-            .slerp(sw.foot_at_heel_strike, land);
+            .slerp(landing, land);
         // The toes stay bent until the toe tip is clear of the ground, then relax.
         let toe_release = ((since - 0.1 * p.t_swing) / (0.35 * p.t_swing)).clamp(0.0, 1.0);
         FootTarget {
@@ -143,6 +169,24 @@ impl WalkPlan {
             toe_bend: sw.toe_bend_at_toe_off * (1.0 - smoothstep(toe_release)),
             contact: Contact::Swing,
         }
+    }
+
+    /// The swing ankle target `ankle` pulled in, smoothly, to within the leg's reach from
+    /// its hip: a path point further than a knee of `SWING_KNEE_MIN` allows is brought onto
+    /// a soft limit (a tanh knee of `REACH_SOFTNESS`), so the knee straightens gradually in
+    /// terminal swing instead of snapping straight where the path leaves the reach sphere.
+    /// At heel strike the landing point is within a stance knee's reach, so the limit
+    /// moves it by under 0.1 mm there.
+    fn within_reach(&self, side: Side, pelvis: &PelvisTarget, ankle: DVec3) -> DVec3 {
+        let hip = self.hip(side, pelvis);
+        let v = ankle - hip;
+        let d = v.length();
+        let limit = self.knee_distance(side, SWING_KNEE_MIN) - REACH_SOFTNESS;
+        if d <= limit {
+            return ankle;
+        }
+        let soft = limit + REACH_SOFTNESS * ((d - limit) / REACH_SOFTNESS).tanh();
+        hip + v * (soft / d)
     }
 
     /// Builds the swing of `side` that leaves the plant of cycle `k`: toe off → next heel
@@ -270,6 +314,7 @@ impl WalkPlan {
             }
             swing = self.swing_from(side, k, a_to, &interior, &sigmas, a_hs, v_to, t_to, t_hs1)?;
         }
+        swing.land_correction = a_hs - self.within_reach(side, &self.pelvis(t_hs1), a_hs);
         Ok(swing)
     }
 
@@ -298,8 +343,7 @@ impl WalkPlan {
         // phantom so the ankle comes down onto the heel nearly vertically and the heel does
         // not graze the ground before it strikes.
         let before = interior.last().copied().unwrap_or(a_to);
-        let trail =
-            before + DVec3::new(0.0, -1.0, 0.25).normalize() * (2.0 * a_hs.distance(before));
+        let trail = before + DVec3::new(0.0, -1.0, 0.8).normalize() * (2.0 * a_hs.distance(before));
         let mut pts = vec![lead, a_to];
         pts.extend_from_slice(interior);
         pts.push(a_hs);
@@ -360,6 +404,7 @@ impl WalkPlan {
                 .stance_foot(side, k + 1, 0.0)
                 .rotation
                 .unwrap_or(DQuat::IDENTITY),
+            land_correction: DVec3::ZERO,
         })
     }
 

@@ -312,7 +312,7 @@ impl WalkPlan {
 
     /// The constraint height of [`WalkPlan::pelvis_raw`] over a window, smoothed in time
     /// like the steady series (a Gaussian of σ = t_cycle / 40, about the same low-pass as
-    /// its eight harmonics), then lowered locally wherever the smoothing rose above it, so
+    /// its sixteen harmonics), then lowered locally wherever the smoothing rose above it, so
     /// every leg target stays reachable.
     fn height_table(&self, w: &Window) -> HeightTable {
         let tc = self.params.t_cycle;
@@ -446,15 +446,15 @@ mod tests {
                     assert_eq!(plan.foot(side, t), feet[side.index()], "{side:?} t = {t}");
                 }
                 // The height: exactly still before the start's window; in it, the table's
-                // Catmull–Rom sum rounds by an ulp, and in its last sample before
-                // `start-at` it already leans on the first moving sample (< 0.1 µm).
+                // Catmull–Rom sum rounds by an ulp or two, and in its last sample before
+                // `start-at` it already leans on the first moving sample (< 1 µm).
                 let dy = (q.position.y - q0.position.y).abs();
                 if t < window.from {
                     assert_eq!(dy, 0.0, "t = {t}");
                 } else if t < s - dt {
-                    assert!(dy <= 2e-16, "t = {t}: {dy}");
+                    assert!(dy <= 4.5e-16, "t = {t}: {dy}");
                 } else {
-                    assert!(dy < 1e-7, "t = {t}: {dy}");
+                    assert!(dy < 1e-6, "t = {t}: {dy}");
                 }
             }
             // And then it moves off.

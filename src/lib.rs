@@ -19,7 +19,9 @@
 //!   paints frame `i` into a caller-owned buffer;
 //! * [`run`] with a [`Job`]: a whole clip through an encoder ([`OutputFormat`]: PNG
 //!   sequence, APNG, GIF, MP4, contact sheet), cancellable ([`Cancel`]);
-//! * [`analyze()`]: cadence, step length, foot slide, joint curves of the walk.
+//! * [`analyze()`]: cadence, step length, foot slide, joint curves of the walk;
+//! * [`check::check_clip`] / [`check::compare_images`]: frames compared with reference
+//!   images (golden tests of your own scenes).
 //!
 //! ```no_run
 //! let scene = strider::builtin_scene();
@@ -38,6 +40,7 @@
 #![warn(missing_docs)]
 pub mod analyze;
 pub(crate) mod camera;
+pub mod check;
 pub mod curves;
 pub mod encode;
 pub mod export;

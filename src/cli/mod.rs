@@ -1,5 +1,6 @@
 //! The command line: argument definitions and dispatch. `main.rs` only calls [`main`].
 
+pub mod check;
 mod common;
 pub use common::{cancel, load_scene, usage, Usage};
 pub mod frames;
@@ -66,6 +67,11 @@ pub enum Command {
     /// flexion against normative curves, as PNG figures.
     #[command(after_help = EXIT_CODES)]
     Plot(PlotArgs),
+    /// Render scenes and compare their frames with reference images (golden tests of your
+    /// own scenes): exact, within a tolerance, or perceptual; diff images, candidates,
+    /// JSON and JUnit reports.
+    #[command(after_help = check::CHECK_HELP)]
+    Check(check::CheckArgs),
 }
 
 /// Export formats.
@@ -544,6 +550,8 @@ pub fn main() -> i32 {
         Command::Analyze(a) => analyze(a, &cli.figure_dirs),
         Command::Export(a) => export(a, &cli.figure_dirs),
         Command::Plot(a) => plot(a, &cli.figure_dirs),
+        // Its own exit codes: 1 is a differing frame, 2 any error.
+        Command::Check(a) => return check::main(a, &cli.figure_dirs),
     };
     match result {
         Ok(()) => 0,

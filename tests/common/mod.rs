@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use image::{Rgba, RgbaImage};
+use image::RgbaImage;
 
 // ---------------------------------------------------------------------------------------
 // Paths and the binary
@@ -185,54 +185,53 @@ pub fn diff_dir() -> PathBuf {
     repo_path("target/golden-diffs")
 }
 
-/// Whether two pixels differ by more than `threshold` in any channel (RGBA).
-fn pixels_differ(a: &Rgba<u8>, b: &Rgba<u8>, threshold: u8) -> bool {
-    a.0.iter()
-        .zip(b.0.iter())
-        .any(|(x, y)| x.abs_diff(*y) > threshold)
+/// `img` as the library's image view.
+pub fn view(img: &RgbaImage) -> strider::check::ImageRef<'_> {
+    strider::check::ImageRef {
+        width: img.width(),
+        height: img.height(),
+        rgba: img.as_raw(),
+    }
+}
+
+/// The golden tests' comparison: a pixel differs when a channel differs by more than
+/// `threshold`; no differing pixel is allowed (`strider::check`, the one implementation
+/// `strider check` uses too).
+pub fn golden_comparison(threshold: u8) -> strider::check::Comparison {
+    strider::check::Comparison::Tolerance {
+        threshold,
+        budget: strider::check::Budget::Count(0),
+    }
 }
 
 /// The number of pixels that differ by more than `threshold` in any channel; images of
 /// different sizes differ in every pixel of the larger.
 pub fn differing_pixels(expected: &RgbaImage, actual: &RgbaImage, threshold: u8) -> usize {
-    if expected.dimensions() != actual.dimensions() {
-        let (a, b) = (
-            expected.width() * expected.height(),
-            actual.width() * actual.height(),
-        );
-        return a.max(b) as usize;
+    match strider::check::compare_images(
+        view(expected),
+        view(actual),
+        &golden_comparison(threshold),
+    ) {
+        Ok(d) => d.differing as usize,
+        Err(_) => {
+            let (a, b) = (
+                expected.width() * expected.height(),
+                actual.width() * actual.height(),
+            );
+            a.max(b) as usize
+        }
     }
-    expected
-        .pixels()
-        .zip(actual.pixels())
-        .filter(|(p, q)| pixels_differ(p, q, threshold))
-        .count()
 }
 
-/// Writes `target/golden-diffs/<name>`: expected | difference | actual side by side (each
-/// panel as wide as the wider image, white where an image has no pixel); the difference
-/// panel is red where a pixel differs by more than `threshold`, a light grey of the actual
-/// image elsewhere. Returns the file's path.
+/// Writes `target/golden-diffs/<name>`: expected | difference | actual side by side
+/// ([`strider::check::diff_image`]: each panel as wide as the wider image, white where an
+/// image has no pixel; the difference panel red where a pixel differs by more than
+/// `threshold`, a light grey of the actual image elsewhere). Returns the file's path.
 pub fn write_diff(name: &str, expected: &RgbaImage, actual: &RgbaImage, threshold: u8) -> PathBuf {
-    let w = expected.width().max(actual.width());
-    let h = expected.height().max(actual.height());
-    let mut out = RgbaImage::from_pixel(w * 3, h, Rgba([255, 255, 255, 255]));
-    for (x, y, p) in expected.enumerate_pixels() {
-        out.put_pixel(x, y, *p);
-    }
-    for (x, y, p) in actual.enumerate_pixels() {
-        out.put_pixel(2 * w + x, y, *p);
-        let differs = expected
-            .get_pixel_checked(x, y)
-            .is_none_or(|e| pixels_differ(e, p, threshold));
-        let d = if differs {
-            Rgba([255, 0, 0, 255])
-        } else {
-            let g = p.0[0] / 4 + 190;
-            Rgba([g, g, g, 255])
-        };
-        out.put_pixel(w + x, y, d);
-    }
+    let img =
+        strider::check::diff_image(view(expected), view(actual), &golden_comparison(threshold));
+    let out = RgbaImage::from_raw(img.width, img.height, img.rgba)
+        .unwrap_or_else(|| panic!("a diff image of the wrong length"));
     let dir = diff_dir();
     std::fs::create_dir_all(&dir)
         .unwrap_or_else(|e| panic!("cannot create {}: {e}", dir.display()));

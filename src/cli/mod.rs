@@ -68,8 +68,10 @@ pub enum Command {
     #[command(after_help = EXIT_CODES)]
     Plot(PlotArgs),
     /// Render scenes and compare their frames with reference images (golden tests of your
-    /// own scenes): exact, within a tolerance, or perceptual; diff images, candidates,
-    /// JSON and JUnit reports.
+    /// own scenes).
+    ///
+    /// Exact, within a tolerance, or perceptual; diff images, candidate frames, JSON and
+    /// JUnit reports.
     #[command(after_help = check::CHECK_HELP)]
     Check(check::CheckArgs),
 }

@@ -176,3 +176,32 @@ pub fn png_size(head: &[u8]) -> Option<(u32, u32)> {
     let be = |b: &[u8]| u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
     Some((be(&head[16..20]), be(&head[20..24])))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pngs_decode_to_rgba8_whatever_their_colour_type() {
+        let mut img = Image::filled(3, 2, [10, 20, 30, 255]);
+        img.put(2, 1, [200, 100, 50, 255]);
+        let mut bytes = Vec::new();
+        img.encode_png(&mut bytes).unwrap();
+        assert_eq!(png_size(&bytes), Some((3, 2)));
+        assert_eq!(decode_png(&bytes).unwrap(), img);
+        // Grey, 16 bits: expanded, cut to the high byte, opaque.
+        let mut grey = Vec::new();
+        {
+            let mut e = ::png::Encoder::new(&mut grey, 2, 1);
+            e.set_color(::png::ColorType::Grayscale);
+            e.set_depth(::png::BitDepth::Sixteen);
+            let mut w = e.write_header().unwrap();
+            w.write_image_data(&[0x12, 0x34, 0xff, 0x00]).unwrap();
+        }
+        let d = decode_png(&grey).unwrap();
+        assert_eq!(d.rgba, [0x12, 0x12, 0x12, 255, 0xff, 0xff, 0xff, 255]);
+        let e = decode_png(b"not a png").unwrap_err();
+        assert!(e.to_string().starts_with("not a PNG image"), "{e}");
+        assert_eq!(png_size(b"not a png"), None);
+    }
+}

@@ -5,7 +5,9 @@ pub use common::{cancel, load_scene, usage, Usage};
 pub mod frames;
 pub mod ik;
 pub mod info;
+pub mod join;
 pub mod outputs;
+pub mod plan;
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -66,6 +68,15 @@ pub enum Command {
     /// flexion against normative curves, as PNG figures.
     #[command(after_help = EXIT_CODES)]
     Plot(PlotArgs),
+    /// Split a scene's frames into shards for a cluster: print the ranges and write a job
+    /// file (a Kubernetes Indexed Job, a Slurm array script with a join job, a GitHub
+    /// Actions matrix).
+    #[command(after_help = EXIT_CODES)]
+    Plan(plan::PlanArgs),
+    /// Join the PNG frames of a sharded render into the APNG, GIF or MP4 one render would
+    /// have written.
+    #[command(after_help = EXIT_CODES)]
+    Join(join::JoinArgs),
 }
 
 /// Export formats.
@@ -266,6 +277,13 @@ pub struct RenderArgs {
     /// GIF/APNG: how many times the clip plays; 0 (the default) loops forever.
     #[arg(long = "loop", value_name = "N", default_value_t = 0)]
     pub loop_count: u16,
+    /// Render only shard I of N (0 ≤ I < N) of the frames (of the `--frames` range when
+    /// given): a contiguous piece, into a directory output (a PNG sequence; `strider join`
+    /// makes the clip). `auto` reads I and N from STRIDER_SHARD_INDEX/STRIDER_SHARD_COUNT,
+    /// a Slurm array (SLURM_ARRAY_TASK_ID/SLURM_ARRAY_TASK_COUNT) or a Kubernetes Indexed
+    /// Job (JOB_COMPLETION_INDEX, with STRIDER_SHARD_COUNT).
+    #[arg(long, value_name = "I/N|auto")]
+    pub shard: Option<String>,
 }
 
 /// Parses `WxH`.
@@ -353,6 +371,40 @@ fn is_png_file(path: &Path) -> bool {
             .is_some_and(|e| e.eq_ignore_ascii_case("png"))
 }
 
+/// `--shard`: the piece of `range` this shard renders. Only a PNG sequence can be sharded
+/// (the join reads its frames), and `--clean` would remove the other shards' frames.
+fn shard_of(
+    spec: &str,
+    range: std::ops::Range<usize>,
+    args: &RenderArgs,
+) -> anyhow::Result<std::ops::Range<usize>> {
+    let spec: pipeline::ShardSpec = spec
+        .parse()
+        .map_err(|e: pipeline::ShardError| usage(e.to_string()))?;
+    let png_dir = match args.format {
+        Some(f) => f == FormatArg::Png,
+        None => OutputFormat::from_path_and_flag(&args.output, None)
+            .is_ok_and(|f| f == OutputFormat::PngSequence),
+    };
+    if !png_dir {
+        return Err(usage(format!(
+            "--shard with -o {}: a shard writes PNG frames into a directory (-o DIR); \
+             `strider join` then makes the clip",
+            args.output.display()
+        )));
+    }
+    if args.clean {
+        return Err(usage(
+            "--clean with --shard: it would remove the other shards' frames from the shared \
+             directory",
+        ));
+    }
+    let (index, count) = spec
+        .resolve(|k| std::env::var(k).ok())
+        .map_err(|e| usage(e.to_string()))?;
+    pipeline::shard_range(range, index, count).map_err(|e| usage(e.to_string()))
+}
+
 fn render(args: &RenderArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
     // Every command-line value first: a usage error costs nothing and writes nothing.
     let spec = frames_arg(args.frames.as_deref())?;
@@ -387,6 +439,10 @@ fn render(args: &RenderArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
             let range = spec.resolve(timing.frame_count(&scene)).map_err(usage)?;
             (animator, timing, range)
         }
+    };
+    let range = match &args.shard {
+        None => range,
+        Some(s) => shard_of(s, range, args)?,
     };
     let target = if args.format.is_none() && is_png_file(&args.output) {
         if range.len() != 1 {
@@ -544,6 +600,11 @@ pub fn main() -> i32 {
         Command::Analyze(a) => analyze(a, &cli.figure_dirs),
         Command::Export(a) => export(a, &cli.figure_dirs),
         Command::Plot(a) => plot(a, &cli.figure_dirs),
+        Command::Plan(a) => plan::run(a, &cli.figure_dirs),
+        Command::Join(a) => {
+            install_interrupt_handler();
+            join::run(a, &cli.figure_dirs)
+        }
     };
     match result {
         Ok(()) => 0,

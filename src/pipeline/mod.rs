@@ -17,6 +17,8 @@
 //! (the job's [`Cancel`], set by the command line's SIGINT/SIGTERM handler) the sink is aborted:
 //! no temporary or partial file is left.
 
+pub mod join;
+pub mod shard;
 mod stats;
 
 use std::ops::Range;
@@ -28,6 +30,8 @@ use std::time::{Duration, Instant};
 use rayon::prelude::*;
 use tiny_skia::Pixmap;
 
+pub use self::join::{join, JoinError, JoinJob};
+pub use self::shard::{shard_range, shard_ranges, ShardError, ShardSpec};
 pub use self::stats::{peak_memory, Stats};
 pub use crate::frame::{FrameError, FrameSource, FrameTimes, Scratch, Timing, TimingError};
 
@@ -163,6 +167,16 @@ pub fn job_indices(job: &Job<'_>) -> Vec<usize> {
     v
 }
 
+/// The frames a GIF's one palette is built from: at most five of `indices` (the frames of
+/// the clip, in order), spread evenly from the first to the last. A join of shards
+/// ([`join()`]) samples the same ones, so its palette is the one-process render's.
+pub fn gif_sample_indices(indices: &[usize]) -> Vec<usize> {
+    let n = indices.len().min(5);
+    (0..n)
+        .map(|i| indices[(i * (indices.len() - 1)) / (n - 1).max(1)])
+        .collect()
+}
+
 fn format_name(f: OutputFormat) -> &'static str {
     match f {
         OutputFormat::PngSequence => "png",
@@ -296,11 +310,7 @@ fn run_from(
     };
     // GIF: the palette comes from a few frames spread over the clip.
     let samples: Vec<Pixmap> = if job.format.needs_sample_frames() {
-        let n = indices.len().min(5);
-        let picks: Vec<usize> = (0..n)
-            .map(|i| indices[(i * (indices.len() - 1)) / (n - 1).max(1)])
-            .collect();
-        picks
+        gif_sample_indices(&indices)
             .par_iter()
             .map(|&i| {
                 let mut pix = source.new_pixmap().map_err(PipelineError::from)?;

@@ -171,7 +171,7 @@ fn the_knee_and_the_hip_timing_follow_the_normative_curves() {
 }
 
 #[test]
-#[ignore = "issue #14 target not met: hip range 49.1–51.5° (want 36–45°), hip RMSE 3.5–4.3° (≤ 4°), ankle RMSE up to 5.03° on walk_short (≤ 5°), foot pitch RMSE 5.1–7.0° (≤ 5°); the paper's step length (0.74 m at 1.3 m/s for 1.75 m) needs a wide thigh swing"]
+#[ignore = "issue #14 target not met: hip range 48.7–51.2° (want 36–45°), hip RMSE 3.3–4.2° (≤ 4°), ankle RMSE 4.8–5.04° (≤ 5°), foot pitch RMSE 5.1–7.1° (≤ 5°); the paper's step length (0.74 m at 1.3 m/s for 1.75 m) needs a wide thigh swing"]
 fn hip_ankle_and_foot_pitch_match_the_normative_curves() {
     for (name, r) in comfortable() {
         let l = &r.legs;
@@ -207,7 +207,7 @@ fn stance_is_59_to_63_percent() {
 }
 
 #[test]
-#[ignore = "issue #14 target not met: the pelvis is lowest up to 2.8 % before heel strike (−2.9 to +0.1 %; want 0–12 % after)"]
+#[ignore = "issue #14 target not met: the pelvis is lowest up to 2.8 % before heel strike (−2.8 to +0.1 %; want 0–12 % after)"]
 fn the_pelvis_is_lowest_in_double_support_after_heel_strike() {
     for (name, r) in comfortable() {
         let (a, b) = r.legs.pelvis_min_after_strike_pct;
@@ -216,7 +216,7 @@ fn the_pelvis_is_lowest_in_double_support_after_heel_strike() {
 }
 
 #[test]
-#[ignore = "issue #14 target not met: walk_fast hip range 56.1° (want ≤ 52°), vertical 7.3 cm (≤ 6 cm); walk_slow vertical 2.5 cm (≥ 2.5 cm, met)"]
+#[ignore = "issue #14 target not met: walk_fast hip range 55.6° (want ≤ 52°), vertical 7.3 cm (≤ 6 cm); walk_slow vertical 2.5 cm (≥ 2.5 cm, met)"]
 fn the_fast_and_slow_walks_keep_their_bounds() {
     let fast = report("walk_fast.xml");
     assert!(fast.legs.hip_range <= 52.0, "{}", fast.legs.hip_range);
@@ -234,7 +234,7 @@ fn the_fast_and_slow_walks_keep_their_bounds() {
 }
 
 #[test]
-#[ignore = "issue #14 target not met: leg joints' velocity jumps 3.5 m/s at 100 fps (the knee in terminal swing, 0.08 s before heel strike, where the swing path leaves the leg's reach), 2.2–2.5 m/s at 30 fps; want ≤ 0.5 m/s at 100 and 400 fps"]
+#[ignore = "issue #14 target not met: leg joints' velocity jumps 2.1–2.5 m/s at 100 fps (the knee in terminal swing, as the leg straightens onto its reach) and 1.7 m/s at 400 fps (the metatarsal at toe off); want ≤ 0.5 m/s"]
 fn no_leg_joint_velocity_jumps_at_100_and_400_fps() {
     for (name, _) in comfortable() {
         for fps in [100.0, 400.0] {

@@ -180,6 +180,12 @@ pub struct WalkPlan {
     legs: [LegGeometry; 2],
     /// Stance knee flexion target by fraction of stance, radians.
     stance_knee: TimedCardinal<f64>,
+    /// The steady pattern's pre-swing roll of each foot by fraction of stance (heel off to
+    /// toe off), by [`Side::index`]; `None` while it is being built.
+    preswing_roll: [Option<crate::curves::DistanceCurve>; 2],
+    /// Fraction of stance after heel off where the knee target is least (it only grows
+    /// after it, so the pre-swing roll aimed at it never rolls back).
+    stance_knee_min_f: f64,
     /// Forward position of the steady pattern's step 0 (the left ankle, foot flat), m.
     plant_z0: f64,
     foot_x: [f64; 2],
@@ -246,12 +252,15 @@ impl WalkPlan {
         };
         let legs = [leg_geo(Side::Left)?, leg_geo(Side::Right)?];
         let stance_knee = stance::stance_knee_curve(params.velocity)?;
+        let stance_knee_min_f = stance::least_knee_after_heel_off(&stance_knee);
         let timeline = Timeline::new(&params, params.start_at, params.stop_at);
         let mut plan = WalkPlan {
             params,
             root_rest,
             legs,
             stance_knee,
+            stance_knee_min_f,
+            preswing_roll: [None, None],
             plant_z0: 0.0,
             foot_x: steps::foot_x(params.body_height),
             swing: [swing::placeholder()?, swing::placeholder()?],
@@ -263,6 +272,7 @@ impl WalkPlan {
         };
         plan.place_steps();
         plan.fit_height();
+        plan.build_preswing_rolls()?;
         plan.build_steady_swings()?;
         if !timeline.is_steady() {
             plan.build_transient()?;

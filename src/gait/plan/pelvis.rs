@@ -22,10 +22,6 @@ const LANDING_KNEE: f64 = 1.0 * std::f64::consts::PI / 180.0;
 /// pulls a stance knee straighter than this.
 const STANCE_KNEE_MIN: f64 = 3.0 * std::f64::consts::PI / 180.0;
 
-/// How much further than nominal a trailing foot may roll before its leg caps the pelvis
-/// (in units of the nominal toe-off roll; 0.3 ≈ 16° of heel rise).
-const PRESWING_EXTRA_ROLL: f64 = 0.3;
-
 impl WalkPlan {
     /// The pelvis's forward travel at `t`, m from the rest position.
     fn travel(&self, t: f64) -> f64 {
@@ -112,15 +108,12 @@ impl WalkPlan {
                 continue;
             }
             let foot = self.stance_foot(side, k, tau);
-            // A trailing foot may roll further than nominal (up to PRESWING_EXTRA_ROLL more,
-            // ramped in from heel off): the pelvis is asked for with the foot rolled that
-            // far, so its heel rises to keep the knee on target instead of the pelvis
-            // dropping for it (`stance_foot_adjusted` then rolls it as far as it needs).
+            // A trailing foot rolls further than nominal (`stance::planned_roll`): the
+            // pelvis is asked for with the foot rolled that far, so its heel rises to keep
+            // the knee on target instead of the pelvis dropping for it
+            // (`stance_foot_adjusted` then rolls it further still where it needs).
             let capped = if foot.contact == Contact::Ball && !last {
-                let f = tau / p.t_stance;
-                let extra = PRESWING_EXTRA_ROLL * stance::heel_rise_ramp(f);
-                let roll = (stance::nominal_roll(f) + extra).min(stance::MAX_ROLL);
-                self.rolled_foot(side, k, roll)
+                self.rolled_foot(side, k, stance::planned_roll(tau / p.t_stance))
             } else {
                 foot
             };

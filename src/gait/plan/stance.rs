@@ -8,7 +8,7 @@
 use glam::{DQuat, DVec3};
 
 use super::{smoothstep, Contact, FootTarget, PelvisTarget, WalkPlan};
-use crate::curves::{CurveError, TimedCardinal};
+use crate::curves::{CurveError, DistanceCurve, TimedCardinal};
 use crate::skeleton::Side;
 
 /// Foot pitch at heel strike (toe up), radians (WBDS foot pitch: 21° at heel strike).
@@ -26,6 +26,17 @@ const TOE_ROCK: f64 = 0.85;
 /// (1.6 ≈ 83° of hind-foot pitch). Past it the hip would need the ankle to whip round the
 /// ball faster than a foot does; the leg straightens and the toe leaves the ground instead.
 pub(super) const MAX_ROLL: f64 = 1.6;
+/// Width over which the pre-swing roll's extra (beyond nominal) blends in, in units of the
+/// nominal toe-off roll.
+const ROLL_BLEND: f64 = 0.04;
+
+/// A smooth `max(x, 0)`: `(x + √(x² + k²)) / 2`, never below it (so the foot always rolls
+/// at least as far as the knee needs: near full extension a lag of a millimetre would
+/// stretch the leg straight), at most `k/2` above it; `k = 0` is the hard maximum.
+fn soft_excess(x: f64, k: f64) -> f64 {
+    0.5 * (x + (x * x + k * k).sqrt())
+}
+
 /// Pitch of the toes about the toe tip at toe off, radians.
 const TOE_ROCK_PITCH: f64 = 30.0 * std::f64::consts::PI / 180.0;
 /// Knee flexion of a figure standing still, radians (relaxed, not locked).
@@ -40,6 +51,18 @@ pub(super) fn nominal_roll(f: f64) -> f64 {
     let u = ((f - HEEL_OFF) / (1.0 - HEEL_OFF)).clamp(0.0, 1.0);
     let u2 = u * u;
     0.435 * u2 + 0.087 * u2 * u + 0.478 * u2 * u2 * u
+}
+
+/// How much further than nominal a trailing foot rolls by toe off (ramped in from heel
+/// off), in units of the nominal toe-off roll (0.3 ≈ 16° more heel rise): the pelvis is
+/// planned for it, so the trailing leg keeps its knee off full extension by raising the
+/// heel instead of pulling the pelvis down.
+const PRESWING_EXTRA_ROLL: f64 = 0.3;
+
+/// The roll the walk plans for a trailing foot at fraction `f` of stance: nominal plus
+/// [`PRESWING_EXTRA_ROLL`] ramped in from heel off; grows monotonically.
+pub(super) fn planned_roll(f: f64) -> f64 {
+    (nominal_roll(f) + PRESWING_EXTRA_ROLL * heel_rise_ramp(f)).min(MAX_ROLL)
 }
 
 /// 0 at heel off → 1 at toe off, smoothly (zero rate at both ends), by fraction of stance.
@@ -88,6 +111,22 @@ pub(super) fn stance_knee_curve(velocity: f64) -> Result<TimedCardinal<f64>, Cur
         ],
         0.0,
     )
+}
+
+/// The fraction of stance from heel off on where `curve` is least (sampled every 0.1 %).
+pub(super) fn least_knee_after_heel_off(curve: &TimedCardinal<f64>) -> f64 {
+    let n = 1000;
+    (0..=n)
+        .map(|i| HEEL_OFF + (1.0 - HEEL_OFF) * i as f64 / n as f64)
+        .fold((HEEL_OFF, f64::INFINITY), |(best_f, best), f| {
+            let v = curve.eval(f);
+            if v < best {
+                (f, v)
+            } else {
+                (best_f, best)
+            }
+        })
+        .0
 }
 
 impl WalkPlan {
@@ -204,40 +243,127 @@ impl WalkPlan {
         if f < HEEL_OFF || nominal.contact != Contact::Ball {
             return nominal;
         }
-        let pelvis = pelvis();
-        let hip = self.hip(side, &pelvis);
-        let want = self.knee_distance(side, self.knee_target(side, k, f, t));
+        // A step of the steady stretch takes its roll from the steady pattern's table (the
+        // live roll made monotone: the heel never comes down again before toe off). Other
+        // walking steps roll at least that far, and never less than their knee needs.
+        let (span_a, span_b) = self.steady_span();
+        let table = match &self.preswing_roll[side.index()] {
+            Some(table) if !self.is_transition_step(side, k) => Some(table.distance(f)),
+            _ => None,
+        };
+        let roll = match table {
+            Some(r) if (span_a..=span_b).contains(&t) => r,
+            Some(r) => r.max(self.preswing_roll_live(side, k, tau, t, &pelvis(), nominal)),
+            None => self.preswing_roll_live(side, k, tau, t, &pelvis(), nominal),
+        };
+        self.rolled_foot(side, k, roll)
+    }
+
+    /// Whether cycle `k` of `side` is a step of a start or a stop that rolls its own way
+    /// (a standing foot, or a swing built for a transition).
+    fn is_transition_step(&self, side: Side, k: i64) -> bool {
+        self.is_standing(side, k)
+            || self
+                .transient
+                .as_ref()
+                .is_some_and(|tr| tr.is_custom(side, k))
+    }
+
+    /// The pre-swing roll computed at the instant (see [`Self::stance_foot_with`]): as far
+    /// as the knee target needs, at least nominally (less in the steps of a start or a stop).
+    fn preswing_roll_live(
+        &self,
+        side: Side,
+        k: i64,
+        tau: f64,
+        t: f64,
+        pelvis: &PelvisTarget,
+        nominal: FootTarget,
+    ) -> f64 {
+        let f = tau / self.params.t_stance;
+        let hip = self.hip(side, pelvis);
+        // Aimed at the knee target from its least value on (before it, the target still
+        // falls towards mid-stance extension, and following it would roll the foot back).
+        let f_aim = f.max(self.stance_knee_min_f);
+        let want = self.knee_distance(side, self.knee_target(side, k, f_aim, t));
         let nominal_roll_f = nominal_roll(f);
-        // The distance falls monotonically as the foot rolls: bisect for the roll, further
-        // than nominal when the hip has moved away …
-        let (mut lo, mut hi) = (nominal_roll_f, MAX_ROLL.max(nominal_roll_f));
-        if hip.distance(nominal.ankle) <= want {
-            let transition = self.is_standing(side, k)
-                || self
-                    .transient
-                    .as_ref()
-                    .is_some_and(|tr| tr.is_custom(side, k));
-            if !transition {
-                return nominal;
+        let distance = |roll: f64| hip.distance(self.rolled_foot(side, k, roll).ankle);
+        // The distance falls monotonically as the foot rolls: bisect for the roll that
+        // gives the knee its target, within [lo, hi].
+        let bisect = |mut lo: f64, mut hi: f64| {
+            for _ in 0..40 {
+                let mid = 0.5 * (lo + hi);
+                if distance(mid) > want {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
             }
-            // … or, in the steps of a start or a stop (the hip still, or again, nearly over
-            // the foot), less: only as far as the knee needs to flex towards toe off, not
-            // the full roll of a trailing leg, which would fold the knee past 60° on the
-            // spot.
-            if hip.distance(self.rolled_foot(side, k, 0.0).ankle) <= want {
-                return self.rolled_foot(side, k, 0.0);
+            hi
+        };
+        if self.is_transition_step(side, k) && hip.distance(nominal.ankle) <= want {
+            // In the steps of a start or a stop (the hip still, or again, nearly over the
+            // foot), the foot rolls less than nominal: only as far as the knee needs to
+            // flex towards toe off, not the full roll of a trailing leg, which would fold
+            // the knee past 60° on the spot.
+            if distance(0.0) <= want {
+                return 0.0;
             }
-            (lo, hi) = (0.0, nominal_roll_f);
+            return bisect(0.0, nominal_roll_f);
         }
-        for _ in 0..40 {
-            let mid = 0.5 * (lo + hi);
-            if hip.distance(self.rolled_foot(side, k, mid).ankle) > want {
-                lo = mid;
-            } else {
-                hi = mid;
+        // Further than nominal when the hip has moved away, blended in (C¹: the roll's rate
+        // never jumps where the extra roll starts); the blend itself grows in from heel
+        // off, where the foot leaves flat at the nominal roll.
+        let top = MAX_ROLL.max(nominal_roll_f);
+        let need = if distance(nominal_roll_f) <= want {
+            nominal_roll_f
+        } else if distance(top) > want {
+            top
+        } else {
+            bisect(nominal_roll_f, top)
+        };
+        // (A start's or a stop's step rolls less than nominal when its hip is near, so its
+        // roll meets nominal exactly there: no blend.)
+        let blend = if self.is_transition_step(side, k) {
+            0.0
+        } else {
+            ROLL_BLEND * heel_rise_ramp(f)
+        };
+        (nominal_roll_f + soft_excess(need - nominal_roll_f, blend)).min(top)
+    }
+
+    /// Builds the steady pattern's pre-swing roll of each foot by fraction of stance: the
+    /// live roll (as far as the knee target needs against the steady pelvis) sampled from
+    /// heel off to toe off, its running maximum (a foot whose hip drops towards the other
+    /// heel strike would otherwise let its heel down again), through a monotone C¹ cubic.
+    /// Needs the pelvis; the swings need it.
+    pub(super) fn build_preswing_rolls(&mut self) -> Result<(), CurveError> {
+        let p = self.params;
+        let n = 256;
+        let mut tables = [None, None];
+        // Measured on the steady pattern itself: the same plan without its start and stop
+        // (the steady stretch of a walk with them is this pattern, moved by the offset).
+        let mut steady = self.clone();
+        steady.timeline.start_at = None;
+        steady.timeline.stop_step = None;
+        steady.transient = None;
+        for side in Side::BOTH {
+            let t0 = steady.first_heel_strike(side);
+            let mut best = 0.0f64;
+            let mut keys = Vec::with_capacity(n + 1);
+            for i in 0..=n {
+                let f = HEEL_OFF + (1.0 - HEEL_OFF) * i as f64 / n as f64;
+                let tau = f * p.t_stance;
+                let t = t0 + tau;
+                let nominal = steady.stance_foot(side, 0, tau);
+                let roll = steady.preswing_roll_live(side, 0, tau, t, &steady.pelvis(t), nominal);
+                best = best.max(roll);
+                keys.push((f, best));
             }
+            tables[side.index()] = Some(DistanceCurve::new(&keys)?);
         }
-        self.rolled_foot(side, k, hi)
+        self.preswing_roll = tables;
+        Ok(())
     }
 
     pub(super) fn knee_distance(&self, side: Side, flexion: f64) -> f64 {

@@ -25,10 +25,10 @@ const CLEARANCE: f64 = 0.012 / 1.75;
 
 /// Least knee flexion a swing leg reaches for its path with, radians (the stance legs'
 /// least, so the leg lands on the knee it reached with).
-const SWING_KNEE_MIN: f64 = 3.0 * std::f64::consts::PI / 180.0;
+const SWING_KNEE_MIN: f64 = 1.0 * std::f64::consts::PI / 180.0;
 
 /// Width of the soft reach limit of a swing ankle, m.
-const REACH_SOFTNESS: f64 = 0.002;
+const REACH_SOFTNESS: f64 = 0.005;
 
 /// Most the landing foot pitches toes-up beyond its heel-strike pitch before contact, rad.
 const LANDING_EXTRA_PITCH: f64 = 0.5 * std::f64::consts::PI / 180.0;
@@ -48,8 +48,9 @@ pub(super) struct SwingPath {
     /// World rotation of the foot at toe off and at heel strike.
     foot_at_toe_off: DQuat,
     foot_at_heel_strike: DQuat,
-    /// What the soft reach limit takes off the landing point at heel strike (world, m),
-    /// added back over the last fifth of the swing so the foot lands exactly on it.
+    /// How far beyond the landing point the path must aim at heel strike for the soft reach
+    /// limit to bring the foot exactly onto it (world, m), blended in over the last fifth
+    /// of the swing.
     land_correction: DVec3,
 }
 
@@ -132,8 +133,11 @@ impl WalkPlan {
         let p = &self.params;
         let s = sw.s0 + sw.timing.distance(since);
         let path = sw.table.spline().eval(sw.table.param_at(s)) + shift;
-        let ankle = self.within_reach(side, pelvis, path)
-            + sw.land_correction * smoothstep((since / p.t_swing - 0.8) / 0.2);
+        let ankle = self.within_reach(
+            side,
+            pelvis,
+            path + sw.land_correction * smoothstep((since / p.t_swing - 0.8) / 0.2),
+        );
         let ankle_e = sw.ankle_euler.eval(since);
         let free = FootTarget {
             ankle,
@@ -156,6 +160,8 @@ impl WalkPlan {
         let before = since - p.t_swing;
         let extra = LANDING_EXTRA_PITCH * (1.0 - (rate * before / LANDING_EXTRA_PITCH).exp());
         let landing = sw.foot_at_heel_strike * DQuat::from_rotation_x(-extra);
+        // (The foot leaves toe off without turning on: going on at the roll's rate turns the
+        // toe tip on the ground, a measurable slide.)
         let rotation = sw
             .foot_at_toe_off
             .slerp(relative, leave)
@@ -175,8 +181,8 @@ impl WalkPlan {
     /// its hip: a path point further than a knee of `SWING_KNEE_MIN` allows is brought onto
     /// a soft limit (a tanh knee of `REACH_SOFTNESS`), so the knee straightens gradually in
     /// terminal swing instead of snapping straight where the path leaves the reach sphere.
-    /// At heel strike the landing point is within a stance knee's reach, so the limit
-    /// moves it by under 0.1 mm there.
+    /// At heel strike the path aims past the landing point by what the limit takes off
+    /// (`land_correction`), so the foot lands exactly on it.
     fn within_reach(&self, side: Side, pelvis: &PelvisTarget, ankle: DVec3) -> DVec3 {
         let hip = self.hip(side, pelvis);
         let v = ankle - hip;
@@ -187,6 +193,23 @@ impl WalkPlan {
         }
         let soft = limit + REACH_SOFTNESS * ((d - limit) / REACH_SOFTNESS).tanh();
         hip + v * (soft / d)
+    }
+
+    /// The point the soft reach limit maps onto `ankle` (the inverse of
+    /// [`within_reach`](Self::within_reach) for a pelvis): where the swing path must aim
+    /// at heel strike for the foot to land exactly on `ankle`.
+    fn reach_preimage(&self, side: Side, pelvis: &PelvisTarget, ankle: DVec3) -> DVec3 {
+        let hip = self.hip(side, pelvis);
+        let v = ankle - hip;
+        let d = v.length();
+        let limit = self.knee_distance(side, SWING_KNEE_MIN) - REACH_SOFTNESS;
+        if d <= limit {
+            return ankle;
+        }
+        // A landing point is within a stance knee's reach, inside the limit's asymptote;
+        // the clamp only guards the inverse.
+        let u = ((d - limit) / REACH_SOFTNESS).min(1.0 - 1e-9);
+        hip + v * ((limit + REACH_SOFTNESS * u.atanh()) / d)
     }
 
     /// Builds the swing of `side` that leaves the plant of cycle `k`: toe off → next heel
@@ -314,7 +337,7 @@ impl WalkPlan {
             }
             swing = self.swing_from(side, k, a_to, &interior, &sigmas, a_hs, v_to, t_to, t_hs1)?;
         }
-        swing.land_correction = a_hs - self.within_reach(side, &self.pelvis(t_hs1), a_hs);
+        swing.land_correction = self.reach_preimage(side, &self.pelvis(t_hs1), a_hs) - a_hs;
         Ok(swing)
     }
 
@@ -388,6 +411,10 @@ impl WalkPlan {
             ],
             0.0,
         )?;
+        let foot_at_toe_off = self
+            .stance_foot_adjusted(side, k, p.t_stance - 1e-9, t_to - 1e-9)
+            .rotation
+            .unwrap_or(DQuat::IDENTITY);
         Ok(SwingPath {
             table,
             s0,
@@ -396,10 +423,7 @@ impl WalkPlan {
             toe_bend_at_toe_off: self
                 .stance_foot_adjusted(side, k, p.t_stance - 1e-9, t_to - 1e-9)
                 .toe_bend,
-            foot_at_toe_off: self
-                .stance_foot_adjusted(side, k, p.t_stance - 1e-9, t_to - 1e-9)
-                .rotation
-                .unwrap_or(DQuat::IDENTITY),
+            foot_at_toe_off,
             foot_at_heel_strike: self
                 .stance_foot(side, k + 1, 0.0)
                 .rotation

@@ -234,7 +234,7 @@ fn the_fast_and_slow_walks_keep_their_bounds() {
 }
 
 #[test]
-#[ignore = "issue #14 target not met: leg joints' velocity jumps 2.1–2.5 m/s at 100 fps (the knee in terminal swing, as the leg straightens onto its reach) and 1.7 m/s at 400 fps (the metatarsal at toe off); want ≤ 0.5 m/s"]
+#[ignore = "issue #14 target not met: leg joints' velocity jumps 1.6–2.2 m/s at 100 fps (the knee in terminal swing as the leg straightens onto its reach, the metatarsal at toe off) and 1.6–1.7 m/s at 400 fps (the metatarsal at toe off); want ≤ 0.5 m/s"]
 fn no_leg_joint_velocity_jumps_at_100_and_400_fps() {
     for (name, _) in comfortable() {
         for fps in [100.0, 400.0] {

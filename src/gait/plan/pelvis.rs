@@ -11,7 +11,7 @@ use super::{smoothstep, stance, Contact, PelvisTarget, WalkPlan};
 use crate::skeleton::Side;
 
 /// Harmonics of the cycle kept in the pelvis height.
-pub const HEIGHT_HARMONICS: usize = 16;
+pub const HEIGHT_HARMONICS: usize = 14;
 
 /// Knee flexion a swing leg about to land may reach its landing point with, radians: real
 /// legs land on a nearly straight knee (0–5°).
@@ -285,7 +285,7 @@ mod tests {
             assert!(smooth <= raw + 1e-12, "t = {t}: {smooth} above {raw}");
             gap = gap.max(raw - smooth);
         }
-        // … and close to it: sixteen harmonics follow the constraint height within a few cm.
+        // … and close to it: fourteen harmonics follow the constraint height within a few cm.
         assert!(gap < 0.03, "{gap}");
     }
 

@@ -312,7 +312,7 @@ impl WalkPlan {
 
     /// The constraint height of [`WalkPlan::pelvis_raw`] over a window, smoothed in time
     /// like the steady series (a Gaussian of σ = t_cycle / 40, about the same low-pass as
-    /// its sixteen harmonics), then lowered locally wherever the smoothing rose above it, so
+    /// its fourteen harmonics), then lowered locally wherever the smoothing rose above it, so
     /// every leg target stays reachable.
     fn height_table(&self, w: &Window) -> HeightTable {
         let tc = self.params.t_cycle;

@@ -82,6 +82,24 @@ impl JointLimits {
     pub fn is_unlimited(&self) -> bool {
         self.x.is_none() && self.y.is_none() && self.z.is_none()
     }
+
+    /// The same limits in the IK's form (an unlimited axis spans the whole circle);
+    /// `None` when no axis is limited.
+    pub fn to_ik(&self) -> Option<crate::ik::JointLimits> {
+        if self.is_unlimited() {
+            return None;
+        }
+        let range = |r: Option<(f64, f64)>| {
+            r.map_or([-std::f64::consts::PI, std::f64::consts::PI], |(lo, hi)| {
+                [lo, hi]
+            })
+        };
+        Some(crate::ik::JointLimits {
+            x: range(self.x),
+            y: range(self.y),
+            z: range(self.z),
+        })
+    }
 }
 
 /// A named point rigidly attached to a joint's segment (heel, toe, hand tip).

@@ -784,3 +784,32 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_straight_rest_limb_rounded_off_its_line_bends_by_the_hint_not_by_the_rounding() {
+    // A leg straight but for 0.1 mm sideways at the knee (a figure file's four decimals):
+    // the knee must bend forward (the hint, +Z), not sideways along the rounding.
+    use strider::ik::{EndOrientation, LimbGoal, LimbRig, LimbSolution, Swivel, Target};
+    let rig = LimbRig::new(
+        glam::DVec3::ZERO,
+        glam::DVec3::new(1e-4, -0.43, 0.0),
+        glam::DVec3::new(0.0, -0.86, 0.0),
+        glam::DVec3::Z,
+    )
+    .expect("rig");
+    let goal = LimbGoal {
+        target: Target::End(glam::DVec3::new(0.0, -0.7, 0.0)),
+        orientation: EndOrientation::Rigid,
+        swivel: Swivel::Angle(0.0),
+        apply_limits: false,
+        transport_frame: false,
+    };
+    let mut sol = LimbSolution::default();
+    rig.solve(&goal, &mut sol).expect("solved");
+    assert!(sol.mid.z > 0.2, "the knee goes forward: {}", sol.mid);
+    // … by turning about the figure's left axis (a knee's flexion axis), not about the
+    // forward one, which would twist the shank and the foot with it.
+    let (axis, angle) = sol.mid_rot.to_axis_angle();
+    assert!(angle > 0.5, "the knee flexes: {angle} rad");
+    assert!(axis.x.abs() > 0.999, "about x: {axis}");
+}

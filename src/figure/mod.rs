@@ -203,10 +203,19 @@ fn default_limits(name: JointName) -> JointLimits {
             y: None,
             z: None,
         },
+        // The H-Anim 200x centres bend the elbow 7.7° at rest, so 13° past rest is a
+        // straight arm and 5° of hyperextension.
         JointName::LElbow | JointName::RElbow => JointLimits {
-            x: r(-150.0, 5.0),
+            x: r(-150.0, 13.0),
             y: None,
             z: None,
+        },
+        // Dorsiflexion (toes up, negative x) 30°, plantarflexion 50°; turning the foot
+        // in or out and inverting or everting it, 30°.
+        JointName::LAnkle | JointName::RAnkle => JointLimits {
+            x: r(-30.0, 50.0),
+            y: r(-30.0, 30.0),
+            z: r(-30.0, 30.0),
         },
         _ => JointLimits::default(),
     }

@@ -42,6 +42,10 @@ use std::f64::consts::{PI, TAU};
 /// Absolute tolerance (metres) under which a goal counts as reached.
 pub const REACH_TOLERANCE: f64 = 1e-9;
 
+/// Rest bend of a limb under which it counts as straight (0.5°, radians): its bend axis
+/// then comes from the rig's hint, not from geometry that is a rounding away from a line.
+pub const STRAIGHT_REST: f64 = PI / 360.0;
+
 /// Sampling step of the swivel search for aim and direction goals under end-joint limits,
 /// radians (0.5°).
 pub const END_SEARCH_STEP: f64 = PI / 360.0;
@@ -377,7 +381,9 @@ impl LimbRig {
         let k_hint = hint_perp.cross(uh);
         let cross = u0.cross(w0);
         let geo = cross.length().atan2(u0.dot(w0));
-        let (k, rest_flexion) = if geo > 1e-6 && geo < PI - 1e-6 {
+        // A rest bend under STRAIGHT_REST is a straight limb whose file rounded its centres:
+        // its geometric axis is noise (sideways as likely as forward), so the hint's is used.
+        let (k, rest_flexion) = if geo > STRAIGHT_REST && geo < PI - 1e-6 {
             let kg = cross.normalize();
             if kg.dot(k_hint) < 0.0 {
                 (-kg, -geo)
@@ -388,8 +394,13 @@ impl LimbRig {
             if !(k_hint.length() > 1e-9 * bend_hint.length().max(1e-300)) {
                 return Err(IkError::BadDirection("bend_hint"));
             }
-            // Straight (or folded): make w0 exactly in the plane ⟂ k by construction.
-            (k_hint.normalize(), if geo > PI / 2.0 { PI } else { 0.0 })
+            // Straight (or folded, or nearly straight): the hint's axis, and the rest
+            // flexion measured about it (w0 may lie a rounding off the plane ⟂ k; the
+            // chain carries that as an offset).
+            let k = k_hint.normalize();
+            let (up, wp) = (u0 - k * u0.dot(k), w0 - k * w0.dot(k));
+            let signed = k.dot(up.cross(wp)).atan2(up.dot(wp));
+            (k, if geo > PI / 2.0 { PI } else { signed })
         };
         let end_chain = Chain::new(u0, k, w0, l1);
         Ok(LimbRig {

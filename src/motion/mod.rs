@@ -7,6 +7,7 @@
 //! (`<path>`, `<keyframes>`, `<goal>`) are applied on top, see [`script`].
 
 mod error;
+pub mod limits;
 pub mod script;
 pub mod upper_body;
 
@@ -66,7 +67,8 @@ pub struct Animator {
 
 impl Animator {
     /// Builds the motion for a scene: the walk (if any), then the script (if any). Targets
-    /// out of reach are found here by sampling every frame time, see
+    /// out of reach are found here by sampling every frame time, and joints taken outside
+    /// the figure's limits at up to [`limits::MAX_CHECKED_INSTANTS`] instants, see
     /// [`warnings`](Self::warnings).
     pub fn new(scene: &Scene) -> Result<Animator, MotionError> {
         let mut a = Animator {
@@ -86,11 +88,17 @@ impl Animator {
             a.script = Some(s);
             a.warnings = warnings;
         }
+        // The figure's joint limits, checked on the motion as it will be drawn.
+        let times = limits::checked_instants(scene.frame_count, scene.fps);
+        let sk = &scene.skeleton;
+        let outside = limits::limit_warnings(sk, &times, &mut |t, pose| a.pose_at(sk, t, pose));
+        a.warnings.extend(outside);
         Ok(a)
     }
 
     /// Warnings found while building the motion (one per unreachable `<path>` or `<goal>`,
-    /// `file:line:col: warning: …` with the miss distance in metres); the run goes on.
+    /// `file:line:col: warning: …` with the miss distance in metres; one per joint taken
+    /// outside the figure's limits, with the axis, the amount and the time); the run goes on.
     pub fn warnings(&self) -> &[String] {
         &self.warnings
     }

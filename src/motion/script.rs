@@ -22,7 +22,7 @@ use glam::{DQuat, DVec3};
 
 use crate::curves::{DoubleInterpolant, KeyframeTrack};
 use crate::hanim::JointName;
-use crate::ik::{EndOrientation, LimbGoal, LimbRig, LimbSolution, Swivel, Target};
+use crate::ik::{EndOrientation, LimbGoal, LimbLimits, LimbRig, LimbSolution, Swivel, Target};
 use crate::scene::script::limb_chain;
 use crate::scene::Script;
 use crate::skeleton::{Pose, Skeleton, WorldPose};
@@ -181,8 +181,16 @@ impl ScriptMotion {
         } else {
             (DVec3::NEG_Z, DVec3::NEG_Y)
         };
+        let limits = sk.limits();
         let rig = LimbRig::new(rest[root], rest[mid], rest[end_i], hint)
             .and_then(|rig| rig.with_reference(hint, Some(secondary)))
+            .and_then(|rig| {
+                rig.with_limits(LimbLimits {
+                    root: limits[root].to_ik(),
+                    mid: limits[mid].to_ik(),
+                    end: limits[end_i].to_ik(),
+                })
+            })
             .map_err(|e| located(loc, format!("cannot rig `{end}` for IK: {e}")))?;
         let mut chain = Vec::new();
         let mut j = sk.parents()[root];
@@ -268,7 +276,9 @@ impl ScriptMotion {
                 target: Target::End(local_target),
                 orientation,
                 swivel: Swivel::Angle(0.0),
-                apply_limits: false,
+                // The figure's limits choose the swivel where they can; the animator's
+                // limit check reports where they cannot be met.
+                apply_limits: true,
                 transport_frame: false,
             };
             let mut sol = LimbSolution::default();

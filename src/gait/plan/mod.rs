@@ -44,7 +44,7 @@ use glam::{DQuat, DVec3};
 use super::params::GaitParams;
 use super::transition::Timeline;
 use crate::curves::{CurveError, TimedCardinal};
-use crate::ik::{EndOrientation, LimbGoal, LimbRig, LimbSolution, Swivel, Target};
+use crate::ik::{EndOrientation, LimbGoal, LimbLimits, LimbRig, LimbSolution, Swivel, Target};
 use crate::skeleton::{Side, Skeleton};
 
 mod pelvis;
@@ -238,8 +238,16 @@ impl WalkPlan {
             let a = rest[leg.ankle];
             let heel = skeleton.sites()[leg.heel].rest - a;
             let toe = skeleton.sites()[leg.toe].rest - a;
+            let limits = skeleton.limits();
             let rig = LimbRig::new(rest[leg.hip], rest[leg.knee], a, DVec3::Z)
                 .and_then(|r| r.with_reference(DVec3::Z, Some(DVec3::NEG_Y)))
+                .and_then(|r| {
+                    r.with_limits(LimbLimits {
+                        root: limits[leg.hip].to_ik(),
+                        mid: limits[leg.knee].to_ik(),
+                        end: limits[leg.ankle].to_ik(),
+                    })
+                })
                 .map_err(|e| PlanError::Rig(e.to_string()))?;
             Ok(LegGeometry {
                 hip_from_root: rest[leg.hip] - root_rest,
@@ -365,8 +373,9 @@ impl WalkPlan {
         [g.heel, g.ball, g.toe]
     }
 
-    /// Solves the leg of `side` for an ankle target with the knee forward (ψ = 0 about +Z).
-    /// Positions world; returns the solution in the pelvis (limb) frame.
+    /// Solves the leg of `side` for an ankle target with the knee forward (ψ = 0 about +Z),
+    /// or the swivel nearest to it that keeps the hip, knee and ankle within the figure's
+    /// limits. Positions world; returns the solution in the pelvis (limb) frame.
     pub fn solve_leg(
         &self,
         side: Side,
@@ -386,7 +395,10 @@ impl WalkPlan {
                 None => EndOrientation::Rigid,
             },
             swivel: Swivel::Angle(0.0),
-            apply_limits: false,
+            // The figure's hip, knee and ankle limits choose the swivel (the knee forward
+            // where that is within them); where no swivel meets them the solution says so
+            // (`limits_ok`) and the animator's limit check reports it.
+            apply_limits: true,
             transport_frame: false,
         };
         // Inputs are finite by construction; a failure leaves `out` at its previous value.

@@ -53,6 +53,15 @@ pub enum EncodeError {
         /// The gif crate's reason.
         source: ::gif::EncodingError,
     },
+    /// A frame with alpha below 255 for an MP4, which has none.
+    #[error(
+        "{path}: MP4 has no alpha, but the frames are transparent (a background with alpha \
+         below ff); use an opaque background or PNG/APNG/GIF"
+    )]
+    Mp4Alpha {
+        /// The MP4 output.
+        path: PathBuf,
+    },
     /// ffmpeg is not installed or not on `PATH`.
     #[error(
         "ffmpeg not found (tried `{program}`) while writing {path}; install it \

@@ -5,10 +5,13 @@ use std::path::Path;
 use super::error::EncodeError;
 use super::limits::MAX_DIMENSION;
 
-/// One rendered frame: opaque RGBA8, row-major, no padding between rows.
+/// One rendered frame: RGBA8 with straight (unpremultiplied) alpha, as a PNG stores it,
+/// row-major, no padding between rows.
 ///
-/// The renderer always paints an opaque background, so tiny-skia's premultiplied bytes are
-/// equal to straight RGBA and can be passed as they are (`pixmap.data()`).
+/// Over an opaque background every pixel is opaque, and tiny-skia's premultiplied bytes
+/// are the straight ones, so they can be passed as they are (`pixmap.data()`). A frame
+/// with a translucent background is converted first ([`straighten`]; the render pipeline's
+/// [`FrameSource`](crate::pipeline::FrameSource) does it).
 #[derive(Debug, Clone, Copy)]
 pub struct Frame<'a> {
     /// Width in pixels.
@@ -31,7 +34,8 @@ impl<'a> Frame<'a> {
         Ok(frame)
     }
 
-    /// Borrows a tiny-skia pixmap (which must be opaque, see the type's documentation).
+    /// Borrows a tiny-skia pixmap's bytes as they are: right for an opaque pixmap, or one
+    /// whose bytes were [`straighten`]ed (see the type's documentation).
     pub fn from_pixmap(pixmap: &'a tiny_skia::Pixmap) -> Self {
         Frame {
             width: pixmap.width(),
@@ -63,6 +67,31 @@ impl<'a> Frame<'a> {
         }
         Ok(())
     }
+}
+
+/// Converts premultiplied RGBA8 (tiny-skia's pixels) to straight alpha in place: each
+/// colour channel `c` of a pixel with alpha `a` becomes `round(c · 255 / a)` (at most 255);
+/// a fully transparent pixel becomes `0, 0, 0, 0` and an opaque one is unchanged. A
+/// trailing partial pixel is left alone.
+pub fn straighten(rgba: &mut [u8]) {
+    for px in rgba.chunks_exact_mut(4) {
+        let a = u32::from(px[3]);
+        if a == 255 {
+            continue;
+        }
+        if a == 0 {
+            px.copy_from_slice(&[0; 4]);
+            continue;
+        }
+        for c in &mut px[..3] {
+            *c = ((u32::from(*c) * 255 + a / 2) / a).min(255) as u8;
+        }
+    }
+}
+
+/// Whether every pixel of straight or premultiplied RGBA8 bytes is opaque (alpha 255).
+pub fn is_opaque(rgba: &[u8]) -> bool {
+    rgba.chunks_exact(4).all(|px| px[3] == 255)
 }
 
 /// Time a sink spent, summed over all threads that called it.
@@ -155,5 +184,32 @@ pub(super) fn check_fps(fps: f64) -> Result<(), EncodeError> {
         Ok(())
     } else {
         Err(EncodeError::BadFps { fps })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn straighten_undoes_premultiplication() {
+        // Premultiplied (100, 50, 0) at alpha 128 is about (199, 100, 0) straight.
+        let mut px = [100, 50, 0, 128, 7, 7, 7, 0, 10, 20, 30, 255, 3, 2, 1, 3];
+        straighten(&mut px);
+        assert_eq!(
+            px,
+            [199, 100, 0, 128, 0, 0, 0, 0, 10, 20, 30, 255, 255, 170, 85, 3]
+        );
+        // Every premultiplied value comes back to within rounding of the straight one.
+        for a in 1..=255u32 {
+            for c in 0..=255u32 {
+                let pre = ((c * a + 127) / 255) as u8;
+                let mut px = [pre, 0, 0, a as u8];
+                straighten(&mut px);
+                let err = (i64::from(px[0]) - i64::from(c)).abs();
+                assert!(err <= (255 / a as i64) + 1, "c {c} a {a}: {}", px[0]);
+            }
+        }
+        assert!(is_opaque(&[1, 2, 3, 255]) && !is_opaque(&[1, 2, 3, 255, 0, 0, 0, 254]));
     }
 }

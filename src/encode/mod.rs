@@ -58,8 +58,8 @@ use std::path::Path;
 
 pub use self::apng::ApngSink;
 pub use self::error::EncodeError;
-pub use self::frame::{BandSource, Frame, FrameOrder, FrameSink, SinkStats};
-pub use self::gif::{GifOptions, GifSink, Palette};
+pub use self::frame::{is_opaque, straighten, BandSource, Frame, FrameOrder, FrameSink, SinkStats};
+pub use self::gif::{GifOptions, GifSink, Palette, TRANSPARENT_BELOW};
 pub use self::limits::MAX_DIMENSION;
 pub use self::mp4::{Mp4Options, Mp4Sink};
 pub use self::png::{encode_png, encode_png_with, PngFilter, PngRows, PngSequenceSink};

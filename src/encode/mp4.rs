@@ -359,6 +359,11 @@ impl FrameSink for Mp4Sink {
     fn write(&self, index: u32, frame: &Frame<'_>) -> Result<(), EncodeError> {
         frame.validate()?;
         self.core.check_index(index)?;
+        if !super::frame::is_opaque(frame.rgba) {
+            return Err(EncodeError::Mp4Alpha {
+                path: self.core.path().to_path_buf(),
+            });
+        }
         // The frame whose turn it is goes to ffmpeg as it is; only early ones are copied.
         self.core
             .feed_with(

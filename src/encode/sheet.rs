@@ -77,6 +77,8 @@ fn shrink(frame: &Frame<'_>, f: u32) -> OwnedFrame {
         for cx in 0..cw {
             let x1 = ((cx + 1) * f).min(w);
             let mut sum = [0u32; 4];
+            // Colours weighted by their alpha, for a block that is not opaque.
+            let mut weighted = [0u64; 3];
             let mut n = 0u32;
             for y in cy * f..y1 {
                 let row = &frame.rgba[(y * w + cx * f) * 4..(y * w + x1) * 4];
@@ -84,11 +86,24 @@ fn shrink(frame: &Frame<'_>, f: u32) -> OwnedFrame {
                     for (s, &v) in sum.iter_mut().zip(px) {
                         *s += u32::from(v);
                     }
+                    for (s, &v) in weighted.iter_mut().zip(px) {
+                        *s += u64::from(v) * u64::from(px[3]);
+                    }
                     n += 1;
                 }
             }
-            for s in sum {
-                rgba.push(((s + n / 2) / n) as u8);
+            if sum[3] == 255 * n {
+                for s in sum {
+                    rgba.push(((s + n / 2) / n) as u8);
+                }
+            } else {
+                // Straight alpha: a transparent pixel's colour counts for nothing, so a
+                // figure's edge does not darken towards a transparent background.
+                let a = u64::from(sum[3]);
+                for s in weighted {
+                    rgba.push((s + a / 2).checked_div(a).unwrap_or(0) as u8);
+                }
+                rgba.push(((sum[3] + n / 2) / n) as u8);
             }
         }
     }
@@ -297,5 +312,15 @@ mod tests {
         let s = shrink(&f, 2);
         assert_eq!((s.width, s.height), (2, 1));
         assert_eq!(s.rgba, [15, 15, 15, 255, 30, 30, 30, 255]);
+    }
+
+    #[test]
+    fn shrink_weights_colours_by_alpha() {
+        // An opaque red pixel beside a transparent one: half-transparent red, not a
+        // darkened red; two transparent pixels stay transparent.
+        let rgba = [200, 0, 0, 255, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0];
+        let f = Frame::new(4, 1, &rgba).expect("frame");
+        let s = shrink(&f, 2);
+        assert_eq!(s.rgba, [200, 0, 0, 128, 0, 0, 0, 0]);
     }
 }

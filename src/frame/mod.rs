@@ -173,6 +173,9 @@ pub struct Scratch {
     renderer: Renderer,
     /// The pixmap [`FrameSource::render`] paints into (made on first use).
     pixmap: Option<Pixmap>,
+    /// A band's rows with straight alpha, for [`FrameSource::render_bands`] over a
+    /// translucent background.
+    straight: Vec<u8>,
 }
 
 /// CPU time one frame took, by stage.
@@ -278,6 +281,7 @@ impl<'a> FrameSource<'a> {
             state: FrameState::new(&self.scene.skeleton),
             renderer: Renderer::new(),
             pixmap: None,
+            straight: Vec::new(),
         }
     }
 
@@ -318,8 +322,19 @@ impl<'a> FrameSource<'a> {
         draw(renderer, &input)
     }
 
+    /// Whether the frames have alpha below 255 somewhere: the background is translucent
+    /// (over an opaque one every pixel is opaque). Their bytes are then converted to
+    /// straight alpha ([`crate::encode::straighten`]) as they leave the renderer.
+    pub fn has_alpha(&self) -> bool {
+        self.scene.image.background.a != 255
+    }
+
     /// Renders frame `index` into `pixmap` (of the image's size): samples its motion, then
-    /// rasterises it from that sample.
+    /// rasterises it from that sample. The pixels are straight RGBA, as
+    /// [`crate::encode::Frame`] takes them: for an opaque background these are
+    /// tiny-skia's own (premultiplied) bytes; over a translucent one they are converted
+    /// ([`has_alpha`](Self::has_alpha)), so the pixmap is then for reading only, not for
+    /// drawing on with tiny-skia.
     pub fn render_into(
         &self,
         index: usize,
@@ -332,6 +347,9 @@ impl<'a> FrameSource<'a> {
         self.with_input(index, &scratch.state, &mut scratch.renderer, |r, input| {
             r.draw(pixmap, input)
         });
+        if self.has_alpha() {
+            crate::encode::straighten(pixmap.data_mut());
+        }
         FrameTimes {
             pose: sampled - start,
             raster: sampled.elapsed(),
@@ -340,18 +358,29 @@ impl<'a> FrameSource<'a> {
 
     /// Renders frame `index` band by band, calling `emit(y0, rows)` with each band from the
     /// top (at most 64 rows each, the renderer's bands); the bands together are the bytes
-    /// [`render_into`](Self::render_into) gives. Stops at `emit`'s first error.
+    /// [`render_into`](Self::render_into) gives (straight alpha). Stops at `emit`'s first
+    /// error.
     pub fn render_bands<E>(
         &self,
         index: usize,
         scratch: &mut Scratch,
-        emit: impl FnMut(u32, &[u8]) -> Result<(), E>,
+        mut emit: impl FnMut(u32, &[u8]) -> Result<(), E>,
     ) -> Result<FrameTimes, E> {
         let start = Instant::now();
         self.sample(index, &mut scratch.state);
         let sampled = Instant::now();
+        let straight = &mut scratch.straight;
+        let has_alpha = self.has_alpha();
         self.with_input(index, &scratch.state, &mut scratch.renderer, |r, input| {
-            r.draw_bands(input, emit)
+            r.draw_bands(input, |y0, rows| {
+                if !has_alpha {
+                    return emit(y0, rows);
+                }
+                straight.clear();
+                straight.extend_from_slice(rows);
+                crate::encode::straighten(straight);
+                emit(y0, straight)
+            })
         })?;
         Ok(FrameTimes {
             pose: sampled - start,

@@ -290,6 +290,13 @@ fn run_from(
 ) -> Result<Stats, PipelineError> {
     let scene = job.scene;
     let cancel = &job.cancel;
+    if job.format == OutputFormat::Mp4 && source.has_alpha() {
+        // Known before any frame: refuse now, not after rendering the clip.
+        return Err(EncodeError::Mp4Alpha {
+            path: job.output.to_path_buf(),
+        }
+        .into());
+    }
     let indices = job_indices(job);
     if job.format == OutputFormat::Sheet {
         // Known before any frame: refuse a sheet too large to write now, not after

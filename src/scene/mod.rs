@@ -83,7 +83,9 @@ pub struct ImageSpec {
     pub width: u32,
     /// Height, pixels (1..=8192).
     pub height: u32,
-    /// Opaque background colour.
+    /// Background colour, sRGB with straight alpha. Below alpha 255 the frames keep the
+    /// alpha: PNG, APNG and contact sheets store it, a GIF makes pixels under alpha 128
+    /// transparent, and an MP4 (no alpha) is refused before any frame is drawn.
     pub background: Rgba,
 }
 
@@ -532,12 +534,12 @@ fn parse_image(el: Option<&Element>) -> Result<ImageSpec, XmlError> {
         let c = Rgba::parse(&a.value).ok_or_else(|| XmlError {
             loc: a.loc.clone(),
             message: format!(
-                "`background` = `{}` is not a colour; valid: #rrggbb",
+                "`background` = `{}` is not a colour; valid: #rrggbb, #rrggbbaa (alpha 00 \
+                 transparent to ff opaque) or #rgb",
                 xml::truncate(&a.value, 40)
             ),
         })?;
-        // The background is opaque so that frames compare and encode as plain RGB.
-        img.background = Rgba { a: 255, ..c };
+        img.background = c;
     }
     Ok(img)
 }
@@ -605,6 +607,24 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("#rrggbb"), "{e}");
+    }
+
+    #[test]
+    fn a_background_keeps_its_alpha() {
+        let s = parse_str("<scene><image background=\"#ffffff00\"/></scene>").expect("scene");
+        assert_eq!(
+            s.image.background,
+            Rgba {
+                r: 255,
+                g: 255,
+                b: 255,
+                a: 0
+            }
+        );
+        let s = parse_str("<scene><image background=\"#10203080\"/></scene>").expect("scene");
+        assert_eq!(s.image.background.a, 0x80);
+        let s = parse_str("<scene><image background=\"#102030\"/></scene>").expect("scene");
+        assert_eq!(s.image.background.a, 255);
     }
 
     #[test]

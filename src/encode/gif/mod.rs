@@ -9,7 +9,7 @@ use std::io::{BufWriter, Write};
 use std::path::Path;
 use std::time::Instant;
 
-pub use self::palette::Palette;
+pub use self::palette::{Palette, TRANSPARENT_BELOW};
 
 use super::error::EncodeError;
 use super::frame::{check_fps, Frame, FrameOrder, FrameSink, SinkStats};
@@ -25,6 +25,7 @@ pub struct GifOptions {
     /// Palette size, 2..=256.
     pub max_colors: u16,
     /// Write only the rectangle that changed since the previous frame (smaller files).
+    /// Ignored for a clip with transparency (see [`GifSink`]).
     pub delta: bool,
     /// How many times the clip plays: 0 (the default) loops forever, 1 plays once (no
     /// loop extension), N plays N times (the NETSCAPE loop count N − 1).
@@ -54,6 +55,8 @@ type Cut = (u32, ::gif::Frame<'static>, Vec<u8>);
 struct GifWriter {
     fps: f64,
     delta: bool,
+    /// The palette's transparent index: every frame is then whole, disposed to transparency.
+    transparent: Option<u8>,
     plays: u16,
     palette_bytes: Vec<u8>,
     encoder: Option<GifEncoder>,
@@ -76,6 +79,12 @@ struct GifWriter {
 /// (no drift); GIF cannot express more than 100 frames/s and browsers slow delays under
 /// 2/100 s, so keep GIFs at ≤ 50 frames/s. Written to a temporary beside the output
 /// (`.NAME.<pid>.<n>.tmp`), renamed on `finish`.
+///
+/// Frames with alpha (a translucent background): if the sample frames have pixels with
+/// alpha under [`TRANSPARENT_BELOW`], the palette keeps one index for them (see
+/// [`Palette::from_frames`]); the other pixels are drawn opaque. Each frame is then written
+/// whole and disposed to transparency ("restore to background") before the next, since a
+/// changed rectangle drawn over the frame before could not make a pixel transparent again.
 pub struct GifSink {
     dither: bool,
     palette: Palette,
@@ -118,6 +127,7 @@ impl GifSink {
         let writer = GifWriter {
             fps,
             delta: options.delta,
+            transparent: palette.transparent(),
             plays: options.plays,
             palette_bytes: palette.to_rgb_bytes(),
             encoder: None,
@@ -207,7 +217,7 @@ impl InOrderFormat for GifWriter {
         let (width, height) = ctx.size;
         let (w, h) = (width as usize, height as usize);
         // Changed rectangle relative to the previous frame.
-        let rect = if self.delta && self.prev.len() == indices.len() {
+        let rect = if self.delta && self.transparent.is_none() && self.prev.len() == indices.len() {
             let mut x0 = w;
             let mut x1 = 0;
             let mut y0 = h;
@@ -246,7 +256,11 @@ impl InOrderFormat for GifWriter {
         };
         let frame = ::gif::Frame {
             delay: self.delay(u64::from(k)),
-            dispose: ::gif::DisposalMethod::Keep,
+            dispose: match self.transparent {
+                None => ::gif::DisposalMethod::Keep,
+                Some(_) => ::gif::DisposalMethod::Background,
+            },
+            transparent: self.transparent,
             left: rx as u16,
             top: ry as u16,
             width: rw as u16,

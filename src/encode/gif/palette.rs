@@ -18,10 +18,15 @@ use crate::encode::frame::Frame;
 /// Number of RGB555 bins in the look-up table.
 const BINS: usize = 1 << 15;
 
-/// A fixed palette of at most 256 colours with a fast nearest-colour look-up.
+/// A fixed palette of at most 256 colours with a fast nearest-colour look-up, and
+/// possibly one more index for transparent pixels.
 #[derive(Debug, Clone)]
 pub struct Palette {
     colors: Vec<[u8; 3]>,
+    /// The index transparent pixels (alpha under [`TRANSPARENT_BELOW`]) map to: one past
+    /// the colours, never a nearest colour. `None` when the sample frames had no such
+    /// pixel.
+    transparent: Option<u8>,
     /// For each RGB555 bin, `candidates[offsets[bin]..offsets[bin + 1]]` are the palette
     /// entries that can be nearest to some colour in the bin (ascending index).
     offsets: Vec<u32>,
@@ -63,6 +68,13 @@ impl Hasher for ColorHasher {
     }
 }
 
+/// Pixels with alpha below this (of 255) are transparent in a GIF (when its palette has a
+/// transparent index); those at or above it are drawn opaque with their straight colour.
+/// GIF has one bit of alpha, and with no matte colour to blend onto, the middle is the
+/// fairest cut: an anti-aliased edge keeps the half of its pixels that are more figure
+/// than background.
+pub const TRANSPARENT_BELOW: u8 = 128;
+
 /// Slots of the per-frame memo of nearest colours (2^12: 32 KB, cleared per frame).
 const MEMO_BITS: u32 = 12;
 const MEMO_SLOTS: usize = 1 << MEMO_BITS;
@@ -72,18 +84,29 @@ const BAYER4: [[i32; 4]; 4] = [[0, 8, 2, 10], [12, 4, 14, 6], [3, 11, 1, 9], [15
 
 impl Palette {
     /// Builds a palette of at most `max_colors` (1..=256) colours from sample frames.
-    /// Returns `None` if there are no samples.
+    /// Returns `None` if there are no samples. If a sample has a pixel with alpha under
+    /// [`TRANSPARENT_BELOW`], one entry (the last) is kept for transparency
+    /// ([`transparent`](Self::transparent)) and such pixels are left out of the colours.
     pub fn from_frames(samples: &[Frame<'_>], max_colors: usize) -> Option<Palette> {
         if samples.is_empty() {
             return None;
         }
-        let max_colors = max_colors.clamp(1, 256);
+        let mut max_colors = max_colors.clamp(1, 256);
+        let transparent = samples
+            .iter()
+            .any(|f| f.rgba.chunks_exact(4).any(|px| px[3] < TRANSPARENT_BELOW));
+        if transparent {
+            max_colors = (max_colors - 1).max(1);
+        }
         // Counted run by run (flat backgrounds are long runs of one colour), hashed with a
         // multiplicative hash: the histogram's order never matters, it is sorted below.
         let mut hist: HashMap<u32, u32, BuildHasherDefault<ColorHasher>> = HashMap::default();
         for frame in samples {
             let mut run: Option<(u32, u32)> = None;
             for px in frame.rgba.chunks_exact(4) {
+                if transparent && px[3] < TRANSPARENT_BELOW {
+                    continue;
+                }
                 let key = u32::from(px[0]) << 16 | u32::from(px[1]) << 8 | u32::from(px[2]);
                 run = match run {
                     Some((k, n)) if k == key => Some((k, n + 1)),
@@ -108,7 +131,11 @@ impl Palette {
         } else {
             median_cut(&mut colors, max_colors).into_iter().collect()
         };
-        Some(Palette::from_colors(palette))
+        let mut palette = Palette::from_colors(palette);
+        if transparent {
+            palette.transparent = u8::try_from(palette.colors.len()).ok();
+        }
+        Some(palette)
     }
 
     /// A palette of the given colours (at most 256; extra colours are dropped).
@@ -153,19 +180,30 @@ impl Palette {
         offsets.push(candidates.len() as u32);
         Palette {
             colors,
+            transparent: None,
             offsets,
             candidates,
         }
     }
 
-    /// The colours, in palette order.
+    /// The colours, in palette order (without the transparent entry).
     pub fn colors(&self) -> &[[u8; 3]] {
         &self.colors
     }
 
-    /// `r, g, b, r, g, b, …` as the gif crate wants it.
+    /// The transparent index, if the palette has one (it follows the colours).
+    pub fn transparent(&self) -> Option<u8> {
+        self.transparent
+    }
+
+    /// `r, g, b, r, g, b, …` as the gif crate wants it (the transparent entry, if any, as
+    /// black).
     pub fn to_rgb_bytes(&self) -> Vec<u8> {
-        self.colors.iter().flatten().copied().collect()
+        let mut bytes: Vec<u8> = self.colors.iter().flatten().copied().collect();
+        if self.transparent.is_some() {
+            bytes.extend_from_slice(&[0, 0, 0]);
+        }
+        bytes
     }
 
     /// Index of the nearest palette colour (squared RGB distance; ties to the lowest index).
@@ -190,10 +228,24 @@ impl Palette {
         best
     }
 
-    /// Maps an RGBA frame to palette indices (alpha is ignored: frames are opaque), writing
-    /// `width * height` bytes into `out` (cleared first). With `dither`, a 4×4 ordered
-    /// (Bayer) dither of ±6 levels is applied before the look-up.
+    /// Maps an RGBA frame to palette indices, writing `width * height` bytes into `out`
+    /// (cleared first): pixels with alpha under [`TRANSPARENT_BELOW`] to the transparent
+    /// index if the palette has one, every other pixel to its nearest colour (alpha
+    /// ignored). With `dither`, a 4×4 ordered (Bayer) dither of ±6 levels is applied
+    /// before the look-up.
     pub fn map_frame(&self, frame: &Frame<'_>, dither: bool, out: &mut Vec<u8>) {
+        self.map_colours(frame, dither, out);
+        if let Some(t) = self.transparent {
+            for (dst, px) in out.iter_mut().zip(frame.rgba.chunks_exact(4)) {
+                if px[3] < TRANSPARENT_BELOW {
+                    *dst = t;
+                }
+            }
+        }
+    }
+
+    /// [`map_frame`](Self::map_frame) without the transparency.
+    fn map_colours(&self, frame: &Frame<'_>, dither: bool, out: &mut Vec<u8>) {
         out.clear();
         out.resize(frame.rgba.len() / 4, 0);
         if !dither {
@@ -426,5 +478,28 @@ mod tests {
         let b = Palette::from_frames(&[f], 256).expect("palette");
         assert_eq!(a.colors(), b.colors());
         assert!(a.colors().len() <= 256 && a.colors().len() > 200);
+        assert_eq!(a.transparent(), None, "opaque samples");
+    }
+
+    #[test]
+    fn transparent_pixels_get_their_own_index() {
+        // 300 opaque colours and a transparent run: 255 colours and index 255 for
+        // transparency; a pixel at alpha 127 is transparent, one at 128 is a colour.
+        let mut rgba = Vec::new();
+        for i in 0..300u32 {
+            rgba.extend_from_slice(&[(i % 256) as u8, (i / 2) as u8, 7, 255]);
+        }
+        rgba.extend_from_slice(&[0, 0, 0, 0, 9, 9, 9, 127, 250, 10, 10, 128, 0, 0, 0, 0]);
+        let f = Frame::new(76, 4, &rgba).expect("frame");
+        let p = Palette::from_frames(&[f], 256).expect("palette");
+        assert_eq!(p.colors().len(), 255);
+        assert_eq!(p.transparent(), Some(255));
+        assert_eq!(p.to_rgb_bytes().len(), 256 * 3);
+        let mut out = Vec::new();
+        p.map_frame(&f, false, &mut out);
+        assert_eq!(&out[300..], &[255, 255, p.nearest(250, 10, 10), 255]);
+        assert!(out[..300].iter().all(|&i| i != 255), "no colour maps to it");
+        p.map_frame(&f, true, &mut out);
+        assert_eq!(out[300], 255, "dithered too");
     }
 }

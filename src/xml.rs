@@ -548,7 +548,10 @@ impl Element {
     pub fn check_attrs(&self, allowed: &[&str]) -> Result<(), XmlError> {
         for a in &self.attrs {
             // Namespace declarations and schema hints are not attributes of our formats.
-            if a.name.starts_with("xmlns") || a.name.starts_with("xsd:") {
+            if a.name.starts_with("xmlns")
+                || a.name.starts_with("xsd:")
+                || a.name.starts_with("xsi:")
+            {
                 continue;
             }
             if !allowed.contains(&a.name.as_str()) {

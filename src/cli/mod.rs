@@ -7,8 +7,10 @@ pub mod frames;
 pub mod ik;
 pub mod info;
 pub mod join;
+pub mod meta;
 pub mod outputs;
 pub mod plan;
+pub mod validate;
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -85,6 +87,20 @@ pub enum Command {
     /// have written.
     #[command(after_help = EXIT_CODES)]
     Join(join::JoinArgs),
+    /// Check scene files without rendering them: every error found (file:line:column),
+    /// the warnings a render would print; exit 0 valid, 1 invalid.
+    #[command(after_help = validate::VALIDATE_HELP)]
+    Validate(validate::ValidateArgs),
+    /// Print (or write) an XML Schema (XSD 1.0) of the scene format, for editors that
+    /// complete and check scenes.
+    #[command(after_help = EXIT_CODES)]
+    Schema(meta::SchemaArgs),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
+    #[command(after_help = EXIT_CODES)]
+    Completions(meta::CompletionsArgs),
+    /// Print the man page (roff), or write one per command into a directory.
+    #[command(after_help = EXIT_CODES)]
+    Man(meta::ManArgs),
 }
 
 /// Export formats.
@@ -615,6 +631,11 @@ pub fn main() -> i32 {
             install_interrupt_handler();
             join::run(a, &cli.figure_dirs)
         }
+        // Its own exit codes: 1 is an invalid scene.
+        Command::Validate(a) => return validate::main(a, &cli.figure_dirs),
+        Command::Schema(a) => meta::schema(a),
+        Command::Completions(a) => meta::completions(a),
+        Command::Man(a) => meta::man(a),
     };
     match result {
         Ok(()) => 0,

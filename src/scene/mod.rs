@@ -20,6 +20,7 @@ use crate::skeleton::Skeleton;
 use crate::xml::{self, Element, FileError, Loc, XmlError, XmlLimits};
 
 pub mod script;
+pub mod validate;
 
 pub use script::{Script, ScriptGoal, ScriptKeyframes, ScriptPath};
 
@@ -153,6 +154,13 @@ pub enum SceneError {
     },
 }
 
+/// An XML Schema (XSD 1.0) of the scene format: every element and attribute the loader
+/// accepts, with its type and, where the loader has one, its range. Editors use it to
+/// complete and check scenes (`strider schema` prints it). It checks the form of each
+/// value; what needs several values together (the walk's gait laws, `duration × fps`, a
+/// figure file's joints) is the loader's.
+pub const SCHEMA: &str = include_str!("scene.xsd");
+
 /// The built-in default scene: a 1.75 m figure walking at 1.3 m/s for 10 s at 30 fps,
 /// seen from the side by a following camera, 640×480.
 pub const DEFAULT_SCENE: &str = r##"<scene fps="30" duration="10">
@@ -223,13 +231,42 @@ pub fn parse_within(
     figure_dirs: &[PathBuf],
 ) -> Result<Scene, SceneError> {
     let root = xml::parse_document(src, file, XmlLimits::SCENE)?;
+    let (fps, duration, frames) = parse_root(&root)?;
+    let skeleton = Arc::new(parse_figure(
+        root.single_child("figure")?,
+        base,
+        figure_dirs,
+        &root,
+    )?);
+    let walk = parse_walk_spec(root.single_child("walk")?, skeleton.height())?;
+    let camera = parse_camera(root.single_child("camera")?, skeleton.height())?;
+    let image = parse_image(root.single_child("image")?)?;
+    let script = script::parse_script(&root, &skeleton)?;
+    let look = look::parse_look(root.single_child("look")?)?;
+    let overlay = look::parse_overlay(root.single_child("overlay")?)?;
+    Ok(Scene {
+        source: file.display().to_string(),
+        fps,
+        duration,
+        frame_count: frames as usize,
+        skeleton,
+        walk,
+        camera,
+        image,
+        script,
+        look,
+        overlay,
+    })
+}
+
+/// The root element: its name, attributes and children, and the clip's length (fps,
+/// duration s, frame count).
+fn parse_root(root: &Element) -> Result<(f64, f64, f64), XmlError> {
     if root.name != "scene" {
-        return Err(root
-            .error(format!(
-                "the root element is <{}>; a scene file starts with <scene>",
-                root.name
-            ))
-            .into());
+        return Err(root.error(format!(
+            "the root element is <{}>; a scene file starts with <scene>",
+            root.name
+        )));
     }
     root.check_attrs(&["fps", "duration"])?;
     root.check_children(&[
@@ -251,51 +288,27 @@ pub fn parse_within(
         .unwrap_or(10.0);
     let frames = (duration * fps).round();
     if frames < 1.0 || frames > MAX_FRAMES as f64 {
-        return Err(root
-            .error(format!(
-                "duration × fps = {frames} frames; valid: 1 to {MAX_FRAMES} frames"
-            ))
-            .into());
+        return Err(root.error(format!(
+            "duration × fps = {frames} frames; valid: 1 to {MAX_FRAMES} frames"
+        )));
     }
-    let skeleton = Arc::new(parse_figure(
-        root.single_child("figure")?,
-        base,
-        figure_dirs,
-        &root,
-    )?);
-    let walk = match root.single_child("walk")? {
-        Some(el) => {
-            let attrs = parse_walk(el)?;
-            let params =
-                gait::resolve(&attrs, skeleton.height()).map_err(|source| SceneError::Walk {
-                    loc: el.loc.clone(),
-                    source,
-                })?;
-            Some(WalkSpec {
-                params,
-                loc: Some(el.loc.clone()),
-            })
-        }
-        None => None,
+    Ok((fps, duration, frames))
+}
+
+/// The `<walk>`, if any, resolved for a figure `height` m tall.
+fn parse_walk_spec(el: Option<&Element>, height: f64) -> Result<Option<WalkSpec>, SceneError> {
+    let Some(el) = el else {
+        return Ok(None);
     };
-    let camera = parse_camera(root.single_child("camera")?, skeleton.height())?;
-    let image = parse_image(root.single_child("image")?)?;
-    let script = script::parse_script(&root, &skeleton)?;
-    let look = look::parse_look(root.single_child("look")?)?;
-    let overlay = look::parse_overlay(root.single_child("overlay")?)?;
-    Ok(Scene {
-        source: file.display().to_string(),
-        fps,
-        duration,
-        frame_count: frames as usize,
-        skeleton,
-        walk,
-        camera,
-        image,
-        script,
-        look,
-        overlay,
-    })
+    let attrs = parse_walk(el)?;
+    let params = gait::resolve(&attrs, height).map_err(|source| SceneError::Walk {
+        loc: el.loc.clone(),
+        source,
+    })?;
+    Ok(Some(WalkSpec {
+        params,
+        loc: Some(el.loc.clone()),
+    }))
 }
 
 fn parse_figure(

@@ -6,8 +6,9 @@
 //! as plain RGBA rows ([`Renderer::draw_bands`]). A frame is first recorded into a
 //! [`DisplayList`] of raster operations, then painted band by band ([`display_list`]) —
 //! most shapes straight from their distance fields (limbs, trails, discs, rectangles), the
-//! perspective ground and mesh triangles through tiny-skia. It is painted in layers over an
-//! opaque background, so its bytes are plain RGBA:
+//! perspective ground and mesh triangles through tiny-skia. It is painted in layers over the
+//! background (premultiplied: over an opaque background its bytes are plain RGBA; over a
+//! translucent one [`crate::frame::FrameSource`] converts them to straight alpha):
 //!
 //! 1. the ground (plane, grid or checker lines anchored in the world) — [`ground`];
 //! 2. footprints and soft contact shadows, lying in the ground plane;

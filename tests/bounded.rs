@@ -17,6 +17,12 @@ const HANG_GUARD: Duration = Duration::from_secs(60);
 const MEMORY_LIMIT: u64 = 200 << 20;
 
 fn run_bounded(name: &str, xml: &str) -> (String, u64) {
+    run_frames(name, xml, "0..3")
+}
+
+/// Renders `frames` of the scene `xml` in a child process under the hang guard; returns
+/// its stderr and peak memory (from `--stats-file`).
+fn run_frames(name: &str, xml: &str, frames: &str) -> (String, u64) {
     let dir = common::TempDir::new(name);
     let scene = dir.join("scene.xml");
     std::fs::write(&scene, xml).expect("scene");
@@ -26,7 +32,7 @@ fn run_bounded(name: &str, xml: &str) -> (String, u64) {
         .arg(&scene)
         .arg("-o")
         .arg(dir.join("out"))
-        .args(["--frames", "0..3"])
+        .args(["--frames", frames])
         .arg("--stats-file")
         .arg(&stats)
         .stdout(Stdio::null())
@@ -40,7 +46,7 @@ fn run_bounded(name: &str, xml: &str) -> (String, u64) {
         }
         if started.elapsed() > HANG_GUARD {
             let _ = child.kill();
-            panic!("{name}: still rendering 3 frames after {HANG_GUARD:?}");
+            panic!("{name}: still rendering {frames} after {HANG_GUARD:?}");
         }
         std::thread::sleep(Duration::from_millis(20));
     };
@@ -91,4 +97,24 @@ fn ground_work_is_bounded_by_the_image_not_the_world() {
             None => assert!(!err.contains("warning:"), "{name}: {err}"),
         }
     }
+}
+
+/// One frame of a legal one-hour scene with a `<goal>` (a CI shard of one frame) costs
+/// that frame: the goal's reach is checked at the frames rendered, not at every frame
+/// before them (it was: 3 to 38 s for the one frame). The warning shows it: the miss is
+/// found from the frame rendered on, not from the goal's start.
+#[test]
+fn one_frame_of_a_long_scene_with_a_goal_checks_reach_at_that_frame_only() {
+    let xml = r#"<scene fps="277" duration="3600">
+  <walk velocity="1.3"/>
+  <goal joint="l_wrist" start="1" t="2" x="0.5" y="1.2" z="0.5"/>
+  <image width="64" height="48"/>
+</scene>"#;
+    let (err, peak) = run_frames("long-goal", xml, "997000..997001");
+    assert!(peak <= MEMORY_LIMIT, "peak memory {peak} bytes");
+    let t = 997000.0 / 277.0;
+    assert!(
+        err.contains(&format!("out of reach from t = {t:.3} s")),
+        "the reach check sampled other frames than the one rendered: {err}"
+    );
 }

@@ -166,7 +166,8 @@ fn flexion(a: DVec3, b: DVec3, c: DVec3) -> f64 {
 
 /// Analyses the scene's walk, sampling it at `samples_per_frame` × the scene's frame rate.
 pub fn analyze(scene: &Scene, samples_per_frame: usize) -> Result<GaitReport, AnalyzeError> {
-    let animator = Animator::new(scene).map_err(|_| AnalyzeError::NoWalk)?;
+    let animator = Animator::build(scene, &crate::pipeline::Cancel::new())
+        .map_err(|_| AnalyzeError::NoWalk)?;
     analyze_with(scene, &animator, samples_per_frame)
 }
 

@@ -358,7 +358,8 @@ fn run(args: &CheckArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<bool> {
     super::install_interrupt_handler();
     let mut reports: Vec<ClipReport> = Vec::new();
     for (stem, scene, range, refs) in &loaded {
-        let animator = strider::motion::Animator::new(scene)?;
+        let mut animator = strider::motion::Animator::build(scene, cancel())?;
+        animator.check_reach(scene, range.clone().map(|i| i as f64 / scene.fps), cancel())?;
         let source = FrameSource::from_parts(scene, animator, range.clone(), Timing::Scene);
         for w in source.warnings() {
             eprintln!("{w}");

@@ -51,7 +51,7 @@ pub fn run(args: &InfoArgs, figure_dirs: &[std::path::PathBuf]) -> anyhow::Resul
     let figure_source = figure_file
         .as_ref()
         .map_or_else(|| "built-in".to_string(), |p| p.display().to_string());
-    let animator = strider::motion::Animator::new(&scene)?;
+    let animator = strider::motion::Animator::build(&scene, super::cancel())?;
     let sk = &scene.skeleton;
     let img = &scene.image;
     let plan = animator.plan();

@@ -66,7 +66,7 @@ pub fn run(args: &JoinArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
     let timing = match args.cycles {
         None => pipeline::Timing::Scene,
         Some(n) => {
-            let animator = strider::motion::Animator::new(&scene)?;
+            let animator = strider::motion::Animator::build(&scene, cancel())?;
             pipeline::Timing::cycles(&scene, &animator, n).map_err(|e| usage(e.to_string()))?
         }
     };

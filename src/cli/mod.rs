@@ -127,7 +127,12 @@ fn export(args: &ExportArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
     outputs::check_outputs(Some(&args.scene), &[("-o", &args.output)])?;
     let scene = load_scene(Some(&args.scene), figure_dirs)?;
     let range = spec.resolve(scene.frame_count).map_err(usage)?;
-    let animator = strider::motion::Animator::new(&scene)?;
+    let mut animator = strider::motion::Animator::build(&scene, cancel())?;
+    animator.check_reach(
+        &scene,
+        range.clone().map(|i| i as f64 / scene.fps),
+        cancel(),
+    )?;
     for w in animator.warnings() {
         eprintln!("{w}");
     }
@@ -181,7 +186,7 @@ pub struct AnalyzeArgs {
 fn analyze(args: &AnalyzeArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
     let scene = load_scene(args.scene.as_deref(), figure_dirs)?;
     // The motion first, so walk errors keep their own message.
-    let animator = strider::motion::Animator::new(&scene)?;
+    let animator = strider::motion::Animator::build(&scene, cancel())?;
     let report = strider::analyze::analyze_with(&scene, &animator, 1)?;
     if args.json {
         println!("{}", report.to_json());
@@ -437,11 +442,11 @@ fn render(args: &RenderArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
     let (animator, timing, range) = match args.cycles {
         None => {
             let range = spec.resolve(scene.frame_count).map_err(usage)?;
-            let animator = strider::motion::Animator::new(&scene)?;
+            let animator = strider::motion::Animator::build(&scene, cancel())?;
             (animator, pipeline::Timing::Scene, range)
         }
         Some(n) => {
-            let animator = strider::motion::Animator::new(&scene)?;
+            let animator = strider::motion::Animator::build(&scene, cancel())?;
             let timing =
                 pipeline::Timing::cycles(&scene, &animator, n).map_err(|e| usage(e.to_string()))?;
             let range = spec.resolve(timing.frame_count(&scene)).map_err(usage)?;
@@ -452,6 +457,14 @@ fn render(args: &RenderArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
         None => range,
         Some(s) => shard_of(s, range, args)?,
     };
+    // Reach is checked at the frames rendered only: one frame of a long scene costs one
+    // frame's poses, not the scene's.
+    let mut animator = animator;
+    animator.check_reach(
+        &scene,
+        range.clone().map(|i| timing.time(&scene, i)),
+        cancel(),
+    )?;
     let target = if args.format.is_none() && is_png_file(&args.output) {
         if range.len() != 1 {
             return Err(usage(format!(

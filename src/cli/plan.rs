@@ -182,7 +182,7 @@ pub fn run(args: &PlanArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
     let count = match args.cycles {
         None => scene.frame_count,
         Some(n) => {
-            let animator = strider::motion::Animator::new(&scene)?;
+            let animator = strider::motion::Animator::build(&scene, super::cancel())?;
             pipeline::Timing::cycles(&scene, &animator, n)
                 .map_err(|e| usage(e.to_string()))?
                 .frame_count(&scene)

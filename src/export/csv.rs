@@ -109,7 +109,7 @@ pub fn write_csv(
     frames: Range<usize>,
     out: &mut impl Write,
 ) -> Result<(), ExportError> {
-    let animator = Animator::new(scene)?;
+    let animator = Animator::build(scene, &pipeline::Cancel::new())?;
     write_csv_with(scene, &animator, frames, &pipeline::Cancel::new(), out)
 }
 

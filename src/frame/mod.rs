@@ -191,9 +191,13 @@ impl<'a> FrameSource<'a> {
         FrameSource::for_range(scene, 0..scene.frame_count)
     }
 
-    /// Builds the motion for `scene`, with overlay data for frames `range` only.
+    /// Builds the motion for `scene`, with overlay data for frames `range` only; the
+    /// targets' reach is checked at those frames only (see [`Animator::check_reach`]).
     pub fn for_range(scene: &'a Scene, range: Range<usize>) -> Result<FrameSource<'a>, FrameError> {
-        let animator = Animator::new(scene)?;
+        let cancel = crate::pipeline::Cancel::new();
+        let mut animator = Animator::build(scene, &cancel)?;
+        let times = range.clone().map(|i| Timing::Scene.time(scene, i));
+        animator.check_reach(scene, times, &cancel)?;
         Ok(FrameSource::from_parts(
             scene,
             animator,
@@ -203,7 +207,7 @@ impl<'a> FrameSource<'a> {
     }
 
     /// Frames `range` of `scene` under `timing` (see [`Timing::cycles`], which needs the
-    /// motion first: `Animator::new(scene)`), with overlay data for those frames.
+    /// motion first: `Animator::build`), with overlay data for those frames.
     pub fn from_parts(
         scene: &'a Scene,
         animator: Animator,

@@ -29,4 +29,7 @@ pub enum MotionError {
         /// What is wrong.
         message: String,
     },
+    /// The build was interrupted (the caller's [`crate::pipeline::Cancel`] was set).
+    #[error("interrupted")]
+    Interrupted,
 }

@@ -15,8 +15,18 @@ pub use error::MotionError;
 use glam::{DQuat, DVec3};
 
 use crate::gait::{PlanError, WalkPlan, WalkSample};
+use crate::pipeline::Cancel;
 use crate::scene::Scene;
 use crate::skeleton::{Pose, Side, Skeleton, WorldPose};
+
+/// `Err(Interrupted)` once `cancel` is set.
+fn cancel_check(cancel: &Cancel) -> Result<(), MotionError> {
+    if cancel.is_cancelled() {
+        Err(MotionError::Interrupted)
+    } else {
+        Ok(())
+    }
+}
 
 /// The state of one frame, filled by [`Animator::sample`]. Caller-owned and reused from
 /// frame to frame for its allocations; every field is overwritten by each sample.
@@ -66,27 +76,63 @@ pub struct Animator {
 
 impl Animator {
     /// Builds the motion for a scene: the walk (if any), then the script (if any). Targets
-    /// out of reach are found here by sampling every frame time, see
-    /// [`warnings`](Self::warnings).
+    /// out of reach are found here by sampling every frame time of the scene, see
+    /// [`warnings`](Self::warnings); a caller that shows only some frames builds with
+    /// [`build`](Self::build) and checks those with [`check_reach`](Self::check_reach).
     pub fn new(scene: &Scene) -> Result<Animator, MotionError> {
+        let cancel = Cancel::new();
+        let mut a = Animator::build(scene, &cancel)?;
+        let times = (0..scene.frame_count).map(|i| i as f64 / scene.fps);
+        a.check_reach(scene, times, &cancel)?;
+        Ok(a)
+    }
+
+    /// Builds the motion for a scene without checking whether its targets are in reach
+    /// (its [`warnings`](Self::warnings) are empty until [`check_reach`](Self::check_reach)):
+    /// the cost does not depend on the scene's length. Stops with
+    /// [`MotionError::Interrupted`] once `cancel` is set.
+    pub fn build(scene: &Scene, cancel: &Cancel) -> Result<Animator, MotionError> {
+        cancel_check(cancel)?;
         let mut a = Animator {
             walk: Self::build_walk(scene)?,
             script: None,
             warnings: Vec::new(),
         };
+        cancel_check(cancel)?;
         if !scene.script.is_empty() {
             let sk = &scene.skeleton;
             let sample = std::cell::RefCell::new(WalkSample::default());
             let base = |t: f64, pose: &mut Pose| {
                 a.walk_pose_at(sk, t, &mut sample.borrow_mut(), pose);
             };
-            let s = script::ScriptMotion::new(sk, &scene.script, &base)?;
-            let times = (0..scene.frame_count).map(|i| i as f64 / scene.fps);
-            let warnings = s.reach_warnings(sk, times, &base);
+            let s = script::ScriptMotion::new(sk, &scene.script, &base, cancel)?;
             a.script = Some(s);
-            a.warnings = warnings;
         }
         Ok(a)
+    }
+
+    /// Samples the motion at `times` (the frames to be shown, s) and sets
+    /// [`warnings`](Self::warnings) to one per `<path>` or `<goal>` whose target is out of
+    /// reach at some of them: the cost is one pose per time, whatever comes before the
+    /// first. Polls `cancel` and stops with [`MotionError::Interrupted`] once it is set.
+    pub fn check_reach(
+        &mut self,
+        scene: &Scene,
+        times: impl IntoIterator<Item = f64>,
+        cancel: &Cancel,
+    ) -> Result<(), MotionError> {
+        let Some(s) = &self.script else {
+            self.warnings.clear();
+            return Ok(());
+        };
+        let sk = &scene.skeleton;
+        let sample = std::cell::RefCell::new(WalkSample::default());
+        let base = |t: f64, pose: &mut Pose| {
+            self.walk_pose_at(sk, t, &mut sample.borrow_mut(), pose);
+        };
+        let warnings = s.reach_warnings(sk, times.into_iter(), &base, cancel)?;
+        self.warnings = warnings;
+        Ok(())
     }
 
     /// Warnings found while building the motion (one per unreachable `<path>` or `<goal>`,

@@ -23,6 +23,7 @@ use glam::{DQuat, DVec3};
 use crate::curves::{DoubleInterpolant, KeyframeTrack};
 use crate::hanim::JointName;
 use crate::ik::{EndOrientation, LimbGoal, LimbRig, LimbSolution, Swivel, Target};
+use crate::pipeline::Cancel;
 use crate::scene::script::limb_chain;
 use crate::scene::Script;
 use crate::skeleton::{Pose, Skeleton, WorldPose};
@@ -87,7 +88,11 @@ struct Limb {
 impl Limb {
     /// The world target at `t`, and where it comes from.
     fn target(&self, t: f64) -> Option<(DVec3, Source)> {
-        if let Some(i) = self.goals.iter().rposition(|g| g.start <= t) {
+        // Goals are in time order (each starts at or after the previous one arrives): the
+        // last one started is found by bisection, so a scene with many goals costs log G a
+        // frame.
+        let started = self.goals.partition_point(|g| g.start <= t);
+        if let Some(i) = started.checked_sub(1) {
             return Some((self.goals[i].at(t), Source::Goal(i)));
         }
         self.path
@@ -130,6 +135,7 @@ impl ScriptMotion {
         sk: &Skeleton,
         script: &Script,
         base: &dyn Fn(f64, &mut Pose),
+        cancel: &Cancel,
     ) -> Result<ScriptMotion, MotionError> {
         let mut m = ScriptMotion::default();
         for k in &script.keyframes {
@@ -146,7 +152,10 @@ impl ScriptMotion {
         }
         let mut pose = sk.rest_pose();
         let mut world = WorldPose::default();
-        for g in &script.goals {
+        for (k, g) in script.goals.iter().enumerate() {
+            if k % 1024 == 0 && cancel.is_cancelled() {
+                return Err(MotionError::Interrupted);
+            }
             let l = m.limb(sk, g.joint, &g.loc)?;
             base(g.start, &mut pose);
             m.apply(sk, g.start, &mut pose, &mut |_, _, _| {});
@@ -289,20 +298,25 @@ impl ScriptMotion {
     }
 
     /// Samples the script at `times` (with `base` under it) and returns one warning per path
-    /// or goal whose target is out of reach, in file order.
+    /// or goal whose target is out of reach, in file order. Polls `cancel` every few
+    /// hundred times.
     pub(crate) fn reach_warnings(
         &self,
         sk: &Skeleton,
         times: impl Iterator<Item = f64>,
         base: &dyn Fn(f64, &mut Pose),
-    ) -> Vec<String> {
+        cancel: &Cancel,
+    ) -> Result<Vec<String>, MotionError> {
         if !self.has_ik() {
-            return Vec::new();
+            return Ok(Vec::new());
         }
         // (limb, source) → (largest miss, its time, first time).
         let mut worst: Vec<(usize, Source, f64, f64, f64)> = Vec::new();
         let mut pose = sk.rest_pose();
-        for t in times {
+        for (k, t) in times.enumerate() {
+            if k % 256 == 0 && cancel.is_cancelled() {
+                return Err(MotionError::Interrupted);
+            }
             base(t, &mut pose);
             self.apply(sk, t, &mut pose, &mut |li, src, miss| match worst
                 .iter_mut()
@@ -338,6 +352,6 @@ impl ScriptMotion {
             })
             .collect();
         out.sort();
-        out.into_iter().map(|(_, _, m)| m).collect()
+        Ok(out.into_iter().map(|(_, _, m)| m).collect())
     }
 }

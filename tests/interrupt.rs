@@ -89,3 +89,239 @@ fn an_interrupted_render_leaves_nothing() {
         .collect();
     assert!(left.is_empty(), "left behind: {left:?}");
 }
+
+// ---------------------------------------------------------------------------------------
+// The binary under SIGTERM, in a child process: every command stops, exits 130 and leaves
+// no temporary, whatever stage it is in.
+
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// Hang guard of one wait, generous for a loaded 2-core machine (the command stops within
+/// a second; the guard only keeps a broken build from hanging the suite).
+const HANG_GUARD: Duration = Duration::from_secs(30);
+
+/// A legal one-hour scene whose motion takes seconds to check (a `<goal>` at 1 M frames).
+const LONG_GOAL: &str = r#"<scene fps="277" duration="3600">
+  <walk velocity="1.3"/>
+  <goal joint="l_wrist" start="1" t="2" x="0.5" y="1.2" z="0.5"/>
+  <image width="64" height="48"/>
+</scene>"#;
+
+fn spawn(args: &[&std::ffi::OsStr]) -> Child {
+    common::strider()
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("strider runs")
+}
+
+/// Waits until `ready()` or the guard runs out (then kills the child and panics).
+fn wait_until(child: &mut Child, what: &str, ready: impl Fn() -> bool) {
+    let t0 = Instant::now();
+    while !ready() {
+        if let Ok(Some(s)) = child.try_wait() {
+            panic!("{what}: strider exited ({s}) before it was interrupted");
+        }
+        if t0.elapsed() > HANG_GUARD {
+            let _ = child.kill();
+            panic!("{what}: not reached within {HANG_GUARD:?}");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// Panics if the child has already exited (the interruption would test nothing).
+fn still_running(child: &mut Child, what: &str) {
+    if let Ok(Some(s)) = child.try_wait() {
+        panic!("{what}: strider exited ({s}) before it was interrupted");
+    }
+}
+
+fn signal(pid: u32, sig: &str) {
+    let sent = Command::new("kill")
+        .arg(format!("-{sig}"))
+        .arg(pid.to_string())
+        .status()
+        .expect("kill runs");
+    assert!(sent.success(), "kill -{sig} {pid}");
+}
+
+/// Sends SIGTERM and returns the exit code and stderr; panics if the child outlives the
+/// guard.
+fn terminate(mut child: Child, what: &str) -> (Option<i32>, String) {
+    signal(child.id(), "TERM");
+    let t0 = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("wait") {
+            break s;
+        }
+        if t0.elapsed() > HANG_GUARD {
+            let _ = child.kill();
+            panic!("{what}: still running {HANG_GUARD:?} after SIGTERM");
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    let mut err = String::new();
+    if let Some(mut e) = child.stderr.take() {
+        use std::io::Read;
+        let _ = e.read_to_string(&mut err);
+    }
+    (status.code(), err)
+}
+
+/// The processes whose parent is `pid` (by `pgrep -P`), empty when there are none.
+fn children_of(pid: u32) -> Vec<u32> {
+    Command::new("pgrep")
+        .arg("-P")
+        .arg(pid.to_string())
+        .output()
+        .map(|o| {
+            String::from_utf8_lossy(&o.stdout)
+                .split_whitespace()
+                .filter_map(|s| s.parse().ok())
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+fn alive(pid: u32) -> bool {
+    // A zombie (exited, not yet reaped) does not count: it does nothing and holds no file.
+    std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .ok()
+        .and_then(|s| s.rsplit(')').next().map(|r| r.trim_start().to_string()))
+        .is_some_and(|r| !r.starts_with('Z'))
+}
+
+#[test]
+fn sigterm_during_the_motion_build_ends_render_and_export() {
+    let dir = common::TempDir::new("interrupt-motion");
+    let scene = dir.join("long.xml");
+    std::fs::write(&scene, LONG_GOAL).expect("scene");
+    for (what, out) in [("render", dir.join("out")), ("export", dir.join("a.csv"))] {
+        let mut child = spawn(&[
+            what.as_ref(),
+            scene.as_os_str(),
+            "-o".as_ref(),
+            out.as_os_str(),
+        ]);
+        // The reach check of a million frames takes seconds: well inside it.
+        std::thread::sleep(Duration::from_millis(500));
+        still_running(&mut child, what);
+        let (code, err) = terminate(child, what);
+        assert_eq!(code, Some(130), "{what}: {err}");
+        assert!(err.contains("interrupted"), "{what}: {err}");
+        assert!(
+            common::temporaries(&dir).is_empty(),
+            "{what}: {:?}",
+            common::files_in(&dir)
+        );
+    }
+}
+
+#[test]
+fn an_interrupted_export_removes_its_temporary() {
+    let dir = common::TempDir::new("interrupt-export");
+    let scene = dir.join("long.xml");
+    // No goal: the export starts writing at once.
+    std::fs::write(
+        &scene,
+        r#"<scene fps="277" duration="3600"><walk velocity="1.3"/></scene>"#,
+    )
+    .expect("scene");
+    for format in ["csv", "bvh"] {
+        let out = dir.join(format!("a.{format}"));
+        let mut child = spawn(&[
+            "export".as_ref(),
+            scene.as_os_str(),
+            "--format".as_ref(),
+            format.as_ref(),
+            "-o".as_ref(),
+            out.as_os_str(),
+        ]);
+        if format == "csv" {
+            // Mid-write: the temporary is there.
+            wait_until(&mut child, format, || !common::temporaries(&dir).is_empty());
+        } else {
+            std::thread::sleep(Duration::from_millis(300));
+            still_running(&mut child, format);
+        }
+        let (code, err) = terminate(child, format);
+        assert_eq!(code, Some(130), "{format}: {err}");
+        assert!(
+            common::temporaries(&dir).is_empty(),
+            "{format}: {:?}",
+            common::files_in(&dir)
+        );
+        assert!(!out.exists(), "{format}: a partial export is in place");
+    }
+}
+
+#[test]
+fn analyze_ends_on_sigterm() {
+    let dir = common::TempDir::new("interrupt-analyze");
+    let scene = dir.join("long.xml");
+    std::fs::write(
+        &scene,
+        r#"<scene fps="1000" duration="1000"><walk velocity="1.3"/></scene>"#,
+    )
+    .expect("scene");
+    let mut child = spawn(&["analyze".as_ref(), scene.as_os_str()]);
+    std::thread::sleep(Duration::from_millis(300));
+    still_running(&mut child, "analyze");
+    let (code, err) = terminate(child, "analyze");
+    assert_eq!(code, Some(130), "{err}");
+}
+
+/// ffmpeg stopped (it reads nothing; strider blocks writing to it): SIGTERM still ends
+/// strider, kills ffmpeg and removes the MP4's temporary.
+#[test]
+fn sigterm_while_ffmpeg_is_stuck_kills_it_and_leaves_nothing() {
+    let pgrep = Command::new("pgrep")
+        .arg("-V")
+        .stdout(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !common::have_program("ffmpeg") || !pgrep {
+        eprintln!("skipped: needs ffmpeg and pgrep");
+        return;
+    }
+    let dir = common::TempDir::new("interrupt-mp4");
+    let scene = dir.join("long.xml");
+    std::fs::write(
+        &scene,
+        r#"<scene fps="30" duration="600"><walk velocity="1.3"/><image width="320" height="240"/></scene>"#,
+    )
+    .expect("scene");
+    let out = dir.join("a.mp4");
+    let mut child = spawn(&[
+        "render".as_ref(),
+        scene.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+    ]);
+    let pid = child.id();
+    wait_until(&mut child, "ffmpeg started", || {
+        !children_of(pid).is_empty() && !common::temporaries(&dir).is_empty()
+    });
+    let ffmpeg = children_of(pid);
+    for f in &ffmpeg {
+        signal(*f, "STOP");
+    }
+    // Long enough for the pipe to fill and strider to block writing.
+    std::thread::sleep(Duration::from_millis(500));
+    let (code, err) = terminate(child, "mp4");
+    assert_eq!(code, Some(130), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    assert!(
+        common::temporaries(&dir).is_empty(),
+        "{:?}",
+        common::files_in(&dir)
+    );
+    assert!(!out.exists());
+    for f in ffmpeg {
+        assert!(!alive(f), "ffmpeg {f} outlived strider");
+    }
+}

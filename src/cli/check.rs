@@ -355,7 +355,6 @@ fn run(args: &CheckArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<bool> {
         )?;
         loaded.push((stem.clone(), scene, range, refs));
     }
-    super::install_interrupt_handler();
     let mut reports: Vec<ClipReport> = Vec::new();
     for (stem, scene, range, refs) in &loaded {
         let mut animator = strider::motion::Animator::build(scene, cancel())?;

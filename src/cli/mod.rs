@@ -30,7 +30,7 @@ Exit codes:
   2    usage error: unknown flags, bad values (--frames 5..x, --size 10, --format jpg,
        --sheet-frames 0, --quality 99 …), a frame range outside the scene, an output path
        that is an input of the run
-  130  interrupted (SIGINT/SIGTERM): frames in flight finish, no partial file is left";
+  130  interrupted (SIGINT/SIGTERM): stops within a second, no partial file is left";
 
 /// strider: realistic human walking from a few locomotion parameters, rendered headless.
 #[derive(Debug, Parser)]
@@ -143,14 +143,13 @@ fn export(args: &ExportArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
         })?,
         ExportFormat::Bvh => write_file_atomically(&args.output, |out| {
             let sk = &scene.skeleton;
-            let poses: Vec<strider::skeleton::Pose> = range
-                .clone()
-                .map(|i| {
-                    let mut pose = sk.rest_pose();
-                    animator.pose_at(sk, i as f64 / scene.fps, &mut pose);
-                    pose
-                })
-                .collect();
+            let mut poses: Vec<strider::skeleton::Pose> = Vec::with_capacity(range.len());
+            for i in range.clone() {
+                cancel().check()?;
+                let mut pose = sk.rest_pose();
+                animator.pose_at(sk, i as f64 / scene.fps, &mut pose);
+                poses.push(pose);
+            }
             strider::export::bvh::write_bvh(sk, &poses, scene.fps, out).map_err(anyhow::Error::from)
         })?,
     }
@@ -554,17 +553,33 @@ fn render(args: &RenderArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// SIGINT/SIGTERM while rendering: stop starting frames; frames in flight finish their
-/// atomic write, temporaries are removed and the exit code is 130. A second signal exits
-/// at once. Only `render` installs it: the other commands keep the default (die at once).
+/// How long a command may take to stop after SIGINT/SIGTERM before it is stopped at once.
+const GRACE: std::time::Duration = std::time::Duration::from_millis(600);
+
+/// SIGINT/SIGTERM: the work stops at its next check of [`cancel`] (before each frame, each
+/// exported frame, every few hundred poses of the motion build), removes its temporaries
+/// and exits 130. A stage that has not stopped within [`GRACE`] (a slow frame, a write
+/// to an ffmpeg that stopped reading), or a second signal, ends the process at once:
+/// ffmpeg is killed, every temporary removed ([`strider::encode::atomic::abandon_outputs`]),
+/// exit 130. Installed for every command.
 fn install_interrupt_handler() {
     let _ = cancel();
     let _ = ctrlc::set_handler(|| {
         if cancel().cancel() {
-            eprintln!("error: interrupted twice; exiting now");
-            std::process::exit(130);
+            exit_now("interrupted twice");
         }
+        std::thread::spawn(|| {
+            std::thread::sleep(GRACE);
+            exit_now("interrupted");
+        });
     });
+}
+
+/// Kills the writers this process started, removes its temporaries and exits 130.
+fn exit_now(why: &str) -> ! {
+    strider::encode::atomic::abandon_outputs();
+    eprintln!("error: {why}; exiting now, no partial file left");
+    std::process::exit(130);
 }
 
 /// The error and its causes, `: `-separated, leaving out a cause whose text the message
@@ -611,11 +626,9 @@ pub fn main() -> i32 {
             return code;
         }
     };
+    install_interrupt_handler();
     let result = match &cli.command {
-        Command::Render(a) => {
-            install_interrupt_handler();
-            render(a, &cli.figure_dirs)
-        }
+        Command::Render(a) => render(a, &cli.figure_dirs),
         Command::Info(a) => info::run(a, &cli.figure_dirs),
         Command::Ik(a) => ik::run(a, &mut std::io::stdout().lock()),
         Command::Analyze(a) => analyze(a, &cli.figure_dirs),
@@ -624,15 +637,19 @@ pub fn main() -> i32 {
         // Its own exit codes: 1 is a differing frame, 2 any error.
         Command::Check(a) => return check::main(a, &cli.figure_dirs),
         Command::Plan(a) => plan::run(a, &cli.figure_dirs),
-        Command::Join(a) => {
-            install_interrupt_handler();
-            join::run(a, &cli.figure_dirs)
-        }
+        Command::Join(a) => join::run(a, &cli.figure_dirs),
     };
     match result {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("error: {}", error_chain(&e));
+            let chain = error_chain(&e);
+            if cancel().is_cancelled() && !chain.contains("interrupted") {
+                // A stage stopped by the interruption (ffmpeg killed, a write refused)
+                // reports that, not the failure it caused.
+                eprintln!("error: interrupted; no partial file left");
+            } else {
+                eprintln!("error: {chain}");
+            }
             if cancel().is_cancelled() {
                 130
             } else if e.downcast_ref::<Usage>().is_some() {

@@ -15,6 +15,11 @@
 //! * `TempPath` removes the temporary when it is dropped without `TempPath::commit`:
 //!   on every error path, on an early return and when unwinding from a panic.
 //!
+//! * While it exists, the temporary is on this process's list of live outputs, with the
+//!   writer processes it started (ffmpeg): [`abandon_outputs`] kills those and removes
+//!   those temporaries, for a process that must exit now (a second SIGTERM, or a stage
+//!   that did not stop in time) without running the writers' own clean-up.
+//!
 //! It lives under `encode` because the encoders are most of its users; `cli` and `plot`
 //! reach it as `crate::encode::atomic`.
 
@@ -23,7 +28,10 @@ use std::fmt;
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, BufWriter};
 use std::path::{Path, PathBuf};
+use std::process::{Child, ExitStatus};
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Mutex, MutexGuard};
+use std::time::Duration;
 
 /// Temporaries created by this process so far: the `<n>` of the next name.
 static COUNTER: AtomicU64 = AtomicU64::new(0);
@@ -35,6 +43,129 @@ const ATTEMPTS: u32 = 64;
 /// Longest part of the target's name kept in the temporary's name, bytes (file names are
 /// at most 255 bytes; the rest of the name takes up to 32).
 const NAME_KEPT: usize = 200;
+
+/// The outputs in progress: live temporaries and the writer processes started for them.
+#[derive(Default)]
+struct Live {
+    /// Set by [`abandon_outputs`]: no new temporary or writer may start.
+    closed: bool,
+    temporaries: Vec<PathBuf>,
+    /// Children by the id of their [`LiveChild`] handle.
+    children: Vec<(u64, Child)>,
+    next_child: u64,
+}
+
+static LIVE: Mutex<Live> = Mutex::new(Live {
+    closed: false,
+    temporaries: Vec::new(),
+    children: Vec::new(),
+    next_child: 0,
+});
+
+/// The list, also after a panic of a thread that held it (the list stays consistent: every
+/// change is one push or one removal).
+fn live() -> MutexGuard<'static, Live> {
+    LIVE.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+fn abandoned() -> io::Error {
+    io::Error::new(
+        io::ErrorKind::Interrupted,
+        "interrupted: the process is exiting",
+    )
+}
+
+/// Kills every writer process this process started that is still running (ffmpeg) and
+/// removes every temporary file it has not yet committed or removed; from then on no new
+/// temporary or writer can be made (creating one fails). For a process that is about to
+/// exit without unwinding (`std::process::exit` after a second interrupt): its files are
+/// then either their previous content or complete, and no writer outlives it. Safe to call
+/// from any thread while other threads write (a writer committing its temporary finishes
+/// the rename first, or fails); returns how many temporaries it removed.
+pub fn abandon_outputs() -> usize {
+    let mut live = live();
+    live.closed = true;
+    for (_, child) in live.children.iter_mut() {
+        let _ = child.kill();
+        let _ = child.wait();
+    }
+    live.children.clear();
+    let mut removed = 0;
+    for path in live.temporaries.drain(..) {
+        if fs::remove_file(&path).is_ok() {
+            removed += 1;
+        }
+    }
+    removed
+}
+
+/// A child process on the list of live outputs: [`abandon_outputs`] kills it. It is
+/// reaped only while the list is locked, so its process id is never reused while listed.
+#[derive(Debug)]
+pub(crate) struct LiveChild(u64);
+
+impl LiveChild {
+    /// Puts `child` on the list; refused (and the child killed) once outputs were
+    /// abandoned.
+    pub fn adopt(mut child: Child) -> io::Result<LiveChild> {
+        let mut live = live();
+        if live.closed {
+            let _ = child.kill();
+            let _ = child.wait();
+            return Err(abandoned());
+        }
+        let id = live.next_child;
+        live.next_child += 1;
+        live.children.push((id, child));
+        Ok(LiveChild(id))
+    }
+
+    /// Kills the child (if it still runs).
+    pub fn kill(&self) {
+        let mut live = live();
+        if let Some((_, c)) = live.children.iter_mut().find(|(i, _)| *i == self.0) {
+            let _ = c.kill();
+        }
+    }
+
+    /// Waits for the child to exit and takes it off the list. The list is locked only to
+    /// look, a few milliseconds apart, so [`abandon_outputs`] is never kept waiting. A
+    /// child already killed by [`abandon_outputs`] reports an interruption.
+    pub fn wait(self) -> io::Result<ExitStatus> {
+        loop {
+            {
+                let mut live = live();
+                let Some(k) = live.children.iter().position(|(i, _)| *i == self.0) else {
+                    return Err(abandoned());
+                };
+                match live.children[k].1.try_wait() {
+                    Ok(Some(status)) => {
+                        live.children.swap_remove(k);
+                        return Ok(status);
+                    }
+                    Ok(None) => {}
+                    Err(e) => {
+                        live.children.swap_remove(k);
+                        return Err(e);
+                    }
+                }
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+}
+
+impl Drop for LiveChild {
+    /// A child whose handle is dropped without [`LiveChild::wait`] is killed and reaped.
+    fn drop(&mut self) {
+        let mut live = live();
+        if let Some(k) = live.children.iter().position(|(i, _)| *i == self.0) {
+            let (_, mut c) = live.children.swap_remove(k);
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
 
 /// A writing step of an atomic output that failed, with the file it concerns.
 #[derive(Debug)]
@@ -137,8 +268,14 @@ impl TempPath {
             file_name.push(&stem);
             file_name.push(format!(".{pid}.{n}.tmp"));
             let path = dir.join(file_name);
+            // Opened and listed in one step, so an abandon sees every temporary on disk.
+            let mut live = live();
+            if live.closed {
+                return Err(fail(abandoned()));
+            }
             match OpenOptions::new().write(true).create_new(true).open(&path) {
                 Ok(file) => {
+                    live.temporaries.push(path.clone());
                     return Ok((
                         TempPath {
                             path,
@@ -146,7 +283,7 @@ impl TempPath {
                             armed: true,
                         },
                         file,
-                    ))
+                    ));
                 }
                 // Someone else's file (or link) under that name: leave it, try the next.
                 Err(e) if e.kind() == io::ErrorKind::AlreadyExists => last = Some(e),
@@ -171,9 +308,21 @@ impl TempPath {
     /// Renames the (complete, closed or flushed) temporary over its target. On failure the
     /// temporary is removed and the target is left as it was.
     pub fn commit(mut self) -> Result<(), AtomicError> {
+        // Renamed and delisted in one step: an abandon finds it either listed and on disk,
+        // or in place.
+        let mut live = live();
+        if live.closed {
+            return Err(AtomicError {
+                action: "renaming",
+                path: self.path.clone(),
+                target: Some(self.target.clone()),
+                source: abandoned(),
+            });
+        }
         match fs::rename(&self.path, &self.target) {
             Ok(()) => {
                 self.armed = false;
+                unlist(&mut live, &self.path);
                 Ok(())
             }
             Err(source) => Err(AtomicError {
@@ -186,12 +335,21 @@ impl TempPath {
     }
 }
 
+/// Takes `path` off the list of live temporaries.
+fn unlist(live: &mut Live, path: &Path) {
+    if let Some(k) = live.temporaries.iter().rposition(|p| p == path) {
+        live.temporaries.swap_remove(k);
+    }
+}
+
 impl Drop for TempPath {
     fn drop(&mut self) {
         if self.armed {
+            let mut live = live();
             // Not found (already removed by a cleanup) and every other error are ignored:
             // this runs on error paths, where there is nothing better to do.
             let _ = fs::remove_file(&self.path);
+            unlist(&mut live, &self.path);
         }
     }
 }

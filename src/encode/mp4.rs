@@ -3,10 +3,11 @@
 use std::fs::File;
 use std::io::{self, Read, Write};
 use std::path::Path;
-use std::process::{Child, ChildStdin, Command, Stdio};
+use std::process::{ChildStdin, Command, Stdio};
 use std::thread::JoinHandle;
 use std::time::Instant;
 
+use super::atomic::LiveChild;
 use super::error::EncodeError;
 use super::frame::{check_fps, Frame, FrameOrder, FrameSink, SinkStats};
 use super::in_order::{delegate_to_core, Ctx, InOrder, InOrderFormat};
@@ -42,7 +43,8 @@ impl Default for Mp4Options {
 }
 
 struct Running {
-    child: Child,
+    /// ffmpeg, on the list of live outputs (killed if the process abandons them).
+    child: LiveChild,
     stdin: Option<ChildStdin>,
     stderr: Option<JoinHandle<Vec<u8>>>,
 }
@@ -209,6 +211,11 @@ impl Mp4Writer {
                 kept
             })
         });
+        let child = LiveChild::adopt(child).map_err(|e| EncodeError::FfmpegFailed {
+            path: ctx.path.to_path_buf(),
+            status: e.to_string(),
+            stderr: String::new(),
+        })?;
         Ok(Running {
             child,
             stdin,
@@ -264,7 +271,7 @@ impl Mp4Writer {
 fn wait(path: &Path, mut running: Running, kill: bool) -> Result<(), EncodeError> {
     drop(running.stdin.take());
     if kill {
-        let _ = running.child.kill();
+        running.child.kill();
     }
     let status = running.child.wait();
     let stderr = running

@@ -375,3 +375,46 @@ fn parallel_exports_to_one_file_each_leave_it_complete() {
         assert_eq!(names_in(&dir), ["ref.csv", "walk.csv"], "round {round}");
     }
 }
+
+/// The streamed writer (one pose at a time, for `strider export`) writes the bytes the
+/// slice writer does, and stops at the first error of its pose source.
+#[test]
+fn streamed_bvh_is_the_slice_writer_byte_for_byte() {
+    let sk = figure::builtin_skeleton(1.75).unwrap();
+    let poses = random_poses(&sk, 40, 7);
+    let mut whole = Vec::new();
+    write_bvh(&sk, &poses, 30.0, &mut whole).unwrap();
+    let mut streamed = Vec::new();
+    strider::export::bvh::write_bvh_with(
+        &sk,
+        poses.len(),
+        30.0,
+        |k, pose| {
+            pose.clone_from(&poses[k]);
+            Ok(())
+        },
+        &mut streamed,
+    )
+    .unwrap();
+    assert_eq!(String::from_utf8(streamed), String::from_utf8(whole));
+    let mut cut = Vec::new();
+    let e = strider::export::bvh::write_bvh_with(
+        &sk,
+        poses.len(),
+        30.0,
+        |k, pose| {
+            if k == 5 {
+                return Err(std::io::Error::other("stop"));
+            }
+            pose.clone_from(&poses[k]);
+            Ok(())
+        },
+        &mut cut,
+    )
+    .expect_err("the source's error");
+    assert_eq!(e.to_string(), "stop");
+    // The five frames before the error, then nothing.
+    let text = String::from_utf8(cut).unwrap();
+    let rows = text.split("Frame Time:").nth(1).unwrap().lines().count() - 1;
+    assert_eq!(rows, 5, "{text}");
+}

@@ -143,14 +143,19 @@ fn export(args: &ExportArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
         })?,
         ExportFormat::Bvh => write_file_atomically(&args.output, |out| {
             let sk = &scene.skeleton;
-            let mut poses: Vec<strider::skeleton::Pose> = Vec::with_capacity(range.len());
-            for i in range.clone() {
-                cancel().check()?;
-                let mut pose = sk.rest_pose();
-                animator.pose_at(sk, i as f64 / scene.fps, &mut pose);
-                poses.push(pose);
-            }
-            strider::export::bvh::write_bvh(sk, &poses, scene.fps, out).map_err(anyhow::Error::from)
+            // Streamed: one pose at a time, whatever the number of frames.
+            let pose_of = |k: usize, pose: &mut strider::skeleton::Pose| {
+                if cancel().is_cancelled() {
+                    return Err(std::io::Error::new(
+                        std::io::ErrorKind::Interrupted,
+                        "interrupted; the partial output was removed",
+                    ));
+                }
+                animator.pose_at(sk, (range.start + k) as f64 / scene.fps, pose);
+                Ok(())
+            };
+            strider::export::bvh::write_bvh_with(sk, range.len(), scene.fps, pose_of, out)
+                .map_err(anyhow::Error::from)
         })?,
     }
     eprintln!(

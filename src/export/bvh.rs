@@ -42,12 +42,7 @@ pub fn write_bvh(
     fps: f64,
     out: &mut impl Write,
 ) -> io::Result<()> {
-    if !(fps.is_finite() && fps > 0.0) {
-        return Err(io::Error::new(
-            io::ErrorKind::InvalidInput,
-            format!("frame rate {fps} is not a positive number of frames per second"),
-        ));
-    }
+    check_fps(fps)?;
     let n = skeleton.len();
     for (i, f) in frames.iter().enumerate() {
         if f.local.len() != n {
@@ -60,6 +55,65 @@ pub fn write_bvh(
             ));
         }
     }
+    write_header(skeleton, frames.len(), fps, out)?;
+    let mut line = String::new();
+    for f in frames {
+        write_row(f, &mut line, out)?;
+    }
+    Ok(())
+}
+
+/// As [`write_bvh`], with the motion streamed: `pose_of(k, pose)` writes frame `k` of
+/// `frames` into `pose` (a pose of `skeleton`, reused from frame to frame), and each frame's
+/// row is written before the next is asked for, so memory does not grow with the number of
+/// frames. An error of `pose_of` (e.g. an interruption) stops the output there.
+pub fn write_bvh_with(
+    skeleton: &Skeleton,
+    frames: usize,
+    fps: f64,
+    mut pose_of: impl FnMut(usize, &mut Pose) -> io::Result<()>,
+    out: &mut impl Write,
+) -> io::Result<()> {
+    check_fps(fps)?;
+    write_header(skeleton, frames, fps, out)?;
+    let n = skeleton.len();
+    let mut pose = skeleton.rest_pose();
+    let mut line = String::new();
+    for k in 0..frames {
+        pose_of(k, &mut pose)?;
+        if pose.local.len() != n {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!(
+                    "frame {k} has {} joint rotations; the skeleton has {n} joints",
+                    pose.local.len()
+                ),
+            ));
+        }
+        write_row(&pose, &mut line, out)?;
+    }
+    Ok(())
+}
+
+fn check_fps(fps: f64) -> io::Result<()> {
+    if fps.is_finite() && fps > 0.0 {
+        Ok(())
+    } else {
+        Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!("frame rate {fps} is not a positive number of frames per second"),
+        ))
+    }
+}
+
+/// `HIERARCHY` … `Frame Time:`.
+fn write_header(
+    skeleton: &Skeleton,
+    frames: usize,
+    fps: f64,
+    out: &mut impl Write,
+) -> io::Result<()> {
+    let n = skeleton.len();
     let mut children: Vec<Vec<usize>> = vec![Vec::new(); n];
     for (i, p) in skeleton.parents().iter().enumerate() {
         if let Some(p) = p {
@@ -69,25 +123,26 @@ pub fn write_bvh(
     writeln!(out, "HIERARCHY")?;
     write_joint(skeleton, &children, 0, 0, out)?;
     writeln!(out, "MOTION")?;
-    writeln!(out, "Frames: {}", frames.len())?;
+    writeln!(out, "Frames: {frames}")?;
     writeln!(out, "Frame Time: {:.9}", 1.0 / fps)?;
-    let mut line = String::new();
-    for f in frames {
-        line.clear();
-        let p = f.root_position;
-        line.push_str(&format!("{:.9} {:.9} {:.9}", p.x, p.y, p.z));
-        for q in &f.local {
-            let (y, x, z) = q.normalize().to_euler(EulerRot::YXZ);
-            line.push_str(&format!(
-                " {:.7} {:.7} {:.7}",
-                clean(y.to_degrees()),
-                clean(x.to_degrees()),
-                clean(z.to_degrees())
-            ));
-        }
-        writeln!(out, "{line}")?;
-    }
     Ok(())
+}
+
+/// One frame's line of the `MOTION` section (`line` is scratch).
+fn write_row(f: &Pose, line: &mut String, out: &mut impl Write) -> io::Result<()> {
+    line.clear();
+    let p = f.root_position;
+    line.push_str(&format!("{:.9} {:.9} {:.9}", p.x, p.y, p.z));
+    for q in &f.local {
+        let (y, x, z) = q.normalize().to_euler(EulerRot::YXZ);
+        line.push_str(&format!(
+            " {:.7} {:.7} {:.7}",
+            clean(y.to_degrees()),
+            clean(x.to_degrees()),
+            clean(z.to_degrees())
+        ));
+    }
+    writeln!(out, "{line}")
 }
 
 /// Turns −0.000000 into 0.000000 for tidier files.

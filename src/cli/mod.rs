@@ -32,7 +32,7 @@ Exit codes:
   2    usage error: unknown flags, bad values (--frames 5..x, --size 10, --format jpg,
        --sheet-frames 0, --quality 99 …), a frame range outside the scene, an output path
        that is an input of the run
-  130  interrupted (SIGINT/SIGTERM): frames in flight finish, no partial file is left";
+  130  interrupted (SIGINT/SIGTERM): stops within a second, no partial file is left";
 
 /// strider: realistic human walking from a few locomotion parameters, rendered headless.
 #[derive(Debug, Parser)]
@@ -143,7 +143,12 @@ fn export(args: &ExportArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
     outputs::check_outputs(Some(&args.scene), &[("-o", &args.output)])?;
     let scene = load_scene(Some(&args.scene), figure_dirs)?;
     let range = spec.resolve(scene.frame_count).map_err(usage)?;
-    let animator = strider::motion::Animator::new(&scene)?;
+    let mut animator = strider::motion::Animator::build(&scene, cancel())?;
+    animator.check_reach(
+        &scene,
+        range.clone().map(|i| i as f64 / scene.fps),
+        cancel(),
+    )?;
     for w in animator.warnings() {
         eprintln!("{w}");
     }
@@ -154,15 +159,19 @@ fn export(args: &ExportArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
         })?,
         ExportFormat::Bvh => write_file_atomically(&args.output, |out| {
             let sk = &scene.skeleton;
-            let poses: Vec<strider::skeleton::Pose> = range
-                .clone()
-                .map(|i| {
-                    let mut pose = sk.rest_pose();
-                    animator.pose_at(sk, i as f64 / scene.fps, &mut pose);
-                    pose
-                })
-                .collect();
-            strider::export::bvh::write_bvh(sk, &poses, scene.fps, out).map_err(anyhow::Error::from)
+            // Streamed: one pose at a time, whatever the number of frames.
+            let pose_of = |k: usize, pose: &mut strider::skeleton::Pose| {
+                if cancel().is_cancelled() {
+                    return Err(std::io::Error::new(
+                        std::io::ErrorKind::Interrupted,
+                        "interrupted; the partial output was removed",
+                    ));
+                }
+                animator.pose_at(sk, (range.start + k) as f64 / scene.fps, pose);
+                Ok(())
+            };
+            strider::export::bvh::write_bvh_with(sk, range.len(), scene.fps, pose_of, out)
+                .map_err(anyhow::Error::from)
         })?,
     }
     eprintln!(
@@ -197,7 +206,7 @@ pub struct AnalyzeArgs {
 fn analyze(args: &AnalyzeArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
     let scene = load_scene(args.scene.as_deref(), figure_dirs)?;
     // The motion first, so walk errors keep their own message.
-    let animator = strider::motion::Animator::new(&scene)?;
+    let animator = strider::motion::Animator::build(&scene, cancel())?;
     let report = strider::analyze::analyze_with(&scene, &animator, 1)?;
     if args.json {
         println!("{}", report.to_json());
@@ -453,11 +462,11 @@ fn render(args: &RenderArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
     let (animator, timing, range) = match args.cycles {
         None => {
             let range = spec.resolve(scene.frame_count).map_err(usage)?;
-            let animator = strider::motion::Animator::new(&scene)?;
+            let animator = strider::motion::Animator::build(&scene, cancel())?;
             (animator, pipeline::Timing::Scene, range)
         }
         Some(n) => {
-            let animator = strider::motion::Animator::new(&scene)?;
+            let animator = strider::motion::Animator::build(&scene, cancel())?;
             let timing =
                 pipeline::Timing::cycles(&scene, &animator, n).map_err(|e| usage(e.to_string()))?;
             let range = spec.resolve(timing.frame_count(&scene)).map_err(usage)?;
@@ -468,6 +477,14 @@ fn render(args: &RenderArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
         None => range,
         Some(s) => shard_of(s, range, args)?,
     };
+    // Reach is checked at the frames rendered only: one frame of a long scene costs one
+    // frame's poses, not the scene's.
+    let mut animator = animator;
+    animator.check_reach(
+        &scene,
+        range.clone().map(|i| timing.time(&scene, i)),
+        cancel(),
+    )?;
     let target = if args.format.is_none() && is_png_file(&args.output) {
         if range.len() != 1 {
             return Err(usage(format!(
@@ -557,17 +574,33 @@ fn render(args: &RenderArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// SIGINT/SIGTERM while rendering: stop starting frames; frames in flight finish their
-/// atomic write, temporaries are removed and the exit code is 130. A second signal exits
-/// at once. Only `render` installs it: the other commands keep the default (die at once).
+/// How long a command may take to stop after SIGINT/SIGTERM before it is stopped at once.
+const GRACE: std::time::Duration = std::time::Duration::from_millis(600);
+
+/// SIGINT/SIGTERM: the work stops at its next check of [`cancel`] (before each frame, each
+/// exported frame, every few hundred poses of the motion build), removes its temporaries
+/// and exits 130. A stage that has not stopped within [`GRACE`] (a slow frame, a write
+/// to an ffmpeg that stopped reading), or a second signal, ends the process at once:
+/// ffmpeg is killed, every temporary removed ([`strider::encode::atomic::abandon_outputs`]),
+/// exit 130. Installed for every command.
 fn install_interrupt_handler() {
     let _ = cancel();
     let _ = ctrlc::set_handler(|| {
         if cancel().cancel() {
-            eprintln!("error: interrupted twice; exiting now");
-            std::process::exit(130);
+            exit_now("interrupted twice");
         }
+        std::thread::spawn(|| {
+            std::thread::sleep(GRACE);
+            exit_now("interrupted");
+        });
     });
+}
+
+/// Kills the writers this process started, removes its temporaries and exits 130.
+fn exit_now(why: &str) -> ! {
+    strider::encode::atomic::abandon_outputs();
+    eprintln!("error: {why}; exiting now, no partial file left");
+    std::process::exit(130);
 }
 
 /// The error and its causes, `: `-separated, leaving out a cause whose text the message
@@ -614,11 +647,9 @@ pub fn main() -> i32 {
             return code;
         }
     };
+    install_interrupt_handler();
     let result = match &cli.command {
-        Command::Render(a) => {
-            install_interrupt_handler();
-            render(a, &cli.figure_dirs)
-        }
+        Command::Render(a) => render(a, &cli.figure_dirs),
         Command::Info(a) => info::run(a, &cli.figure_dirs),
         Command::Ik(a) => ik::run(a, &mut std::io::stdout().lock()),
         Command::Analyze(a) => analyze(a, &cli.figure_dirs),
@@ -627,10 +658,7 @@ pub fn main() -> i32 {
         // Its own exit codes: 1 is a differing frame, 2 any error.
         Command::Check(a) => return check::main(a, &cli.figure_dirs),
         Command::Plan(a) => plan::run(a, &cli.figure_dirs),
-        Command::Join(a) => {
-            install_interrupt_handler();
-            join::run(a, &cli.figure_dirs)
-        }
+        Command::Join(a) => join::run(a, &cli.figure_dirs),
         // Its own exit codes: 1 is an invalid scene.
         Command::Validate(a) => return validate::main(a, &cli.figure_dirs),
         Command::Schema(a) => meta::schema(a),
@@ -640,7 +668,14 @@ pub fn main() -> i32 {
     match result {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("error: {}", error_chain(&e));
+            let chain = error_chain(&e);
+            if cancel().is_cancelled() && !chain.contains("interrupted") {
+                // A stage stopped by the interruption (ffmpeg killed, a write refused)
+                // reports that, not the failure it caused.
+                eprintln!("error: interrupted; no partial file left");
+            } else {
+                eprintln!("error: {chain}");
+            }
             if cancel().is_cancelled() {
                 130
             } else if e.downcast_ref::<Usage>().is_some() {

@@ -51,6 +51,19 @@ fn the_trunk_leans_twice_per_stride_and_lists() {
 }
 
 #[test]
+fn the_trunk_is_nearly_upright_on_average_not_leaning_back() {
+    // The built-in figure's rest trunk line leans 4.2° back (H-Anim 200x centres); walking,
+    // it is upright within 2°, as the two motion-capture walkers are (−0.5° and −2.8°).
+    for name in COMFORTABLE
+        .iter()
+        .chain(&["walk_slow.xml", "walk_fast.xml"])
+    {
+        let u = upper(name);
+        within(name, "mean trunk lean", u.trunk_lean_mean, -2.0, 2.0);
+    }
+}
+
+#[test]
 fn the_thorax_counter_rotates_against_the_pelvis() {
     for name in COMFORTABLE {
         let u = upper(name);

@@ -12,7 +12,8 @@
 //!   scaled by the figure's geometry so that the *trunk line* (hip midpoint → shoulder
 //!   midpoint) shows the data's obliquity range and, sagittally, Chung et al. 2010's
 //!   4.0° trunk range (the Plug-in-Gait thorax tilt range, 1.7°, is below what trunk
-//!   lines of walkers show);
+//!   lines of walkers show), about a nearly upright mean ([`TRUNK_LEAN_MEAN`]) whatever
+//!   the figure's rest lean;
 //! * thorax rotation: the lab curve as it is; the pelvis is the plan's, so the thorax −
 //!   pelvis rotation follows whatever pelvis the plan gives;
 //! * head: the lab curves' excursions (a stabilised head that partly follows the trunk);
@@ -52,6 +53,14 @@ pub const ELBOW_MIN: f64 = 4.0;
 /// Range of the trunk line's lean over a stride at the reference speed, degrees (Chung et
 /// al. 2010, J NeuroEng Rehabil 7:9: 4.0 ± 1.8°).
 pub const TRUNK_LEAN_RANGE: f64 = 4.0;
+
+/// Mean lean of the trunk line (hip midpoint → shoulder midpoint) while walking, degrees
+/// from vertical, + forward: nearly upright, between the two motion-capture walkers (−0.5°
+/// and −2.8° on their joint centres). The H-Anim 200x centres put the shoulders 6.6 cm
+/// behind the hips, a trunk line 4.2° back at rest, which read as a figure leaning back.
+/// (Leaning further forward would carry the head, a child of the spine in an LOA1 figure,
+/// past the neck-line and head-over-shoulders targets.)
+pub const TRUNK_LEAN_MEAN: f64 = -1.0;
 
 /// Errors reading the upper-body curves. The shipped file always parses (a test holds
 /// it): an error here is a bug.
@@ -227,6 +236,9 @@ pub(crate) struct UpperBody {
     /// joint: the line turns by about this fraction of the spine's rotation, and by the
     /// rest of the pelvis's.
     lever: f64,
+    /// What the trunk line must turn forward from its rest lean to lean
+    /// [`TRUNK_LEAN_MEAN`] on average, rad.
+    lean_offset: f64,
     /// The trunk line's lean and obliquity, and the thorax's rotation, in the lab,
     /// excursions (rad): tilt (+ forward), obliquity (+ left up), rotation (+ left
     /// forward), with the left side as reference.
@@ -279,6 +291,11 @@ impl UpperBody {
             }
             _ => 1.0,
         };
+        let rest_lean = shoulders.map_or(0.0, |sh| {
+            let v = sh - hips;
+            v.z.atan2(v.y)
+        });
+        let lean_offset = TRUNK_LEAN_MEAN.to_radians() - rest_lean;
         let tilt = data.curve("thorax_tilt_deg")?;
         let (lo, hi) = tilt.range();
         let tilt_gain = TRUNK_LEAN_RANGE / (hi - lo).max(1e-6);
@@ -336,6 +353,7 @@ impl UpperBody {
             head_chain,
             arms,
             lever,
+            lean_offset,
             thorax,
             head_curves,
             arm,
@@ -357,7 +375,7 @@ impl UpperBody {
         let (p_tilt, p_obl) = (up.z.atan2(up.y), (-up.x).atan2(up.y));
         let k = 1.0 - self.lever;
         let thorax = lab_rotation(
-            (a * ti.at(phase) - k * p_tilt) / self.lever,
+            (a * (self.lean_offset + ti.at(phase)) - k * p_tilt) / self.lever,
             (a * ob.at(phase) - k * p_obl) / self.lever,
             -a * ro.at(phase),
         );

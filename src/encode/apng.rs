@@ -12,7 +12,7 @@ use super::error::EncodeError;
 use super::frame::{check_fps, Frame, FrameOrder, FrameSink, SinkStats};
 use super::in_order::{delegate_to_core, Ctx, InOrder, InOrderFormat};
 use super::png::{encode_png_with, idat_data, write_chunk, PngFilter};
-use super::util::{io_err, prepare_file_output, TimedWriter};
+use super::util::{check_size, io_err, prepare_file_output, TimedWriter};
 
 /// The APNG file's steps: header, one frame after another, trailer.
 struct ApngWriter {
@@ -101,53 +101,23 @@ impl InOrderFormat for ApngWriter {
 
     /// The signature, the header and the animation control.
     fn start(&mut self, ctx: &Ctx<'_>, file: File) -> Result<(), EncodeError> {
-        let (width, height) = ctx.size;
         let io = |e| io_err(ctx.tmp, e);
         let file = self
             .file
             .insert(ctx.counters.timed(BufWriter::with_capacity(1 << 16, file)));
-        file.write_all(b"\x89PNG\r\n\x1a\n").map_err(io)?;
-        let mut ihdr = [0u8; 13];
-        ihdr[..4].copy_from_slice(&width.to_be_bytes());
-        ihdr[4..8].copy_from_slice(&height.to_be_bytes());
-        // 8 bits, RGBA; deflate, adaptive filtering, no interlace.
-        ihdr[8..].copy_from_slice(&[8, 6, 0, 0, 0]);
-        write_chunk(file, b"IHDR", &[&ihdr]).map_err(io)?;
-        let mut actl = [0u8; 8];
-        actl[..4].copy_from_slice(&self.frame_count.to_be_bytes());
-        // Plays: 0 loops forever.
-        actl[4..].copy_from_slice(&self.plays.to_be_bytes());
-        write_chunk(file, b"acTL", &[&actl]).map_err(io)?;
-        Ok(())
+        write_head(file, ctx.size, self.frame_count, self.plays).map_err(io)
     }
 
     /// Frame `k`, `data` its zlib stream: its frame control and its image data (`IDAT` for
     /// the first frame, which is also the default image; `fdAT` after).
     fn take_turn(&mut self, ctx: &Ctx<'_>, k: u32, data: Vec<u8>) -> Result<(), EncodeError> {
-        let (width, height) = ctx.size;
         let io = |e| io_err(ctx.tmp, e);
         let Some(file) = self.file.as_mut() else {
             return Err(EncodeError::Closed {
                 path: ctx.path.to_path_buf(),
             });
         };
-        let mut fctl = [0u8; 26];
-        fctl[..4].copy_from_slice(&self.sequence.to_be_bytes());
-        fctl[4..8].copy_from_slice(&width.to_be_bytes());
-        fctl[8..12].copy_from_slice(&height.to_be_bytes());
-        // Offsets 0, 0.
-        fctl[20..22].copy_from_slice(&self.delay.0.to_be_bytes());
-        fctl[22..24].copy_from_slice(&self.delay.1.to_be_bytes());
-        // Dispose: none; blend: source.
-        write_chunk(file, b"fcTL", &[&fctl]).map_err(io)?;
-        self.sequence += 1;
-        if k == 0 {
-            write_chunk(file, b"IDAT", &[&data]).map_err(io)?;
-        } else {
-            write_chunk(file, b"fdAT", &[&self.sequence.to_be_bytes(), &data]).map_err(io)?;
-            self.sequence += 1;
-        }
-        Ok(())
+        write_frame(file, ctx.size, self.delay, &mut self.sequence, k, &data).map_err(io)
     }
 
     /// The trailer.
@@ -165,6 +135,105 @@ impl InOrderFormat for ApngWriter {
     fn discard(&mut self) {
         self.file = None;
     }
+}
+
+/// The signature, the header and the animation control of an APNG of `frame_count`
+/// frames of `size`, playing `plays` times (0 loops forever).
+fn write_head(
+    out: &mut impl Write,
+    (width, height): (u32, u32),
+    frame_count: u32,
+    plays: u32,
+) -> std::io::Result<()> {
+    out.write_all(b"\x89PNG\r\n\x1a\n")?;
+    let mut ihdr = [0u8; 13];
+    ihdr[..4].copy_from_slice(&width.to_be_bytes());
+    ihdr[4..8].copy_from_slice(&height.to_be_bytes());
+    // 8 bits, RGBA; deflate, adaptive filtering, no interlace.
+    ihdr[8..].copy_from_slice(&[8, 6, 0, 0, 0]);
+    write_chunk(out, b"IHDR", &[&ihdr])?;
+    let mut actl = [0u8; 8];
+    actl[..4].copy_from_slice(&frame_count.to_be_bytes());
+    // Plays: 0 loops forever.
+    actl[4..].copy_from_slice(&plays.to_be_bytes());
+    write_chunk(out, b"acTL", &[&actl])
+}
+
+/// Frame `k` of an APNG, `data` its zlib stream: its frame control and its image data
+/// (`IDAT` for the first frame, which is also the default image; `fdAT` after).
+/// `sequence` is the APNG sequence number, advanced past the chunks written.
+fn write_frame(
+    out: &mut impl Write,
+    (width, height): (u32, u32),
+    delay: (u16, u16),
+    sequence: &mut u32,
+    k: u32,
+    data: &[u8],
+) -> std::io::Result<()> {
+    let mut fctl = [0u8; 26];
+    fctl[..4].copy_from_slice(&sequence.to_be_bytes());
+    fctl[4..8].copy_from_slice(&width.to_be_bytes());
+    fctl[8..12].copy_from_slice(&height.to_be_bytes());
+    // Offsets 0, 0.
+    fctl[20..22].copy_from_slice(&delay.0.to_be_bytes());
+    fctl[22..24].copy_from_slice(&delay.1.to_be_bytes());
+    // Dispose: none; blend: source.
+    write_chunk(out, b"fcTL", &[&fctl])?;
+    *sequence += 1;
+    if k == 0 {
+        write_chunk(out, b"IDAT", &[data])?;
+    } else {
+        write_chunk(out, b"fdAT", &[&sequence.to_be_bytes(), data])?;
+        *sequence += 1;
+    }
+    Ok(())
+}
+
+/// An animated PNG of `frames` (all of one size) in memory, the bytes [`ApngSink`] would
+/// write for them: each frame `1 / fps` seconds, playing `plays` times (0 loops forever).
+/// For a page that embeds its clip (`strider report`).
+pub fn encode_apng(frames: &[Frame<'_>], fps: f64, plays: u32) -> Result<Vec<u8>, EncodeError> {
+    let path = std::path::PathBuf::from("<memory>");
+    let mut clip = None;
+    let mut pngs = Vec::with_capacity(frames.len());
+    for (k, frame) in (0u32..).zip(frames) {
+        frame.validate()?;
+        check_size(&mut clip, &path, k, frame)?;
+        let mut png = Vec::new();
+        encode_png_with(frame, PngFilter::Adaptive, &mut png)?;
+        pngs.push(png);
+    }
+    let Some(size) = clip else {
+        return Err(EncodeError::NoFrames { path });
+    };
+    apng_from_pngs(&pngs, size, fps, plays)
+}
+
+/// The animated PNG of frames already encoded as standalone PNGs of `size` by
+/// [`encode_png_with`] (RGBA, 8 bits; any filter), in order: [`encode_apng`] without
+/// encoding the frames again.
+pub(crate) fn apng_from_pngs(
+    pngs: &[Vec<u8>],
+    size: (u32, u32),
+    fps: f64,
+    plays: u32,
+) -> Result<Vec<u8>, EncodeError> {
+    let path = std::path::PathBuf::from("<memory>");
+    check_fps(fps)?;
+    if pngs.is_empty() {
+        return Err(EncodeError::NoFrames { path });
+    }
+    let count = u32::try_from(pngs.len()).unwrap_or(u32::MAX);
+    let io = |e| io_err(&path, e);
+    let mut out = Vec::new();
+    write_head(&mut out, size, count, plays).map_err(io)?;
+    let delay = apng_delay(fps);
+    let mut sequence = 0;
+    for (k, png) in (0u32..).zip(pngs) {
+        write_frame(&mut out, size, delay, &mut sequence, k, &idat_data(png)).map_err(io)?;
+    }
+    write_chunk(&mut out, b"IEND", &[]).map_err(io)?;
+    Ok(out)
 }
 
 impl std::fmt::Debug for ApngSink {

@@ -56,14 +56,15 @@ mod util;
 
 use std::path::Path;
 
-pub use self::apng::ApngSink;
+pub(crate) use self::apng::apng_from_pngs;
+pub use self::apng::{encode_apng, ApngSink};
 pub use self::error::EncodeError;
 pub use self::frame::{is_opaque, straighten, BandSource, Frame, FrameOrder, FrameSink, SinkStats};
 pub use self::gif::{GifOptions, GifSink, Palette, TRANSPARENT_BELOW};
 pub use self::limits::MAX_DIMENSION;
 pub use self::mp4::{Mp4Options, Mp4Sink};
 pub use self::png::{encode_png, encode_png_with, PngFilter, PngRows, PngSequenceSink};
-pub use self::sheet::{check_sheet_fits, SheetOptions, SheetSink};
+pub use self::sheet::{check_sheet_fits, encode_sheet, SheetOptions, SheetSink};
 
 /// The output formats, chosen by `--format` or by the extension of `-o`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -153,6 +153,66 @@ pub fn check_sheet_fits(
     Ok(())
 }
 
+/// The sheet of `cells` (already shrunk, all `clip` frames' cell size), in order, as a PNG;
+/// `path` names the output in errors.
+fn compose<'c>(
+    options: &SheetOptions,
+    path: &Path,
+    (w, h): (u32, u32),
+    cells: impl ExactSizeIterator<Item = &'c OwnedFrame>,
+) -> Result<Vec<u8>, EncodeError> {
+    let n = u32::try_from(cells.len()).unwrap_or(u32::MAX);
+    let (sw, sh, cols) = sheet_size(options, n, w, h);
+    if sw > u64::from(MAX_DIMENSION) || sh > u64::from(MAX_DIMENSION) {
+        return Err(EncodeError::SheetTooLarge {
+            path: path.to_path_buf(),
+            width: sw,
+            height: sh,
+        });
+    }
+    let (sw, sh) = (sw as usize, sh as usize);
+    let g = options.gutter as usize;
+    let [r, gr, b] = options.gutter_rgb;
+    let mut rgba = [r, gr, b, 255].repeat(sw * sh);
+    for (slot, cell) in cells.enumerate() {
+        let (col, row) = (slot % cols as usize, slot / cols as usize);
+        let (cw, ch) = (cell.width as usize, cell.height as usize);
+        let x0 = g + col * (cw + g);
+        let y0 = g + row * (ch + g);
+        for y in 0..ch {
+            let dst = ((y0 + y) * sw + x0) * 4;
+            rgba[dst..dst + cw * 4].copy_from_slice(&cell.rgba[y * cw * 4..(y + 1) * cw * 4]);
+        }
+    }
+    let frame = Frame {
+        width: sw as u32,
+        height: sh as u32,
+        rgba: &rgba,
+    };
+    let mut png = Vec::new();
+    encode_png_with(&frame, PngFilter::Adaptive, &mut png)?;
+    Ok(png)
+}
+
+/// A contact sheet of `frames` (all of one size, laid out in the order given) in memory:
+/// the PNG bytes [`SheetSink`] would write for them with `options`. For a page that embeds
+/// its sheet (`strider report`).
+pub fn encode_sheet(options: &SheetOptions, frames: &[Frame<'_>]) -> Result<Vec<u8>, EncodeError> {
+    let path = PathBuf::from("<memory>");
+    let Some(first) = frames.first() else {
+        return Err(EncodeError::NoFrames { path });
+    };
+    let size = (first.width, first.height);
+    let mut clip = None;
+    let mut cells = Vec::with_capacity(frames.len());
+    for (k, frame) in (0u32..).zip(frames) {
+        frame.validate()?;
+        check_size(&mut clip, &path, k, frame)?;
+        cells.push(shrink(frame, factor(frame.width, options.max_cell_width)));
+    }
+    compose(options, &path, size, cells.iter())
+}
+
 impl SheetSink {
     /// A sheet at `path` (a `.png`; its directory is created if missing).
     pub fn new(path: impl AsRef<Path>, options: SheetOptions) -> Result<Self, EncodeError> {
@@ -229,36 +289,7 @@ impl FrameSink for SheetSink {
             });
         };
         let t = Instant::now();
-        let n = u32::try_from(cells.len()).unwrap_or(u32::MAX);
-        let (sw, sh, cols) = self.sheet_size(n, w, h);
-        if sw > u64::from(MAX_DIMENSION) || sh > u64::from(MAX_DIMENSION) {
-            return Err(EncodeError::SheetTooLarge {
-                path: self.path.clone(),
-                width: sw,
-                height: sh,
-            });
-        }
-        let (sw, sh) = (sw as usize, sh as usize);
-        let g = self.options.gutter as usize;
-        let [r, gr, b] = self.options.gutter_rgb;
-        let mut rgba = [r, gr, b, 255].repeat(sw * sh);
-        for (slot, cell) in cells.values().enumerate() {
-            let (col, row) = (slot % cols as usize, slot / cols as usize);
-            let (cw, ch) = (cell.width as usize, cell.height as usize);
-            let x0 = g + col * (cw + g);
-            let y0 = g + row * (ch + g);
-            for y in 0..ch {
-                let dst = ((y0 + y) * sw + x0) * 4;
-                rgba[dst..dst + cw * 4].copy_from_slice(&cell.rgba[y * cw * 4..(y + 1) * cw * 4]);
-            }
-        }
-        let frame = Frame {
-            width: sw as u32,
-            height: sh as u32,
-            rgba: &rgba,
-        };
-        let mut png = Vec::new();
-        encode_png_with(&frame, PngFilter::Adaptive, &mut png)?;
+        let png = compose(&self.options, &self.path, (w, h), cells.values())?;
         self.counters.add_encode(t.elapsed());
         let t = Instant::now();
         // On an error the temporary is removed as it is dropped.

@@ -102,6 +102,47 @@ const MARGIN_LEFT: f32 = 84.0;
 const MARGIN_RIGHT: f32 = 28.0;
 const PLOT_TOP: f32 = 78.0;
 const MARGIN_BOTTOM: f32 = 58.0;
+/// Room above each ankle panel for its tag, pixels.
+const ANKLE_HEADING: f32 = 20.0;
+
+/// The horizontal axis of each figure of [`FILES`], in order, as [`render`] draws it from
+/// `curves`: the pixel columns of the axis's ends and the rows of the plot area.
+pub(super) fn axes(curves: &WalkCurves) -> Vec<super::FigureAxis> {
+    let t_end = curves.ankles.time.last().copied().unwrap_or(1.0);
+    let left = MARGIN_LEFT;
+    let right = WIDTH as f32 - MARGIN_RIGHT;
+    let bottom = HEIGHT as f32 - MARGIN_BOTTOM;
+    FILES
+        .iter()
+        .enumerate()
+        .map(|(k, &name)| {
+            if k < 2 {
+                // The ankle figures: two panels, from the first's top to the second's bottom.
+                super::FigureAxis {
+                    name,
+                    quantity: super::XQuantity::Time,
+                    lo: 0.0,
+                    hi: t_end,
+                    left,
+                    right,
+                    top: PLOT_TOP + ANKLE_HEADING,
+                    bottom,
+                }
+            } else {
+                super::FigureAxis {
+                    name,
+                    quantity: super::XQuantity::CyclePercent,
+                    lo: 0.0,
+                    hi: 100.0,
+                    left,
+                    right,
+                    top: PLOT_TOP + 4.0,
+                    bottom,
+                }
+            }
+        })
+        .collect()
+}
 
 fn ankle_figure(s: &AnkleSeries, q: Quantity, text: &mut TextRenderer) -> Pixmap {
     let mut c = Canvas::new(WIDTH, HEIGHT, text);
@@ -138,7 +179,7 @@ fn ankle_figure(s: &AnkleSeries, q: Quantity, text: &mut TextRenderer) -> Pixmap
         PLOT_TOP - 26.0,
     );
     let bottom = HEIGHT as f32 - MARGIN_BOTTOM;
-    let heading = 20.0;
+    let heading = ANKLE_HEADING;
     let gap = 14.0;
     let h = (bottom - PLOT_TOP - 2.0 * heading - gap) / 2.0;
     let tags = match q {

@@ -49,6 +49,59 @@ pub fn render_plots(scene: &Scene) -> Result<Vec<(&'static str, Pixmap)>, PlotEr
     Ok(figures::render(&curves))
 }
 
+/// What a figure's horizontal axis measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum XQuantity {
+    /// Scene time, s (the ankle figures: from 0 over the first [`CYCLES`] cycles).
+    Time,
+    /// The left gait cycle, % from heel strike (the joint figures).
+    CyclePercent,
+}
+
+/// Where a figure's horizontal axis lies in its image, so a marker can be laid over the
+/// PNG at a value: the value `lo` is at pixel column `left`, `hi` at `right`, linearly
+/// between; the plot area spans rows `top` to `bottom` (all panels of a figure).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FigureAxis {
+    /// The figure's file name (one of [`FILES`]).
+    pub name: &'static str,
+    /// What the axis measures.
+    pub quantity: XQuantity,
+    /// The value at the left end.
+    pub lo: f64,
+    /// The value at the right end.
+    pub hi: f64,
+    /// Pixel column of `lo`.
+    pub left: f32,
+    /// Pixel column of `hi`.
+    pub right: f32,
+    /// Top row of the plot area, pixels.
+    pub top: f32,
+    /// Bottom row of the plot area, pixels.
+    pub bottom: f32,
+}
+
+/// One rendered figure with its horizontal axis.
+#[derive(Debug, Clone)]
+pub struct Figure {
+    /// The figure's file name (one of [`FILES`]).
+    pub name: &'static str,
+    /// The image, [`WIDTH`]×[`HEIGHT`].
+    pub pixmap: Pixmap,
+    /// Its horizontal axis.
+    pub axis: FigureAxis,
+}
+
+/// As [`render_plots`], with each figure's horizontal axis (for laying a marker over it).
+pub fn render_figures(scene: &Scene) -> Result<Vec<Figure>, PlotError> {
+    let curves = data::walk_curves(scene)?;
+    Ok(figures::render(&curves)
+        .into_iter()
+        .zip(figures::axes(&curves))
+        .map(|((name, pixmap), axis)| Figure { name, pixmap, axis })
+        .collect())
+}
+
 /// Renders the scene's figures and writes them into `dir` (created if missing), each
 /// through a temporary file of its own and a rename (the atomic-write routine of every
 /// output, `encode::atomic`). Returns the paths written.

@@ -53,6 +53,7 @@ pub mod motion;
 pub mod pipeline;
 pub mod plot;
 pub(crate) mod render;
+pub mod report;
 pub mod scene;
 pub mod skeleton;
 pub mod xml;

@@ -10,6 +10,7 @@ pub mod join;
 pub mod meta;
 pub mod outputs;
 pub mod plan;
+pub mod report;
 pub mod validate;
 
 use std::io::IsTerminal;
@@ -71,6 +72,11 @@ pub enum Command {
     /// flexion against normative curves, as PNG figures.
     #[command(after_help = EXIT_CODES)]
     Plot(PlotArgs),
+    /// Write one self-contained, offline HTML page of a scene's walk: the clip, a frame
+    /// scrubber that moves a marker over the figures, the figures of `plot`, a contact
+    /// sheet and the `analyze` table.
+    #[command(after_help = EXIT_CODES)]
+    Report(report::ReportArgs),
     /// Render scenes and compare their frames with reference images (golden tests of your
     /// own scenes).
     ///
@@ -655,6 +661,7 @@ pub fn main() -> i32 {
         Command::Analyze(a) => analyze(a, &cli.figure_dirs),
         Command::Export(a) => export(a, &cli.figure_dirs),
         Command::Plot(a) => plot(a, &cli.figure_dirs),
+        Command::Report(a) => report::run(a, &cli.figure_dirs),
         // Its own exit codes: 1 is a differing frame, 2 any error.
         Command::Check(a) => return check::main(a, &cli.figure_dirs),
         Command::Plan(a) => plan::run(a, &cli.figure_dirs),

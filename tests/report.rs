@@ -2,7 +2,7 @@
 //! frames are the scene's; bad input writes nothing; and, where a headless Chromium is
 //! installed (`.ci/run` installs Debian's `chromium-headless-shell`), the page opened in it:
 //! the scrubber script ran and a screenshot of the text-free part of the page matches
-//! `golden/report_*.png`.
+//! `golden/report/*.png` (`GOLDEN=update` rewrites them, outside CI).
 
 mod common;
 
@@ -259,9 +259,9 @@ fn regions(shot: &image::RgbaImage) -> [(&'static str, image::RgbaImage); 2] {
     // 16 px of padding; a 48 px title bar; the viewer (frame + 56 px); 16 px; the figures,
     // 400 × 250, 12 px apart: three to a row in a 1280 px window.
     [
-        ("report_frame.png", crop(shot, 16, 48, 320, 240)),
+        ("frame.png", crop(shot, 16, 48, 320, 240)),
         (
-            "report_figures.png",
+            "figures.png",
             crop(shot, 16, 48 + 240 + 56 + 16, 3 * 400 + 2 * 12, 250),
         ),
     ]
@@ -314,7 +314,7 @@ fn the_page_works_in_a_headless_browser() {
     };
     let mut failures = Vec::new();
     for (name, actual) in regions(&shot) {
-        let golden = repo_path("golden").join(name);
+        let golden = repo_path("golden/report").join(name);
         if update {
             actual.save(&golden).expect("write the golden");
             eprintln!("wrote {}", golden.display());
@@ -328,7 +328,7 @@ fn the_page_works_in_a_headless_browser() {
         )
         .expect("compare");
         if !diff.passed {
-            let shown = common::write_diff(name, &expected, &actual, 48);
+            let shown = common::write_diff(&format!("report_{name}"), &expected, &actual, 48);
             failures.push(format!(
                 "{name}: {} pixels differ (largest channel difference {}); see {}",
                 diff.differing,

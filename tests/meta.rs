@@ -9,13 +9,14 @@ use std::process::{Command, Output};
 use common::{assert_success, stderr, strider, TempDir};
 
 /// Every subcommand of the command line.
-const SUBCOMMANDS: [&str; 13] = [
+const SUBCOMMANDS: [&str; 14] = [
     "render",
     "info",
     "ik",
     "analyze",
     "export",
     "plot",
+    "report",
     "check",
     "plan",
     "join",

@@ -118,3 +118,30 @@ fn one_frame_of_a_long_scene_with_a_goal_checks_reach_at_that_frame_only() {
         "the reach check sampled other frames than the one rendered: {err}"
     );
 }
+
+/// Peak memory of one 640×480 frame whose overlays reach back over the whole scene: its
+/// own buffers (about 12 MB), not the scene's length. Sampling the whole walk's path on
+/// the 277 Hz grid, with HUD values at every sample, took over 100 MB (and 6 to 13 s).
+const OVERLAY_MEMORY_LIMIT: u64 = 48 << 20;
+
+/// One frame of a million-frame scene with a trail of the whole walk and a HUD costs what
+/// the frame can show: the trail is thinned with age (a fixed number of points per octave
+/// of age), and the HUD's values are computed over its window only.
+#[test]
+fn one_frame_with_a_trail_of_an_hours_walk_and_a_hud_is_bounded() {
+    for hud in ["knee", "ankle-speed"] {
+        let xml = format!(
+            r#"<scene fps="277" duration="3600">
+  <walk velocity="1.3"/>
+  <overlay trail="all" hud="{hud}"/>
+  <image width="640" height="480"/>
+</scene>"#
+        );
+        let (err, peak) = run_frames(&format!("trail-all-{hud}"), &xml, "997000..997001");
+        assert!(
+            peak <= OVERLAY_MEMORY_LIMIT,
+            "{hud}: peak memory {peak} bytes"
+        );
+        assert!(!err.contains("warning:"), "{hud}: {err}");
+    }
+}

@@ -1,13 +1,15 @@
 //! Per-clip overlay data: the trajectory, contact and HUD samples and the footprints a
 //! clip's frames draw, sampled from the walk plan once before the frames.
 
+use std::ops::Range;
+
 use glam::DVec3;
 
 use crate::gait::plan::Contact;
 use crate::gait::WalkPlan;
 use crate::motion::Animator;
 use crate::render::hud::HudCurves;
-use crate::render::{legs_of, ClipData, Footprint, Samples};
+use crate::render::{legs_of, ClipData, Footprint, Samples, TrailPath};
 use crate::scene::{Hud, Scene, Trail};
 use crate::skeleton::Side;
 
@@ -29,10 +31,10 @@ fn knee_flexion(plan: &WalkPlan, side: Side, t: f64) -> f64 {
     180.0 - inner.to_degrees()
 }
 
-/// The curve HUD's values at the sample times, and an axis that fits one cycle of the
-/// walk's steady stretch (its fastest and most flexed part), so it does not depend on the
-/// frames rendered.
-fn hud_curves(plan: &WalkPlan, s: &Samples, hud: Hud) -> HudCurves {
+/// The curve HUD's values at the sample positions `window` (those its window reaches in
+/// the clip's frames), and an axis that fits one cycle of the walk's steady stretch (its
+/// fastest and most flexed part), so it does not depend on the frames rendered.
+fn hud_curves(plan: &WalkPlan, s: &Samples, hud: Hud, window: Range<usize>) -> HudCurves {
     let n = s.pelvis.len();
     let speed = |pts: &[DVec3], k: usize| -> f64 {
         let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
@@ -43,10 +45,12 @@ fn hud_curves(plan: &WalkPlan, s: &Samples, hud: Hud) -> HudCurves {
     };
     let values: Vec<[f64; 2]> = match hud {
         Hud::None => return HudCurves::default(),
-        Hud::AnkleSpeed => (0..n)
+        Hud::AnkleSpeed => window
+            .clone()
             .map(|k| [speed(&s.left, k), speed(&s.right, k)])
             .collect(),
-        Hud::Knee => (0..n)
+        Hud::Knee => window
+            .clone()
             .map(|k| {
                 let t = s.time(k);
                 [
@@ -82,6 +86,7 @@ fn hud_curves(plan: &WalkPlan, s: &Samples, hud: Hud) -> HudCurves {
         .fold(0.0f64, f64::max);
     let (axis_max, grid_step) = HudCurves::axis_for(peak);
     HudCurves {
+        first: window.start,
         values,
         axis_max,
         grid_step,
@@ -118,9 +123,15 @@ pub(crate) fn clip_data(scene: &Scene, animator: &Animator, times: (f64, f64)) -
             back = back.max(s);
             want = true;
         }
+        // The whole path is sampled on its own, thinned with age (`TrailPath`).
         Trail::All => {
-            back = back.max(t_a);
-            want = true;
+            clip.path = TrailPath::new(sample_step(fps), times, |t| {
+                [
+                    plan.foot(Side::Left, t).ankle,
+                    plan.foot(Side::Right, t).ankle,
+                    plan.pelvis(t).position,
+                ]
+            });
         }
     }
     if o.phase_strip || o.hud != Hud::None {
@@ -154,7 +165,9 @@ pub(crate) fn clip_data(scene: &Scene, animator: &Animator, times: (f64, f64)) -
             s.stance
                 .push([l.contact != Contact::Swing, r.contact != Contact::Swing]);
         }
-        clip.hud = hud_curves(plan, &s, o.hud);
+        let half = 0.5 * o.phase_window;
+        let window = s.range(t_a - half, t_b + half);
+        clip.hud = hud_curves(plan, &s, o.hud, window);
         clip.samples = s;
     }
     if scene.look.footprints {

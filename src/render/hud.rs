@@ -116,18 +116,13 @@ pub(crate) fn draw_hud(r: &mut OverlayScratch, list: &mut DisplayList, f: &Frame
     for (side, &col) in cols.iter().enumerate() {
         r.points.clear();
         for k in range.clone() {
-            let value = hud.values[k][side];
-            r.points.push((to_x(s.time(k)), to_y(value)));
+            if let Some(v) = hud.at(k) {
+                r.points.push((to_x(s.time(k)), to_y(v[side])));
+            }
         }
         trail(&mut r.points, list, col, false, 1.6 * ui);
-        if let Some(k) = now.clone().next() {
-            dot(
-                list,
-                to_x(s.time(k)),
-                to_y(hud.values[k][side]),
-                2.6 * ui,
-                col,
-            );
+        if let Some((k, v)) = now.clone().next().and_then(|k| Some((k, hud.at(k)?))) {
+            dot(list, to_x(s.time(k)), to_y(v[side]), 2.6 * ui, col);
         }
     }
     // Now.

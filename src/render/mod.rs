@@ -54,7 +54,7 @@ use tiny_skia::Pixmap;
 
 pub use self::band::BAND_ROWS;
 pub use self::display_list::DisplayList;
-pub use self::input::{ClipData, Footprint, FrameInput, Samples};
+pub use self::input::{ClipData, Footprint, FrameInput, Samples, TrailPath};
 
 use self::colour::color;
 use self::display_list::RasterScratch;
@@ -270,6 +270,39 @@ mod tests {
                 "{trail:?}"
             );
         }
+    }
+
+    #[test]
+    fn a_thinned_trail_is_the_same_whatever_range_it_is_rendered_in() {
+        // Five minutes in, the 60 Hz grid is past the trail's whole stretch (2 × 4096
+        // samples): the trail is thinned, by a rule of the frame's time alone.
+        let xml = r#"<scene fps="30" duration="310"><walk/>
+            <overlay trail="all" hud="knee"/><image width="160" height="120"/></scene>"#;
+        let s = scene::parse(xml.as_bytes(), std::path::Path::new("s.xml"), ".".as_ref())
+            .expect("scene");
+        let frame = 9000;
+        let render = |range: std::ops::Range<usize>| {
+            let src = FrameSource::for_range(&s, range).expect("scene");
+            assert!(!src.clip().path.is_empty());
+            let mut scratch = src.scratch().expect("scratch");
+            src.render(frame, &mut scratch)
+                .expect("frame")
+                .data()
+                .to_vec()
+        };
+        let one = render(frame..frame + 1);
+        assert!(one == render(frame - 10..frame + 1), "a short range");
+        assert!(one == render(0..frame + 5), "from the start");
+        let mut none = s.clone();
+        none.overlay.trail = Trail::None;
+        let src = FrameSource::for_range(&none, frame..frame + 1).expect("scene");
+        let mut scratch = src.scratch().expect("scratch");
+        let px = src
+            .render(frame, &mut scratch)
+            .expect("frame")
+            .data()
+            .to_vec();
+        assert!(differing(&one, &px) > 50, "the thinned trail is drawn");
     }
 
     #[test]

@@ -20,14 +20,14 @@ use crate::scene::Trail;
 /// Draws all overlays the scene asks for.
 pub(crate) fn draw_overlays(r: &mut OverlayScratch, list: &mut DisplayList, f: &FrameInput<'_>) {
     let o = f.overlay;
-    if o.trail != Trail::None && !f.clip.samples.pelvis.is_empty() {
+    let has_trail = match o.trail {
+        Trail::None => false,
+        Trail::Seconds(_) => !f.clip.samples.pelvis.is_empty(),
+        Trail::All => !f.clip.path.is_empty(),
+    };
+    if has_trail {
         let s = &f.clip.samples;
         let ui = f.image.height as f32 / 480.0;
-        let (from, fade) = match o.trail {
-            Trail::Seconds(len) => (f.t - len, true),
-            // The whole path starts at time 0, even if samples reach back further.
-            _ => (0.0, false),
-        };
         let now = |which: usize| -> DVec3 {
             match which {
                 0 => f.clip.legs[0].map(|l| f.world.pos[l.ankle]),
@@ -55,12 +55,24 @@ pub(crate) fn draw_overlays(r: &mut OverlayScratch, list: &mut DisplayList, f: &
             if !on {
                 continue;
             }
-            let range = s.range(from, f.t);
             r.points.clear();
-            for p in &pts[range] {
-                let q = f.camera.project(*p);
-                r.points.push((q.x, q.y));
-            }
+            let fade = match o.trail {
+                Trail::Seconds(len) => {
+                    for p in &pts[s.range(f.t - len, f.t)] {
+                        let q = f.camera.project(*p);
+                        r.points.push((q.x, q.y));
+                    }
+                    true
+                }
+                // The whole path from time 0, thinned with age (see `trail_grid`).
+                _ => {
+                    f.clip.path.drawn(f.t, |p| {
+                        let q = f.camera.project(p[which]);
+                        r.points.push((q.x, q.y));
+                    });
+                    false
+                }
+            };
             let cur = f.camera.project(now(which));
             r.points.push((cur.x, cur.y));
             trail(&mut r.points, list, col, fade, 2.0 * ui);

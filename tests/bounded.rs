@@ -145,3 +145,69 @@ fn one_frame_with_a_trail_of_an_hours_walk_and_a_hud_is_bounded() {
         assert!(!err.contains("warning:"), "{hud}: {err}");
     }
 }
+
+/// Peak memory of `strider analyze` of a long scene: the analysis streams the samples
+/// (two passes, nothing kept per sample), so it does not grow with the scene. It kept
+/// every sample's joints, foot points and angles: 157 MB for these 120 000 samples, 0.9 GB
+/// at a million.
+const ANALYZE_MEMORY_LIMIT: u64 = 64 << 20;
+
+/// The child's peak resident memory so far (`VmHWM`), bytes; `None` off Linux.
+fn peak_rss(pid: u32) -> Option<u64> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+#[test]
+fn analyze_of_a_long_scene_streams_its_samples() {
+    let dir = common::TempDir::new("analyze-long");
+    let scene = dir.join("scene.xml");
+    std::fs::write(
+        &scene,
+        r#"<scene fps="100" duration="1200"><walk velocity="1.3"/></scene>"#,
+    )
+    .expect("scene");
+    let mut child = common::strider()
+        .arg("analyze")
+        .arg(&scene)
+        .arg("--json")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("strider runs");
+    // Read the output on a thread so a full pipe never blocks the child.
+    let mut stdout = child.stdout.take().expect("stdout");
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = stdout.read_to_string(&mut s);
+        s
+    });
+    let started = Instant::now();
+    let mut peak = 0;
+    let status = loop {
+        if let Some(p) = peak_rss(child.id()) {
+            peak = peak.max(p);
+        }
+        if let Some(s) = child.try_wait().expect("wait") {
+            break s;
+        }
+        if started.elapsed() > HANG_GUARD {
+            let _ = child.kill();
+            panic!("analyze still running after {HANG_GUARD:?}");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    let json = reader.join().expect("reader");
+    assert!(status.success(), "{status}");
+    assert!(json.contains("\"frames\":120000"), "{json}");
+    assert!(json.contains("\"cycles\":"), "{json}");
+    if std::path::Path::new("/proc/self/status").exists() {
+        assert!(peak > 0, "no memory reading");
+        assert!(
+            peak <= ANALYZE_MEMORY_LIMIT,
+            "peak memory {peak} bytes (at least)"
+        );
+    }
+}

@@ -268,11 +268,35 @@ fn analyze_ends_on_sigterm() {
         r#"<scene fps="1000" duration="1000"><walk velocity="1.3"/></scene>"#,
     )
     .expect("scene");
-    let mut child = spawn(&["analyze".as_ref(), scene.as_os_str()]);
-    std::thread::sleep(Duration::from_millis(300));
-    still_running(&mut child, "analyze");
-    let (code, err) = terminate(child, "analyze");
-    assert_eq!(code, Some(130), "{err}");
+    for wait in [300, 1500] {
+        let mut child = spawn(&["analyze".as_ref(), scene.as_os_str()]);
+        // Early (the motion build, or the first pass), then well inside the sampling
+        // (the million samples take seconds a pass).
+        std::thread::sleep(Duration::from_millis(wait));
+        still_running(&mut child, "analyze");
+        let (code, err) = terminate(child, "analyze");
+        assert_eq!(code, Some(130), "{err}");
+        // Stopped by its own check of the flag, not by the grace period's forced exit.
+        assert!(
+            err.contains("error: interrupted") && !err.contains("exiting now"),
+            "after {wait} ms: {err}"
+        );
+    }
+}
+
+#[test]
+fn an_analysis_stops_when_cancelled() {
+    let scene = strider::scene::builtin();
+    let animator = strider::motion::Animator::build(&scene, &Cancel::new()).expect("motion");
+    let cancel = Cancel::new();
+    cancel.cancel();
+    let r = strider::analyze::analyze_cancellable(&scene, &animator, 1, &cancel);
+    assert!(
+        matches!(r, Err(strider::analyze::AnalyzeError::Interrupted)),
+        "{r:?}"
+    );
+    let r = strider::analyze::analyze_cancellable(&scene, &animator, 1, &Cancel::new());
+    assert!(r.is_ok(), "{r:?}");
 }
 
 /// ffmpeg stopped (it reads nothing; strider blocks writing to it): SIGTERM still ends

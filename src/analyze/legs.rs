@@ -21,7 +21,9 @@ use std::fmt::Write as _;
 use glam::DVec3;
 
 use super::norms::NORMATIVE_CSV;
+use super::upper::CycleMean;
 use crate::motion::Animator;
+use crate::pipeline::Cancel;
 use crate::scene::Scene;
 use crate::skeleton::{Pose, Side, Skeleton, WorldPose};
 
@@ -135,28 +137,32 @@ fn peak(c: &[f64], range: std::ops::RangeInclusive<usize>, max: bool) -> (f64, f
 }
 
 /// Measures the legs and pelvis of the scene's walk at `rate` samples per second over the
-/// steady span `steady` (s), from the left heel strikes `strikes` and all heel strikes
-/// `all_strikes` (s, sorted).
+/// steady span `steady` (s), from the left heel strikes and all heel strikes (s, sorted),
+/// sample by sample: its memory does not grow with the samples.
+/// `visit(i, world)` is called with every sample's world pose (a second pass of the
+/// analysis rides on this one). `None` when `cancel` is raised (checked every few hundred
+/// samples).
 pub fn measure(
     scene: &Scene,
     animator: &Animator,
     rate: f64,
     steady: (f64, f64),
-    strikes: &[f64],
-    all_strikes: &[f64],
-) -> LegsReport {
+    (strikes, all_strikes): (&[f64], &[f64]),
+    cancel: &Cancel,
+    visit: &mut dyn FnMut(usize, &WorldPose),
+) -> Option<LegsReport> {
     let sk: &Skeleton = &scene.skeleton;
     let mut rep = LegsReport::default();
     let (Some(leg), Some(_)) = (sk.leg(Side::Left), sk.leg(Side::Right)) else {
-        return rep;
+        return Some(rep);
     };
     let Some(plan) = animator.plan() else {
-        return rep;
+        return Some(rep);
     };
     let tc = plan.params().t_cycle;
     let n = (scene.duration * rate).round() as usize;
     if n < 3 {
-        return rep;
+        return Some(rep);
     }
     let dt = 1.0 / rate;
     // Leg joints: the hips and everything below them.
@@ -188,14 +194,45 @@ pub fn measure(
         local: Vec::new(),
     };
     let mut world = WorldPose::default();
-    let mut series: [Vec<f64>; 4] = Default::default();
-    let mut root = Vec::with_capacity(n);
-    let mut yaw = Vec::with_capacity(n);
+    // Time-normalised steady left cycles.
+    let cycles: Vec<(f64, f64)> = strikes
+        .windows(2)
+        .map(|w| (w[0], w[1]))
+        .filter(|&(t0, t1)| t0 >= steady.0 && t1 <= steady.1)
+        .collect();
+    let mut curves = CycleMean::<4>::new(cycles, GRID, dt, n);
+    // The pelvis's lowest point in each step, from half a step before its heel strike to
+    // half a step after the next: the sample windows, in order of their first sample,
+    // each with its lowest sample so far (height, time).
+    let mut windows: Vec<(usize, usize, f64, (f64, f64))> = Vec::new();
+    for w in all_strikes.windows(2) {
+        let (t0, t1) = (w[0], w[1]);
+        let half = 0.5 * (t1 - t0);
+        if t0 - half < steady.0 || t1 > steady.1 {
+            continue;
+        }
+        let (a, b) = (
+            ((t0 - half) / dt).ceil() as usize,
+            ((t1 - half) / dt) as usize,
+        );
+        windows.push((a, b.min(n - 1), t0, (f64::INFINITY, t0)));
+    }
+    let mut order: Vec<usize> = (0..windows.len()).collect();
+    order.sort_by_key(|&k| windows[k].0);
+    let (mut next_window, mut open): (usize, Vec<usize>) = (0, Vec::new());
+    let (mut yaw, mut height) = (
+        (f64::INFINITY, f64::NEG_INFINITY),
+        (f64::INFINITY, f64::NEG_INFINITY),
+    );
     let mut prev: [Vec<DVec3>; 2] = [Vec::new(), Vec::new()];
     let mut worst = (0.0f64, String::new(), 0.0);
     for i in 0..n {
+        if i % 256 == 0 && cancel.is_cancelled() {
+            return None;
+        }
         let t = i as f64 * dt;
         animator.world_at(sk, t, &mut pose, &mut world);
+        visit(i, &world);
         let (h, k, a) = (
             world.pos[leg.hip],
             world.pos[leg.knee],
@@ -203,16 +240,39 @@ pub fn measure(
         );
         let heel = sk.site_world(leg.heel, &world);
         let ball = a + world.rot[leg.ankle] * ball_rest;
-        series[0].push((k - h).angle_between(a - k).to_degrees());
         let thigh = k - h;
-        series[1].push(thigh.z.atan2(-thigh.y).to_degrees());
         let foot = ball - heel;
-        series[2].push(rest_ankle - (k - a).angle_between(foot).to_degrees());
         let (z, y) = sagittal(foot);
-        series[3].push(y.atan2(z).to_degrees() - rest_pitch);
-        root.push(world.pos[0]);
-        let f = world.rot[0] * DVec3::Z;
-        yaw.push(f.x.atan2(f.z).to_degrees());
+        curves.push(
+            i,
+            [
+                (k - h).angle_between(a - k).to_degrees(),
+                thigh.z.atan2(-thigh.y).to_degrees(),
+                rest_ankle - (k - a).angle_between(foot).to_degrees(),
+                y.atan2(z).to_degrees() - rest_pitch,
+            ],
+        );
+        let root = world.pos[0];
+        if (steady.0..=steady.1).contains(&t) {
+            let f = world.rot[0] * DVec3::Z;
+            let v = f.x.atan2(f.z).to_degrees();
+            yaw = (yaw.0.min(v), yaw.1.max(v));
+            height = (height.0.min(root.y), height.1.max(root.y));
+        }
+        while next_window < order.len() && windows[order[next_window]].0 <= i {
+            open.push(order[next_window]);
+            next_window += 1;
+        }
+        open.retain(|&w| {
+            let (_, b, _, best) = &mut windows[w];
+            if i > *b {
+                return false;
+            }
+            if root.y < best.0 {
+                *best = (root.y, t);
+            }
+            true
+        });
         if i >= 2 {
             for (j, name) in sk.names().iter().enumerate() {
                 if !leg_joint[j] {
@@ -230,75 +290,22 @@ pub fn measure(
         prev[1].clone_from(&world.pos);
     }
     rep.max_velocity_jump = worst;
-    // Time-normalised steady left cycles.
-    let at = |s: &[f64], t: f64| {
-        let x = t / dt;
-        let i = (x.floor().max(0.0) as usize).min(n - 2);
-        let f = x - i as f64;
-        s[i] * (1.0 - f) + s[i + 1] * f
-    };
-    let mut curves: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; GRID]);
-    for w in strikes.windows(2) {
-        let (t0, t1) = (w[0], w[1]);
-        if !(t0 >= steady.0 && t1 <= steady.1) {
-            continue;
-        }
-        for (c, s) in curves.iter_mut().zip(series.iter()) {
-            for (j, v) in c.iter_mut().enumerate() {
-                *v += at(s, t0 + (t1 - t0) * j as f64 / (GRID - 1) as f64);
-            }
-        }
-        rep.cycles += 1;
-    }
-    // The pelvis over the steady stretch.
-    let steady_i: Vec<usize> = (0..n)
-        .filter(|&i| (steady.0..=steady.1).contains(&(i as f64 * dt)))
-        .collect();
-    let range = |v: &mut dyn Iterator<Item = f64>| {
-        let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |a, x| {
-            (a.0.min(x), a.1.max(x))
-        });
-        if hi >= lo {
-            hi - lo
-        } else {
-            0.0
-        }
-    };
-    rep.pelvis_rotation_range = range(&mut steady_i.iter().map(|&i| yaw[i]));
-    rep.pelvis_vertical_cm = 100.0 * range(&mut steady_i.iter().map(|&i| root[i].y));
-    // The pelvis's lowest point in each step, from half a step before its heel strike to
-    // half a step after the next, as a percent of the cycle after the strike.
+    let range = |(lo, hi): (f64, f64)| if hi >= lo { hi - lo } else { 0.0 };
+    rep.pelvis_rotation_range = range(yaw);
+    rep.pelvis_vertical_cm = 100.0 * range(height);
     let mut after = (f64::INFINITY, f64::NEG_INFINITY);
-    for w in all_strikes.windows(2) {
-        let (t0, t1) = (w[0], w[1]);
-        let half = 0.5 * (t1 - t0);
-        if t0 - half < steady.0 || t1 > steady.1 {
-            continue;
-        }
-        let (a, b) = (
-            ((t0 - half) / dt).ceil() as usize,
-            ((t1 - half) / dt) as usize,
-        );
-        let mut best = (f64::INFINITY, t0);
-        for (i, r) in root.iter().enumerate().take(b.min(n - 1) + 1).skip(a) {
-            if r.y < best.0 {
-                best = (r.y, i as f64 * dt);
-            }
-        }
+    for &(_, _, t0, best) in &windows {
         let p = 100.0 * (best.1 - t0) / tc;
         after = (after.0.min(p), after.1.max(p));
     }
     if after.0.is_finite() {
         rep.pelvis_min_after_strike_pct = after;
     }
-    if rep.cycles == 0 {
-        return rep;
-    }
-    for c in curves.iter_mut() {
-        for v in c.iter_mut() {
-            *v /= rep.cycles as f64;
-        }
-    }
+    rep.cycles = curves.count();
+    let Some(curves) = curves.means() else {
+        return Some(rep);
+    };
+
     let pct = |p: f64| ((p / 100.0) * (GRID - 1) as f64).round() as usize;
     let knee = &curves[0];
     rep.knee_heel_strike = knee[0];
@@ -319,7 +326,7 @@ pub fn measure(
     rep.ankle_shape = shape(&curves[2], &norm_column(NORMATIVE_CSV, 5));
     rep.foot_pitch_shape = shape(&curves[3], &norm_column(FOOT_PITCH_CSV, 1));
     rep.curves = curves;
-    rep
+    Some(rep)
 }
 
 impl LegsReport {

@@ -15,6 +15,7 @@ use std::fmt::Write as _;
 use glam::DVec3;
 
 use crate::motion::Animator;
+use crate::pipeline::Cancel;
 use crate::scene::Scene;
 use crate::skeleton::{Pose, Side, Skeleton, WorldPose};
 
@@ -147,6 +148,9 @@ pub enum AnalyzeError {
         "the scene is too short to measure: it needs at least two full gait cycles ({0:.2} s)"
     )]
     TooShort(f64),
+    /// Cancelled (SIGINT/SIGTERM) before the analysis finished.
+    #[error("interrupted")]
+    Interrupted,
 }
 
 fn foot_points(sk: &Skeleton, world: &WorldPose, side: Side) -> Option<[DVec3; 3]> {
@@ -177,6 +181,205 @@ pub fn analyze_with(
     animator: &Animator,
     samples_per_frame: usize,
 ) -> Result<GaitReport, AnalyzeError> {
+    analyze_cancellable(scene, animator, samples_per_frame, &Cancel::new())
+}
+
+/// Velocity jumps kept one by one for their median up to this many; beyond, the median is
+/// found from histograms of their bits ([`Median`]).
+const EXACT_MEDIAN: usize = 1 << 22;
+
+/// The median of a stream of values in bounded memory: exact (every value kept) up to
+/// [`EXACT_MEDIAN`] values; beyond, the values' order-preserving bit patterns are counted
+/// in a histogram of their top 16 bits, and a second pass over the same values counts the
+/// next 20 bits of those in the median's bucket: the median to 36 bits (sign, exponent and
+/// 24 bits of mantissa, a relative error under 1e-7), rounded down.
+struct Median {
+    exact: Option<Vec<f64>>,
+    count: u64,
+    coarse: Vec<u64>,
+    /// The second pass: the coarse bucket and rank in it, and the fine counts.
+    fine: Option<(u64, u64, Vec<u64>)>,
+}
+
+impl Median {
+    fn new() -> Median {
+        Median {
+            exact: Some(Vec::new()),
+            count: 0,
+            coarse: vec![0; 1 << 16],
+            fine: None,
+        }
+    }
+
+    /// A value's bits, ordered as `f64::total_cmp` orders the values.
+    fn key(v: f64) -> u64 {
+        let b = v.to_bits();
+        if b >> 63 == 1 {
+            !b
+        } else {
+            b | 1 << 63
+        }
+    }
+
+    fn value(key: u64) -> f64 {
+        if key >> 63 == 1 {
+            f64::from_bits(key & !(1 << 63))
+        } else {
+            f64::from_bits(!key)
+        }
+    }
+
+    /// First pass.
+    fn push(&mut self, v: f64) {
+        self.count += 1;
+        self.coarse[(Self::key(v) >> 48) as usize] += 1;
+        if let Some(e) = &mut self.exact {
+            if e.len() < EXACT_MEDIAN {
+                e.push(v);
+            } else {
+                self.exact = None;
+            }
+        }
+    }
+
+    /// Whether a second pass over the same values is needed.
+    fn needs_second(&self) -> bool {
+        self.exact.is_none()
+    }
+
+    /// Second pass: the same values again, in any order.
+    fn second(&mut self, v: f64) {
+        if self.fine.is_none() {
+            let mut rank = self.count / 2;
+            let mut bucket = 0;
+            for (b, &c) in self.coarse.iter().enumerate() {
+                if rank < c {
+                    bucket = b as u64;
+                    break;
+                }
+                rank -= c;
+            }
+            self.fine = Some((bucket, rank, vec![0; 1 << 20]));
+        }
+        let k = Self::key(v);
+        if let Some((bucket, _, fine)) = &mut self.fine {
+            if k >> 48 == *bucket {
+                fine[((k >> 28) & 0xf_ffff) as usize] += 1;
+            }
+        }
+    }
+
+    fn finish(mut self) -> f64 {
+        if let Some(e) = &mut self.exact {
+            e.sort_by(f64::total_cmp);
+            return e.get(e.len() / 2).copied().unwrap_or(0.0);
+        }
+        let Some((bucket, mut rank, fine)) = self.fine else {
+            return 0.0;
+        };
+        for (b, &c) in fine.iter().enumerate() {
+            if rank < c {
+                return Self::value(bucket << 48 | (b as u64) << 28);
+            }
+            rank -= c;
+        }
+        0.0
+    }
+}
+
+/// One foot's contact measures, gathered sample by sample.
+struct FootStream {
+    /// The previous sample: lowest point's height, heel, ball and toe.
+    prev: Option<(f64, [DVec3; 3])>,
+    /// Heel strikes: time, s, and the heel's forward position at the sample nearest it.
+    strikes: Vec<(f64, f64)>,
+    contact: usize,
+    slide: f64,
+    worst_slide: f64,
+    /// The swing under way: its first sample, its lowest points' heights and its highest
+    /// toe.
+    swing: Option<(usize, Vec<f64>, f64)>,
+    toe_max: f64,
+    clear: f64,
+    lowest: f64,
+}
+
+impl FootStream {
+    fn new() -> FootStream {
+        FootStream {
+            prev: None,
+            strikes: Vec::new(),
+            contact: 0,
+            slide: 0.0,
+            worst_slide: 0.0,
+            swing: None,
+            toe_max: f64::NEG_INFINITY,
+            clear: f64::INFINITY,
+            lowest: f64::INFINITY,
+        }
+    }
+
+    /// Sample `i` (at `dt` spacing, `n` in all) with the foot's points `pts`.
+    fn push(&mut self, i: usize, pts: [DVec3; 3], dt: f64, n: usize) {
+        let low = pts.iter().map(|p| p.y).fold(f64::INFINITY, f64::min);
+        self.lowest = self.lowest.min(low);
+        let on = low <= CONTACT_HEIGHT;
+        if let Some((a, prev_pts)) = self.prev {
+            if a > CONTACT_HEIGHT && on {
+                let f = (a - CONTACT_HEIGHT) / (a - low);
+                let t = (i as f64 - 1.0 + f) * dt;
+                let k = ((t / dt).round() as usize).min(n - 1);
+                let heel = if k + 1 == i { prev_pts[0] } else { pts[0] };
+                self.strikes.push((t, heel.z));
+            }
+            // Slide: for every pair of samples where a point is on the ground in both,
+            // its horizontal travel, summed over one stance.
+            if on {
+                for (p, q) in prev_pts.iter().zip(pts.iter()) {
+                    if p.y <= CONTACT_HEIGHT && q.y <= CONTACT_HEIGHT {
+                        self.slide += ((q.x - p.x).powi(2) + (q.z - p.z).powi(2)).sqrt() / 3.0;
+                    }
+                }
+            } else {
+                self.worst_slide = self.worst_slide.max(self.slide);
+                self.slide = 0.0;
+            }
+        }
+        // Swings: the toe's highest point, and the lowest foot point over the middle
+        // half, of each whole swing (not one under way at either end of the clip).
+        if on {
+            if let Some((start, lows, toe)) = self.swing.take() {
+                if start != 0 {
+                    let len = lows.len();
+                    self.toe_max = self.toe_max.max(toe);
+                    for (j, &l) in lows.iter().enumerate() {
+                        let frac = j as f64 / len as f64;
+                        if (0.25..=0.75).contains(&frac) {
+                            self.clear = self.clear.min(l);
+                        }
+                    }
+                }
+            }
+        } else {
+            let s = self.swing.get_or_insert((i, Vec::new(), f64::NEG_INFINITY));
+            s.1.push(low);
+            s.2 = s.2.max(pts[2].y - 0.0);
+        }
+        self.prev = Some((low, pts));
+    }
+}
+
+/// As [`analyze_with`], stopping with [`AnalyzeError::Interrupted`] once `cancel` is
+/// raised (checked every few hundred samples). The walk is sampled twice, sample by
+/// sample, and nothing per sample is kept: the memory does not grow with the scene's
+/// length (beyond its heel strikes, which the report lists, and the longest swing's
+/// samples).
+pub fn analyze_cancellable(
+    scene: &Scene,
+    animator: &Animator,
+    samples_per_frame: usize,
+    cancel: &Cancel,
+) -> Result<GaitReport, AnalyzeError> {
     let plan = animator.plan().ok_or(AnalyzeError::NoWalk)?;
     let tc = plan.params().t_cycle;
     if scene.duration < 2.0 * tc {
@@ -186,140 +389,128 @@ pub fn analyze_with(
     let rate = scene.fps * samples_per_frame.max(1) as f64;
     let n = (scene.duration * rate).round() as usize;
     let dt = 1.0 / rate;
+    let legs = [sk.leg(Side::Left), sk.leg(Side::Right)];
+    let Some(lleg) = legs[0] else {
+        return Err(AnalyzeError::NoWalk);
+    };
+    if n == 0 {
+        return Err(AnalyzeError::TooShort(2.0 * tc));
+    }
     let mut pose = Pose {
         root_position: DVec3::ZERO,
         local: Vec::new(),
     };
     let mut world = WorldPose::default();
-    let mut low: [Vec<f64>; 2] = [Vec::with_capacity(n), Vec::with_capacity(n)];
-    let mut points: [Vec<[DVec3; 3]>; 2] = [Vec::with_capacity(n), Vec::with_capacity(n)];
-    let mut root = Vec::with_capacity(n);
-    let mut knee = Vec::with_capacity(n);
-    let mut hip = Vec::with_capacity(n);
-    let mut joints: Vec<Vec<DVec3>> = Vec::with_capacity(n);
-    let mut upper = upper::UpperSampler::new(sk);
-    let legs = [sk.leg(Side::Left), sk.leg(Side::Right)];
-    let Some(lleg) = legs[0] else {
-        return Err(AnalyzeError::NoWalk);
-    };
-    for i in 0..n {
-        let t = i as f64 * dt;
-        animator.world_at(sk, t, &mut pose, &mut world);
-        for side in Side::BOTH {
-            let pts = foot_points(sk, &world, side).unwrap_or([DVec3::ZERO; 3]);
-            low[side.index()].push(pts.iter().map(|p| p.y).fold(f64::INFINITY, f64::min));
-            points[side.index()].push(pts);
-        }
-        root.push(world.pos[0]);
-        let (h, k, a) = (
-            world.pos[lleg.hip],
-            world.pos[lleg.knee],
-            world.pos[lleg.ankle],
-        );
-        knee.push(flexion(h, k, a));
-        // Hip flexion: the thigh in the pelvis's sagittal plane, positive forward.
-        let thigh = world.rot[0].inverse() * (k - h);
-        hip.push(thigh.z.atan2(-thigh.y).to_degrees());
-        joints.push(world.pos.clone());
-        upper.push(&world);
-    }
-    let mut rep = GaitReport {
-        frames: n,
-        ..GaitReport::default()
-    };
-    // Contact intervals per foot.
-    let mut contact_frac = [0.0; 2];
-    let mut both = 0usize;
-    let mut counted = 0usize;
     // Cycle measures come from steady walking only: not the first and last cycle of the
     // scene (a lab discards those too), nor a start from standing or a stop.
     let (s0, s1) = plan.steady_span();
     let (steady_a, steady_b) = (s0.max(tc), s1.min(scene.duration - tc));
     let steady_t = |t: f64| t >= steady_a && t <= steady_b;
     let steady = |i: usize| steady_t(i as f64 * dt);
-    for (i, (&lo_l, &lo_r)) in low[0].iter().zip(low[1].iter()).enumerate() {
-        if !steady(i) {
-            continue;
+    // The last sample first, for how long the figure stands still at the end.
+    let last = {
+        let mut p = Pose {
+            root_position: DVec3::ZERO,
+            local: Vec::new(),
+        };
+        let mut w = WorldPose::default();
+        animator.world_at(sk, (n - 1) as f64 * dt, &mut p, &mut w);
+        w.pos
+    };
+    let near = |a: &[DVec3], b: &[DVec3]| a.iter().zip(b).all(|(p, q)| p.distance(*q) <= STILL);
+    let mut feet = [FootStream::new(), FootStream::new()];
+    let (mut both, mut counted) = (0usize, 0usize);
+    let mut steady_root: Option<((usize, DVec3), (usize, DVec3))> = None;
+    let (mut ys, mut xs) = (
+        (f64::INFINITY, f64::NEG_INFINITY),
+        (f64::INFINITY, f64::NEG_INFINITY),
+    );
+    let mut prev: [Vec<DVec3>; 2] = [Vec::new(), Vec::new()];
+    let mut first: Vec<DVec3> = Vec::new();
+    let (mut moved_start, mut moved_end) = (None, 0);
+    let mut worst = (0.0f64, String::new());
+    let mut median = Median::new();
+    let mut upper = upper::UpperSampler::new(sk);
+    for i in 0..n {
+        if i % 256 == 0 && cancel.is_cancelled() {
+            return Err(AnalyzeError::Interrupted);
         }
-        counted += 1;
-        let l = lo_l <= CONTACT_HEIGHT;
-        let r = lo_r <= CONTACT_HEIGHT;
-        contact_frac[0] += f64::from(u8::from(l));
-        contact_frac[1] += f64::from(u8::from(r));
-        if l && r {
-            both += 1;
+        let t = i as f64 * dt;
+        animator.world_at(sk, t, &mut pose, &mut world);
+        let in_steady = steady(i);
+        let mut on = [false; 2];
+        for side in Side::BOTH {
+            let pts = foot_points(sk, &world, side).unwrap_or([DVec3::ZERO; 3]);
+            let foot = &mut feet[side.index()];
+            foot.push(i, pts, dt, n);
+            on[side.index()] = foot.prev.is_some_and(|(l, _)| l <= CONTACT_HEIGHT);
         }
+        if in_steady {
+            counted += 1;
+            for s in 0..2 {
+                feet[s].contact += usize::from(on[s]);
+            }
+            if on[0] && on[1] {
+                both += 1;
+            }
+            let r = world.pos[0];
+            steady_root = Some(match steady_root {
+                None => ((i, r), (i, r)),
+                Some((a, _)) => (a, (i, r)),
+            });
+            ys = (ys.0.min(r.y), ys.1.max(r.y));
+            xs = (xs.0.min(r.x), xs.1.max(r.x));
+        }
+        // Velocity jumps: the change of each joint's velocity between consecutive samples.
+        if i >= 2 {
+            for (j, name) in sk.names().iter().enumerate() {
+                let v1 = (prev[1][j] - prev[0][j]) / dt;
+                let v2 = (world.pos[j] - prev[1][j]) / dt;
+                let jump = (v2 - v1).length();
+                median.push(jump);
+                if jump > worst.0 {
+                    worst = (jump, name.as_str().to_string());
+                }
+            }
+        }
+        // Standing still: every joint within STILL of the first (last) sample.
+        if i == 0 {
+            first.clone_from(&world.pos);
+        }
+        if moved_start.is_none() && !near(&world.pos, &first) {
+            moved_start = Some(i);
+        }
+        if !near(&world.pos, &last) {
+            moved_end = i + 1;
+        }
+        upper.push(&world, dt, in_steady);
+        prev.swap(0, 1);
+        prev[1].clone_from(&world.pos);
     }
+    let mut rep = GaitReport {
+        frames: n,
+        ..GaitReport::default()
+    };
     let counted_f = counted.max(1) as f64;
     rep.double_support_pct = 100.0 * both as f64 / counted_f;
     rep.double_support_s = rep.double_support_pct / 200.0 * tc;
     let mut lowest = f64::INFINITY;
-    for side in Side::BOTH {
-        let s = side.index();
-        let foot = &mut rep.feet[s];
-        foot.stance_pct = 100.0 * contact_frac[s] / counted_f;
-        for i in 1..n {
-            let (a, b) = (low[s][i - 1], low[s][i]);
-            if a > CONTACT_HEIGHT && b <= CONTACT_HEIGHT {
-                let f = (a - CONTACT_HEIGHT) / (a - b);
-                foot.heel_strikes.push((i as f64 - 1.0 + f) * dt);
-            }
-        }
-        // Slide: for every pair of frames where a point is on the ground in both, its
-        // horizontal travel, summed over one stance.
-        let mut slide = 0.0f64;
-        let mut worst = 0.0f64;
-        for i in 1..n {
-            let on = low[s][i] <= CONTACT_HEIGHT;
-            if !on {
-                worst = worst.max(slide);
-                slide = 0.0;
-                continue;
-            }
-            for (p, q) in points[s][i - 1].iter().zip(points[s][i].iter()) {
-                if p.y <= CONTACT_HEIGHT && q.y <= CONTACT_HEIGHT {
-                    slide += ((q.x - p.x).powi(2) + (q.z - p.z).powi(2)).sqrt() / 3.0;
-                }
-            }
-        }
-        foot.max_slide_mm = worst.max(slide) * 1000.0;
-        let rest_toe = 0.0;
-        let mut toe_max = f64::NEG_INFINITY;
-        let mut clear = f64::INFINITY;
-        let mut i = 0;
-        while i < n {
-            if low[s][i] <= CONTACT_HEIGHT {
-                i += 1;
-                continue;
-            }
-            let start = i;
-            while i < n && low[s][i] > CONTACT_HEIGHT {
-                i += 1;
-            }
-            if start == 0 || i == n {
-                continue;
-            }
-            let len = i - start;
-            for j in start..i {
-                toe_max = toe_max.max(points[s][j][2].y - rest_toe);
-                let frac = (j - start) as f64 / len as f64;
-                if (0.25..=0.75).contains(&frac) {
-                    clear = clear.min(low[s][j]);
-                }
-            }
-        }
-        foot.toe_rise = toe_max.is_finite().then_some(toe_max);
-        foot.min_swing_clearance = clear.is_finite().then_some(clear);
-        lowest = lowest.min(low[s].iter().copied().fold(f64::INFINITY, f64::min));
+    for (foot, stream) in rep.feet.iter_mut().zip(&feet) {
+        foot.stance_pct = 100.0 * stream.contact as f64 / counted_f;
+        foot.heel_strikes = stream.strikes.iter().map(|s| s.0).collect();
+        foot.max_slide_mm = stream.worst_slide.max(stream.slide) * 1000.0;
+        foot.toe_rise = stream.toe_max.is_finite().then_some(stream.toe_max);
+        foot.min_swing_clearance = stream.clear.is_finite().then_some(stream.clear);
+        lowest = lowest.min(stream.lowest);
     }
     rep.lowest_foot_mm = lowest * 1000.0;
     rep.stance_pct = 0.5 * (rep.feet[0].stance_pct + rep.feet[1].stance_pct);
     // Cadence and step length from heel strikes of both feet in steady walking.
-    let mut strikes: Vec<(f64, usize)> = Vec::new();
-    for s in 0..2 {
-        for &t in &rep.feet[s].heel_strikes {
+    let mut strikes: Vec<(f64, usize, f64)> = Vec::new();
+    for (s, stream) in feet.iter().enumerate() {
+        for &(t, heel_z) in &stream.strikes {
             if t >= (0.5 * tc).max(s0) && t <= (scene.duration - 0.5 * tc).min(s1) {
-                strikes.push((t, s));
+                strikes.push((t, s, heel_z));
             }
         }
     }
@@ -328,60 +519,89 @@ pub fn analyze_with(
         let span = strikes[strikes.len() - 1].0 - strikes[0].0;
         rep.cadence = 60.0 * (strikes.len() - 1) as f64 / span;
         // Step length: heel positions at consecutive opposite heel strikes.
-        let heel_z = |t: f64, s: usize| {
-            let i = ((t / dt).round() as usize).min(n - 1);
-            points[s][i][0].z
-        };
         let mut total = 0.0;
         let mut count = 0;
         for w in strikes.windows(2) {
             if w[0].1 != w[1].1 {
-                total += heel_z(w[1].0, w[1].1) - heel_z(w[0].0, w[0].1);
+                total += w[1].2 - w[0].2;
                 count += 1;
             }
         }
         rep.step_length = total / count.max(1) as f64;
     }
-    let steady_range: Vec<usize> = (0..n).filter(|&i| steady(i)).collect();
-    if let (Some(&a), Some(&b)) = (steady_range.first(), steady_range.last()) {
-        rep.speed = (root[b].z - root[a].z) / ((b - a) as f64 * dt);
-        let ys = steady_range.iter().map(|&i| root[i].y);
-        let xs = steady_range.iter().map(|&i| root[i].x);
-        let range = |it: &mut dyn Iterator<Item = f64>| {
-            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-            for v in it {
-                lo = lo.min(v);
-                hi = hi.max(v);
+    if let Some(((a, ra), (b, rb))) = steady_root {
+        rep.speed = (rb.z - ra.z) / ((b - a) as f64 * dt);
+        rep.pelvis_vertical_cm = 100.0 * (ys.1 - ys.0);
+        rep.pelvis_lateral_cm = 100.0 * (xs.1 - xs.0);
+    }
+    rep.max_velocity_jump = worst;
+    rep.steady_span = (steady_a, steady_b);
+    rep.still_at_start = moved_start.unwrap_or(n).saturating_sub(1) as f64 * dt;
+    rep.still_at_end = (n - 1).saturating_sub(moved_end) as f64 * dt;
+    // The second pass: the time-normalised left cycles (knee and hip here, the upper
+    // body's, the legs'), the upper body's correlation, the median's refinement.
+    let left: Vec<(f64, f64)> = rep.feet[0]
+        .heel_strikes
+        .windows(2)
+        .map(|w| (w[0], w[1]))
+        .filter(|&(t0, t1)| t0 >= s0 && t1 <= s1)
+        .collect();
+    let mut cycle = upper::CycleMean::<2>::new(left, 51, dt, n);
+    upper.start_second(&rep.feet[0].heel_strikes, (s0, s1), dt, n);
+    let refine = median.needs_second();
+    prev = [Vec::new(), Vec::new()];
+    let all_strikes: Vec<f64> = strikes.iter().map(|s| s.0).collect();
+    let visited = std::cell::Cell::new(0usize);
+    let mut visit = |i: usize, world: &WorldPose| {
+        visited.set(visited.get() + 1);
+        {
+            let (h, k, a) = (
+                world.pos[lleg.hip],
+                world.pos[lleg.knee],
+                world.pos[lleg.ankle],
+            );
+            // Hip flexion: the thigh in the pelvis's sagittal plane, positive forward.
+            let thigh = world.rot[0].inverse() * (k - h);
+            cycle.push(i, [flexion(h, k, a), thigh.z.atan2(-thigh.y).to_degrees()]);
+            upper.second(i, world, steady(i));
+            if refine {
+                if i >= 2 {
+                    for ((p0, p1), p2) in prev[0].iter().zip(&prev[1]).zip(&world.pos) {
+                        let v1 = (*p1 - *p0) / dt;
+                        let v2 = (*p2 - *p1) / dt;
+                        median.second((v2 - v1).length());
+                    }
+                }
+                prev.swap(0, 1);
+                prev[1].clone_from(&world.pos);
             }
-            hi - lo
-        };
-        rep.pelvis_vertical_cm = 100.0 * range(&mut ys.into_iter());
-        rep.pelvis_lateral_cm = 100.0 * range(&mut xs.into_iter());
+        }
+    };
+    rep.legs = legs::measure(
+        scene,
+        animator,
+        rate,
+        (steady_a, steady_b),
+        (&rep.feet[0].heel_strikes, &all_strikes),
+        cancel,
+        &mut visit,
+    )
+    .ok_or(AnalyzeError::Interrupted)?;
+    // The legs' measures need both legs: without them, the second pass on its own.
+    let mut pose = Pose {
+        root_position: DVec3::ZERO,
+        local: Vec::new(),
+    };
+    for i in visited.get()..n {
+        if i % 256 == 0 && cancel.is_cancelled() {
+            return Err(AnalyzeError::Interrupted);
+        }
+        animator.world_at(sk, i as f64 * dt, &mut pose, &mut world);
+        visit(i, &world);
     }
-    // Time-normalised left cycles, averaged.
-    let hs: Vec<f64> = rep.feet[0].heel_strikes.clone();
-    let mut kc = vec![0.0; 51];
-    let mut hc = vec![0.0; 51];
-    let mut cycles = 0;
-    for w in hs.windows(2) {
-        let (t0, t1) = (w[0], w[1]);
-        if !(t0 >= s0 && t1 <= s1) {
-            continue;
-        }
-        for (j, (kv, hv)) in kc.iter_mut().zip(hc.iter_mut()).enumerate() {
-            let t = t0 + (t1 - t0) * j as f64 / 50.0;
-            let x = t / dt;
-            let i = (x.floor() as usize).min(n - 2);
-            let f = x - i as f64;
-            *kv += knee[i] * (1.0 - f) + knee[i + 1] * f;
-            *hv += hip[i] * (1.0 - f) + hip[i + 1] * f;
-        }
-        cycles += 1;
-    }
-    if cycles > 0 {
-        for v in kc.iter_mut().chain(hc.iter_mut()) {
-            *v /= cycles as f64;
-        }
+    rep.upper = upper.finish(sk);
+    rep.typical_velocity_jump = median.finish();
+    if let Some([kc, hc]) = cycle.means() {
         let norm = normative();
         let rms = |c: &[f64], nv: &dyn Fn(&NormSample) -> f64| {
             let d: Vec<f64> = c.iter().zip(&norm).map(|(a, b)| a - nv(b)).collect();
@@ -405,47 +625,11 @@ pub fn analyze_with(
             (a.0.min(v), a.1.max(v))
         });
         rep.hip_range = hi - lo;
-    }
-    rep.knee_curve = kc;
-    rep.hip_curve = hc;
-    // Velocity jumps: the change of each joint's velocity between consecutive frames.
-    let mut worst = (0.0f64, String::new());
-    let mut all = Vec::new();
-    for i in 2..n {
-        for (j, name) in sk.names().iter().enumerate() {
-            let v1 = (joints[i - 1][j] - joints[i - 2][j]) / dt;
-            let v2 = (joints[i][j] - joints[i - 1][j]) / dt;
-            let jump = (v2 - v1).length();
-            all.push(jump);
-            if jump > worst.0 {
-                worst = (jump, name.as_str().to_string());
-            }
-        }
-    }
-    all.sort_by(f64::total_cmp);
-    rep.typical_velocity_jump = all.get(all.len() / 2).copied().unwrap_or(0.0);
-    rep.max_velocity_jump = worst;
-    rep.steady_span = (steady_a, steady_b);
-    rep.upper = upper.finish(sk, dt, &steady, &rep.feet[0].heel_strikes, (s0, s1));
-    let all_strikes: Vec<f64> = strikes.iter().map(|s| s.0).collect();
-    rep.legs = legs::measure(
-        scene,
-        animator,
-        rate,
-        (steady_a, steady_b),
-        &rep.feet[0].heel_strikes,
-        &all_strikes,
-    );
-    // Standing still: every joint within STILL of the first (last) sample.
-    let near = |a: &[DVec3], b: &[DVec3]| a.iter().zip(b).all(|(p, q)| p.distance(*q) <= STILL);
-    if let (Some(first), Some(last)) = (joints.first(), joints.last()) {
-        let moved = joints.iter().position(|j| !near(j, first)).unwrap_or(n);
-        rep.still_at_start = moved.saturating_sub(1) as f64 * dt;
-        let moved = joints
-            .iter()
-            .rposition(|j| !near(j, last))
-            .map_or(0, |i| i + 1);
-        rep.still_at_end = (n - 1).saturating_sub(moved) as f64 * dt;
+        rep.knee_curve = kc;
+        rep.hip_curve = hc;
+    } else {
+        rep.knee_curve = vec![0.0; 51];
+        rep.hip_curve = vec![0.0; 51];
     }
     Ok(rep)
 }
@@ -561,5 +745,44 @@ impl GaitReport {
         }
         s.push_str(&self.legs.to_text());
         s
+    }
+}
+
+#[cfg(test)]
+mod median_tests {
+    use super::Median;
+
+    #[test]
+    fn the_bounded_median_is_the_median_to_a_part_in_ten_million() {
+        // Values spread over decades, with repeats and zeros, in a scrambled order.
+        let values: Vec<f64> = (0..200_001u64)
+            .map(|i| {
+                let k = (i * 7919) % 200_001;
+                if k % 13 == 0 {
+                    0.0
+                } else {
+                    1e-6 * (1.0 + k as f64).powf(1.7)
+                }
+            })
+            .collect();
+        let mut sorted = values.clone();
+        sorted.sort_by(f64::total_cmp);
+        let want = sorted[sorted.len() / 2];
+        let mut exact = Median::new();
+        values.iter().for_each(|&v| exact.push(v));
+        assert!(!exact.needs_second());
+        assert_eq!(exact.finish(), want);
+        // The histogram path, as beyond the exact limit.
+        let mut bounded = Median::new();
+        values.iter().for_each(|&v| bounded.push(v));
+        bounded.exact = None;
+        assert!(bounded.needs_second());
+        values.iter().rev().for_each(|&v| bounded.second(v));
+        let got = bounded.finish();
+        assert!(
+            got <= want && (want - got) <= 1e-7 * want,
+            "{got} vs {want}"
+        );
+        assert_eq!(Median::new().finish(), 0.0, "no values");
     }
 }

@@ -85,8 +85,52 @@ struct Row {
     elbows: [f64; 2],
 }
 
-/// Collects the upper body sample by sample ([`UpperSampler::push`]), then measures it
-/// ([`UpperSampler::finish`]).
+/// Smallest and largest of a stream of values.
+#[derive(Debug, Clone, Copy)]
+struct Ext(f64, f64);
+
+impl Default for Ext {
+    fn default() -> Ext {
+        Ext(f64::INFINITY, f64::NEG_INFINITY)
+    }
+}
+
+impl Ext {
+    fn push(&mut self, v: f64) {
+        self.0 = self.0.min(v);
+        self.1 = self.1.max(v);
+    }
+
+    fn range(self) -> f64 {
+        self.1 - self.0
+    }
+}
+
+/// The steady stretch's extremes and sums, gathered sample by sample.
+#[derive(Debug, Clone, Copy, Default)]
+struct Steady {
+    count: usize,
+    lean: Ext,
+    lean_sum: f64,
+    obliquity: Ext,
+    thorax_pelvis: Ext,
+    pelvis_yaw: Ext,
+    thorax_sum: f64,
+    pelvis_sum: f64,
+    neck: Ext,
+    ahead: Ext,
+    head_pitch: Ext,
+    arm_hi: Ext,
+    arm_lo: Ext,
+    elbow_lo: Ext,
+    elbow_hi: Ext,
+}
+
+/// Measures the upper body sample by sample, in two passes over the same samples: the
+/// first ([`UpperSampler::push`]) gathers the steady stretch's extremes and means and the
+/// velocity jumps, the second ([`UpperSampler::second`]) the cycle curves and the
+/// thorax–pelvis correlation (which needs the means first). Its memory does not grow with
+/// the samples.
 #[derive(Debug, Clone)]
 pub struct UpperSampler {
     hips: Option<(usize, usize)>,
@@ -94,9 +138,17 @@ pub struct UpperSampler {
     head: Option<usize>,
     /// Upper-body joints whose velocity is watched.
     watched: Vec<usize>,
-    rows: Vec<Row>,
-    /// Positions of the watched joints, sample by sample.
-    positions: Vec<Vec<DVec3>>,
+    steady: Steady,
+    /// Samples pushed.
+    samples: usize,
+    /// The watched joints' positions at the two samples before the latest one.
+    prev: [Vec<DVec3>; 2],
+    /// Largest velocity jump so far: m/s, index into `watched`.
+    worst: (f64, usize),
+    /// Second pass: the cycle curves (lean, left arm, left elbow) and the correlation's
+    /// sums.
+    curves: Option<CycleMean<3>>,
+    corr: (f64, f64, f64),
 }
 
 fn deg(a: f64) -> f64 {
@@ -139,18 +191,25 @@ impl UpperSampler {
             arms,
             head: ix(JointName::Skullbase),
             watched,
-            rows: Vec::new(),
-            positions: Vec::new(),
+            steady: Steady {
+                // As `Iterator::sum` of floats starts.
+                lean_sum: -0.0,
+                thorax_sum: -0.0,
+                pelvis_sum: -0.0,
+                ..Steady::default()
+            },
+            samples: 0,
+            prev: [Vec::new(), Vec::new()],
+            worst: (0.0, usize::MAX),
+            curves: None,
+            corr: (0.0, 0.0, 0.0),
         }
     }
 
-    /// Adds one sample of the world pose.
-    pub fn push(&mut self, world: &WorldPose) {
-        self.positions
-            .push(self.watched.iter().map(|&j| world.pos[j]).collect());
+    /// One sample's angles (zero without hips and arms).
+    fn row(&self, world: &WorldPose) -> Row {
         let (Some((lh, rh)), Some(arms)) = (self.hips, self.arms) else {
-            self.rows.push(Row::default());
-            return;
+            return Row::default();
         };
         let p = &world.pos;
         let hip_mid = 0.5 * (p[lh] + p[rh]);
@@ -179,112 +238,202 @@ impl UpperSampler {
             row.arms[k] = deg(wrap(sagittal(upper) - down));
             row.elbows[k] = deg(angle(upper, fore));
         }
-        self.rows.push(row);
+        row
     }
 
-    /// The measures: ranges over the samples where `steady(i)` holds, the velocity jump
-    /// over all samples, `dt` seconds apart, of the figure `skeleton`; the cycle curves
-    /// over the left strides (between consecutive `left_strikes`, s) within `span` (s).
-    pub fn finish(
-        &self,
-        skeleton: &Skeleton,
-        dt: f64,
-        steady: &dyn Fn(usize) -> bool,
-        left_strikes: &[f64],
-        span: (f64, f64),
-    ) -> UpperReport {
-        let mut rep = self.measure(skeleton, dt, steady);
-        let n = self.rows.len();
-        let mut curves = [vec![0.0; 51], vec![0.0; 51], vec![0.0; 51]];
-        let mut cycles = 0;
-        for w in left_strikes.windows(2) {
-            let (t0, t1) = (w[0], w[1]);
-            if !(t0 >= span.0 && t1 <= span.1) || n < 2 {
-                continue;
-            }
-            let [lean, arm, elbow] = &mut curves;
-            for (j, ((l, a), e)) in lean.iter_mut().zip(arm).zip(elbow).enumerate() {
-                let x = (t0 + (t1 - t0) * j as f64 / 50.0) / dt;
-                let i = (x.floor().max(0.0) as usize).min(n - 2);
-                let f = x - i as f64;
-                let (p, q) = (&self.rows[i], &self.rows[i + 1]);
-                let lerp = |u: f64, v: f64| u * (1.0 - f) + v * f;
-                *l += lerp(p.lean, q.lean);
-                *a += lerp(p.arms[0], q.arms[0]);
-                *e += lerp(p.elbows[0], q.elbows[0]);
-            }
-            cycles += 1;
-        }
-        if cycles > 0 {
-            for c in curves.iter_mut() {
-                for v in c.iter_mut() {
-                    *v /= cycles as f64;
+    /// First pass: adds the next sample of the world pose, `dt` seconds after the last,
+    /// and whether it lies in the steady stretch.
+    pub fn push(&mut self, world: &WorldPose, dt: f64, steady: bool) {
+        let now: Vec<DVec3> = self.watched.iter().map(|&j| world.pos[j]).collect();
+        if self.samples >= 2 {
+            let [a, b] = &self.prev;
+            for (k, ((p0, p1), p2)) in a.iter().zip(b).zip(&now).enumerate() {
+                let v1 = (*p1 - *p0) / dt;
+                let v2 = (*p2 - *p1) / dt;
+                let jump = (v2 - v1).length();
+                if jump > self.worst.0 {
+                    self.worst = (jump, k);
                 }
             }
-            let [lean, arm, elbow] = curves;
-            rep.trunk_lean_curve = lean;
-            rep.arm_curve = arm;
-            rep.elbow_curve = elbow;
+        }
+        self.prev.swap(0, 1);
+        self.prev[1] = now;
+        self.samples += 1;
+        if !steady {
+            return;
+        }
+        let r = self.row(world);
+        let s = &mut self.steady;
+        s.count += 1;
+        s.lean.push(r.lean);
+        s.lean_sum += r.lean;
+        s.obliquity.push(r.obliquity);
+        s.thorax_pelvis.push(r.thorax_yaw - r.pelvis_yaw);
+        s.pelvis_yaw.push(r.pelvis_yaw);
+        s.thorax_sum += r.thorax_yaw;
+        s.pelvis_sum += r.pelvis_yaw;
+        s.neck.push(r.neck);
+        s.ahead.push(r.ahead);
+        s.head_pitch.push(r.head_pitch);
+        s.arm_hi.push(r.arms[0].max(r.arms[1]));
+        s.arm_lo.push(r.arms[0].min(r.arms[1]));
+        s.elbow_lo.push(r.elbows[0].min(r.elbows[1]));
+        s.elbow_hi.push(r.elbows[0].max(r.elbows[1]));
+    }
+
+    /// Starts the second pass: the cycle curves over the left strides (between
+    /// consecutive `left_strikes`, s) within `span` (s), the samples `dt` seconds apart,
+    /// `n` of them.
+    pub fn start_second(&mut self, left_strikes: &[f64], span: (f64, f64), dt: f64, n: usize) {
+        let cycles = if n < 2 {
+            Vec::new()
+        } else {
+            left_strikes
+                .windows(2)
+                .map(|w| (w[0], w[1]))
+                .filter(|&(t0, t1)| t0 >= span.0 && t1 <= span.1)
+                .collect()
+        };
+        self.curves = Some(CycleMean::new(cycles, 51, dt, n));
+    }
+
+    /// Second pass: the sample `i` again (as pushed in the first), and whether it lies in
+    /// the steady stretch.
+    pub fn second(&mut self, i: usize, world: &WorldPose, steady: bool) {
+        let r = self.row(world);
+        if let Some(c) = &mut self.curves {
+            c.push(i, [r.lean, r.arms[0], r.elbows[0]]);
+        }
+        let n = self.steady.count as f64;
+        if steady && n >= 2.0 {
+            let (ma, mb) = (self.steady.thorax_sum / n, self.steady.pelvis_sum / n);
+            let (x, y) = (r.thorax_yaw, r.pelvis_yaw);
+            self.corr.0 += (x - ma) * (y - mb);
+            self.corr.1 += (x - ma).powi(2);
+            self.corr.2 += (y - mb).powi(2);
+        }
+    }
+
+    /// The measures: ranges over the steady samples, the velocity jump over all samples,
+    /// of the figure `skeleton`; the cycle curves from the second pass.
+    pub fn finish(&self, skeleton: &Skeleton) -> UpperReport {
+        let mut rep = self.measure(skeleton);
+        if let Some(c) = &self.curves {
+            if let Some([lean, arm, elbow]) = c.means() {
+                rep.trunk_lean_curve = lean;
+                rep.arm_curve = arm;
+                rep.elbow_curve = elbow;
+            }
         }
         rep
     }
 
-    fn measure(&self, skeleton: &Skeleton, dt: f64, steady: &dyn Fn(usize) -> bool) -> UpperReport {
-        let rows: Vec<&Row> = self
-            .rows
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| steady(*i))
-            .map(|(_, r)| r)
-            .collect();
+    fn measure(&self, skeleton: &Skeleton) -> UpperReport {
+        let s = &self.steady;
         let mut rep = UpperReport::default();
-        if rows.is_empty() {
+        if s.count == 0 {
             return rep;
         }
-        let ext = |f: &dyn Fn(&Row) -> f64| {
-            rows.iter()
-                .map(|r| f(r))
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-                    (lo.min(v), hi.max(v))
-                })
+        rep.trunk_lean_range = s.lean.range();
+        rep.trunk_lean_mean = s.lean_sum / s.count as f64;
+        rep.trunk_obliquity_range = s.obliquity.range();
+        rep.thorax_pelvis_rotation_range = s.thorax_pelvis.range();
+        rep.pelvis_rotation_range = s.pelvis_yaw.range();
+        let (sab, saa, sbb) = self.corr;
+        rep.thorax_pelvis_correlation = if s.count < 2 || saa <= 0.0 || sbb <= 0.0 {
+            0.0
+        } else {
+            sab / (saa * sbb).sqrt()
         };
-        let range = |f: &dyn Fn(&Row) -> f64| {
-            let (lo, hi) = ext(f);
-            hi - lo
-        };
-        rep.trunk_lean_range = range(&|r| r.lean);
-        rep.trunk_lean_mean = rows.iter().map(|r| r.lean).sum::<f64>() / rows.len() as f64;
-        rep.trunk_obliquity_range = range(&|r| r.obliquity);
-        rep.thorax_pelvis_rotation_range = range(&|r| r.thorax_yaw - r.pelvis_yaw);
-        rep.pelvis_rotation_range = range(&|r| r.pelvis_yaw);
-        rep.thorax_pelvis_correlation = correlation(
-            &rows.iter().map(|r| r.thorax_yaw).collect::<Vec<_>>(),
-            &rows.iter().map(|r| r.pelvis_yaw).collect::<Vec<_>>(),
-        );
-        rep.neck_from_vertical_max = ext(&|r| r.neck).1;
-        rep.head_ahead_cm = ext(&|r| r.ahead);
-        rep.head_pitch_range = range(&|r| r.head_pitch);
-        let arm = ext(&|r| r.arms[0].max(r.arms[1]));
-        let arm_lo = ext(&|r| r.arms[0].min(r.arms[1]));
-        rep.arm_forward_max = arm.1;
-        rep.arm_back_max = -arm_lo.0;
-        rep.elbow_range = (
-            ext(&|r| r.elbows[0].min(r.elbows[1])).0,
-            ext(&|r| r.elbows[0].max(r.elbows[1])).1,
-        );
-        let mut worst = (0.0f64, String::new());
-        for i in 2..self.positions.len() {
-            for (k, &j) in self.watched.iter().enumerate() {
-                let v1 = (self.positions[i - 1][k] - self.positions[i - 2][k]) / dt;
-                let v2 = (self.positions[i][k] - self.positions[i - 1][k]) / dt;
-                let jump = (v2 - v1).length();
-                if jump > worst.0 {
-                    worst = (jump, skeleton.names()[j].as_str().to_string());
+        rep.neck_from_vertical_max = s.neck.1;
+        rep.head_ahead_cm = (s.ahead.0, s.ahead.1);
+        rep.head_pitch_range = s.head_pitch.range();
+        rep.arm_forward_max = s.arm_hi.1;
+        rep.arm_back_max = -s.arm_lo.0;
+        rep.elbow_range = (s.elbow_lo.0, s.elbow_hi.1);
+        if let Some(&j) = self.watched.get(self.worst.1) {
+            rep.max_velocity_jump = (self.worst.0, skeleton.names()[j].as_str().to_string());
+        }
+        rep
+    }
+}
+
+/// Means over cycles of series sampled every `dt` seconds, taken sample by sample: each
+/// cycle `(t0, t1)` is resampled on a grid of `grid` points from `t0` to `t1` by linear
+/// interpolation between the samples either side, and the cycles averaged, in the order
+/// and with the arithmetic of interpolating stored series (so the curves are the same to
+/// the bit), holding only the previous sample.
+#[derive(Debug, Clone)]
+pub(crate) struct CycleMean<const K: usize> {
+    cycles: Vec<(f64, f64)>,
+    grid: usize,
+    dt: f64,
+    n: usize,
+    /// Next grid point: cycle, point.
+    at: (usize, usize),
+    sums: [Vec<f64>; K],
+    prev: Option<[f64; K]>,
+}
+
+impl<const K: usize> CycleMean<K> {
+    /// Means over `cycles` (s, in time order) on `grid` points, of `n` samples `dt` apart.
+    pub(crate) fn new(cycles: Vec<(f64, f64)>, grid: usize, dt: f64, n: usize) -> Self {
+        CycleMean {
+            cycles,
+            grid,
+            dt,
+            n,
+            at: (0, 0),
+            sums: std::array::from_fn(|_| vec![0.0; grid]),
+            prev: None,
+        }
+    }
+
+    /// The grid point's sample index (the one before it, clamped to the last pair) and
+    /// interpolation fraction.
+    fn point(&self) -> Option<(usize, f64)> {
+        let &(t0, t1) = self.cycles.get(self.at.0)?;
+        let t = t0 + (t1 - t0) * self.at.1 as f64 / (self.grid - 1) as f64;
+        let x = t / self.dt;
+        let i = (x.floor().max(0.0) as usize).min(self.n.saturating_sub(2));
+        Some((i, x - i as f64))
+    }
+
+    /// Sample `i`'s values (samples come in order, from 0).
+    pub(crate) fn push(&mut self, i: usize, v: [f64; K]) {
+        if let Some(p) = self.prev {
+            while let Some((k, f)) = self.point() {
+                if k + 1 > i {
+                    break;
+                }
+                for (sum, (a, b)) in self.sums.iter_mut().zip(p.iter().zip(&v)) {
+                    sum[self.at.1] += a * (1.0 - f) + b * f;
+                }
+                self.at.1 += 1;
+                if self.at.1 == self.grid {
+                    self.at = (self.at.0 + 1, 0);
                 }
             }
         }
-        rep.max_velocity_jump = worst;
-        rep
+        self.prev = Some(v);
+    }
+
+    /// Cycles averaged.
+    pub(crate) fn count(&self) -> usize {
+        self.cycles.len()
+    }
+
+    /// The mean curves, `None` without a cycle.
+    pub(crate) fn means(&self) -> Option<[Vec<f64>; K]> {
+        if self.cycles.is_empty() {
+            return None;
+        }
+        let c = self.cycles.len() as f64;
+        let mut out = self.sums.clone();
+        for v in out.iter_mut().flatten() {
+            *v /= c;
+        }
+        Some(out)
     }
 }
 
@@ -297,26 +446,6 @@ fn sagittal(v: DVec3) -> f64 {
 fn wrap(a: f64) -> f64 {
     let t = std::f64::consts::TAU;
     a - t * ((a + 0.5 * t) / t).floor()
-}
-
-/// Pearson correlation of two equally long series (0 when either is constant).
-fn correlation(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len()) as f64;
-    if n < 2.0 {
-        return 0.0;
-    }
-    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
-    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
-    for (x, y) in a.iter().zip(b) {
-        sab += (x - ma) * (y - mb);
-        saa += (x - ma).powi(2);
-        sbb += (y - mb).powi(2);
-    }
-    if saa <= 0.0 || sbb <= 0.0 {
-        0.0
-    } else {
-        sab / (saa * sbb).sqrt()
-    }
 }
 
 impl UpperReport {

@@ -207,7 +207,7 @@ fn analyze(args: &AnalyzeArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
     let scene = load_scene(args.scene.as_deref(), figure_dirs)?;
     // The motion first, so walk errors keep their own message.
     let animator = strider::motion::Animator::build(&scene, cancel())?;
-    let report = strider::analyze::analyze_with(&scene, &animator, 1)?;
+    let report = strider::analyze::analyze_cancellable(&scene, &animator, 1, cancel())?;
     if args.json {
         println!("{}", report.to_json());
     } else {

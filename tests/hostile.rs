@@ -284,10 +284,12 @@ fn hostile_figures_are_refused_with_positions() {
 fn fuzz_regressions_stay_fixed() {
     let root = common::data_path("fuzz-regressions");
     type Body = fn(&[u8]);
-    let targets: [(&str, Body); 3] = [
+    let targets: [(&str, Body); 5] = [
         ("scene", fuzz_bodies::scene),
         ("figure", fuzz_bodies::figure),
         ("x3d", fuzz_bodies::x3d),
+        ("shard", fuzz_bodies::shard),
+        ("png", fuzz_bodies::png),
     ];
     let mut ran = 0;
     for (target, body) in targets {

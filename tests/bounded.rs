@@ -118,3 +118,96 @@ fn one_frame_of_a_long_scene_with_a_goal_checks_reach_at_that_frame_only() {
         "the reach check sampled other frames than the one rendered: {err}"
     );
 }
+
+/// Peak memory of one 640×480 frame whose overlays reach back over the whole scene: its
+/// own buffers (about 12 MB), not the scene's length. Sampling the whole walk's path on
+/// the 277 Hz grid, with HUD values at every sample, took over 100 MB (and 6 to 13 s).
+const OVERLAY_MEMORY_LIMIT: u64 = 48 << 20;
+
+/// One frame of a million-frame scene with a trail of the whole walk and a HUD costs what
+/// the frame can show: the trail is thinned with age (a fixed number of points per octave
+/// of age), and the HUD's values are computed over its window only.
+#[test]
+fn one_frame_with_a_trail_of_an_hours_walk_and_a_hud_is_bounded() {
+    for hud in ["knee", "ankle-speed"] {
+        let xml = format!(
+            r#"<scene fps="277" duration="3600">
+  <walk velocity="1.3"/>
+  <overlay trail="all" hud="{hud}"/>
+  <image width="640" height="480"/>
+</scene>"#
+        );
+        let (err, peak) = run_frames(&format!("trail-all-{hud}"), &xml, "997000..997001");
+        assert!(
+            peak <= OVERLAY_MEMORY_LIMIT,
+            "{hud}: peak memory {peak} bytes"
+        );
+        assert!(!err.contains("warning:"), "{hud}: {err}");
+    }
+}
+
+/// Peak memory of `strider analyze` of a long scene: the analysis streams the samples
+/// (two passes, nothing kept per sample), so it does not grow with the scene. It kept
+/// every sample's joints, foot points and angles: 157 MB for these 120 000 samples, 0.9 GB
+/// at a million.
+const ANALYZE_MEMORY_LIMIT: u64 = 64 << 20;
+
+/// The child's peak resident memory so far (`VmHWM`), bytes; `None` off Linux.
+fn peak_rss(pid: u32) -> Option<u64> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+#[test]
+fn analyze_of_a_long_scene_streams_its_samples() {
+    let dir = common::TempDir::new("analyze-long");
+    let scene = dir.join("scene.xml");
+    std::fs::write(
+        &scene,
+        r#"<scene fps="100" duration="1200"><walk velocity="1.3"/></scene>"#,
+    )
+    .expect("scene");
+    let mut child = common::strider()
+        .arg("analyze")
+        .arg(&scene)
+        .arg("--json")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("strider runs");
+    // Read the output on a thread so a full pipe never blocks the child.
+    let mut stdout = child.stdout.take().expect("stdout");
+    let reader = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = stdout.read_to_string(&mut s);
+        s
+    });
+    let started = Instant::now();
+    let mut peak = 0;
+    let status = loop {
+        if let Some(p) = peak_rss(child.id()) {
+            peak = peak.max(p);
+        }
+        if let Some(s) = child.try_wait().expect("wait") {
+            break s;
+        }
+        if started.elapsed() > HANG_GUARD {
+            let _ = child.kill();
+            panic!("analyze still running after {HANG_GUARD:?}");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    let json = reader.join().expect("reader");
+    assert!(status.success(), "{status}");
+    assert!(json.contains("\"frames\":120000"), "{json}");
+    assert!(json.contains("\"cycles\":"), "{json}");
+    if std::path::Path::new("/proc/self/status").exists() {
+        assert!(peak > 0, "no memory reading");
+        assert!(
+            peak <= ANALYZE_MEMORY_LIMIT,
+            "peak memory {peak} bytes (at least)"
+        );
+    }
+}

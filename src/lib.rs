@@ -49,6 +49,7 @@ pub mod frame;
 pub mod gait;
 pub mod hanim;
 pub mod ik;
+pub mod json;
 pub mod motion;
 pub mod pipeline;
 pub mod plot;

@@ -1,6 +1,7 @@
 //! Check results as text (for a terminal or a test's panic message), JSON and JUnit XML
 //! (for CI systems that show test results).
 
+use crate::json;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -96,29 +97,8 @@ pub fn to_text(report: &ClipReport) -> String {
     out
 }
 
-/// `s` as a JSON string (quoted, escaped).
-fn json_str(s: &str) -> String {
-    let mut out = String::with_capacity(s.len() + 2);
-    out.push('"');
-    for c in s.chars() {
-        match c {
-            '"' => out.push_str("\\\""),
-            '\\' => out.push_str("\\\\"),
-            '\n' => out.push_str("\\n"),
-            '\r' => out.push_str("\\r"),
-            '\t' => out.push_str("\\t"),
-            c if (c as u32) < 0x20 => {
-                let _ = write!(out, "\\u{:04x}", c as u32);
-            }
-            c => out.push(c),
-        }
-    }
-    out.push('"');
-    out
-}
-
 fn json_path(p: &Path) -> String {
-    json_str(&p.to_string_lossy())
+    json::string(&p.to_string_lossy())
 }
 
 fn json_opt_path(p: &Option<std::path::PathBuf>) -> String {
@@ -167,7 +147,7 @@ fn frame_json(f: &FrameResult) -> String {
     let mut s = format!(
         "{{\"frame\":{},\"status\":{},\"reference\":{}",
         f.index,
-        json_str(f.status.name()),
+        json::string(f.status.name()),
         json_path(&f.reference)
     );
     if let Some(d) = &f.diff {
@@ -224,8 +204,8 @@ fn clip_json(r: &ClipReport) -> String {
         "{{\"name\":{},\"scene\":{},\"references\":{},\"frames\":{{\"start\":{},\"end\":{}}},\
          \"passed\":{},\"first_failing_frame\":{first},\"counts\":{{{counts}}},\
          \"comparison\":{},\"frame_results\":[{frames}]}}",
-        json_str(&r.name),
-        json_str(&r.scene),
+        json::string(&r.name),
+        json::string(&r.scene),
         json_path(&r.references),
         r.range.start,
         r.range.end,

@@ -2,6 +2,7 @@
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
+use strider::json;
 
 use super::common::load_scene;
 
@@ -22,23 +23,6 @@ fn num(x: f64) -> String {
     } else {
         "null".into()
     }
-}
-
-/// A JSON string.
-fn string(s: &str) -> String {
-    let mut out = String::from("\"");
-    for c in s.chars() {
-        match c {
-            '"' => out.push_str("\\\""),
-            '\\' => out.push_str("\\\\"),
-            c if (c as u32) < 0x20 => {
-                let _ = write!(out, "\\u{:04x}", c as u32);
-            }
-            c => out.push(c),
-        }
-    }
-    out.push('"');
-    out
 }
 
 /// Runs `strider info`.
@@ -66,13 +50,13 @@ pub fn run(args: &InfoArgs, figure_dirs: &[std::path::PathBuf]) -> anyhow::Resul
             o,
             "{{\"scene\":{},\"frames\":{},\"fps\":{},\"duration_s\":{},\"width\":{},\"height\":{},\
              \"figure\":{{\"source\":{},\"joints\":{},\"height_m\":{}}}",
-            string(&scene.source),
+            json::string(&scene.source),
             scene.frame_count,
             num(scene.fps),
             num(scene.duration),
             img.width,
             img.height,
-            string(&figure_source),
+            json::string(&figure_source),
             sk.len(),
             num(sk.height()),
         );

@@ -6,6 +6,7 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use strider::json;
 
 use strider::encode::OutputFormat;
 use strider::pipeline::{self, shard};
@@ -105,27 +106,6 @@ pub fn sh_quote(s: &str) -> String {
     }
 }
 
-/// `s` as a JSON string (also a YAML double-quoted scalar).
-pub fn json_string(s: &str) -> String {
-    let mut out = String::with_capacity(s.len() + 2);
-    out.push('"');
-    for c in s.chars() {
-        match c {
-            '"' => out.push_str("\\\""),
-            '\\' => out.push_str("\\\\"),
-            '\n' => out.push_str("\\n"),
-            '\r' => out.push_str("\\r"),
-            '\t' => out.push_str("\\t"),
-            c if (c as u32) < 0x20 || c == '\u{7f}' => {
-                out.push_str(&format!("\\u{:04x}", c as u32));
-            }
-            c => out.push(c),
-        }
-    }
-    out.push('"');
-    out
-}
-
 fn sh_line(words: &[String]) -> String {
     words
         .iter()
@@ -135,7 +115,7 @@ fn sh_line(words: &[String]) -> String {
 }
 
 fn json_list(words: &[String]) -> String {
-    let items: Vec<String> = words.iter().map(|w| json_string(w)).collect();
+    let items: Vec<String> = words.iter().map(|w| json::string(w)).collect();
     format!("[{}]", items.join(", "))
 }
 
@@ -324,9 +304,9 @@ spec:
         join = sh_line(join),
         name = args.name,
         backoff = 2 * n,
-        image = json_string(&args.image),
+        image = json::string(&args.image),
         command = json_list(render),
-        claim = json_string(&args.claim),
+        claim = json::string(&args.claim),
     )
 }
 
@@ -394,6 +374,6 @@ mod tests {
         assert_eq!(sh_quote("it's"), "'it'\\''s'");
         assert_eq!(sh_quote(""), "''");
         assert_eq!(sh_quote("$HOME"), "'$HOME'");
-        assert_eq!(json_string("a\"b\\c\n"), "\"a\\\"b\\\\c\\n\"");
+        assert_eq!(json::string("a\"b\\c\n"), "\"a\\\"b\\\\c\\n\"");
     }
 }

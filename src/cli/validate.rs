@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use strider::scene::validate::{validate_file, Report};
 
-use super::plan::json_string;
+use strider::json;
 
 /// Exit codes of `strider validate`, shown under its `--help`.
 pub const VALIDATE_HELP: &str = "\
@@ -77,7 +77,7 @@ fn to_json(reports: &[Report]) -> String {
         let _ = write!(
             out,
             "{{\"file\":{},\"valid\":{},\"errors\":[",
-            json_string(&r.file),
+            json::string(&r.file),
             r.is_valid()
         );
         for (j, e) in r.errors.iter().enumerate() {
@@ -93,7 +93,7 @@ fn to_json(reports: &[Report]) -> String {
             let _ = write!(
                 out,
                 "{{\"line\":{line},\"column\":{col},\"message\":{}}}",
-                json_string(&e.message)
+                json::string(&e.message)
             );
         }
         out.push_str("],\"warnings\":[");
@@ -101,7 +101,7 @@ fn to_json(reports: &[Report]) -> String {
             if j > 0 {
                 out.push(',');
             }
-            out.push_str(&json_string(w));
+            out.push_str(&json::string(w));
         }
         out.push_str("]}");
     }

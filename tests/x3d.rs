@@ -197,15 +197,75 @@ fn doc(body: &str) -> String {
 }
 
 #[test]
-fn unknown_joint_names_are_listed_with_positions() {
+fn unknown_joint_names_are_carried_along_with_a_warning() {
     let src = doc(
-        "<HAnimHumanoid>\n<HAnimJoint containerField='skeleton' name='humanoid_root' center='0 1 0'>\n  <HAnimJoint name='l_hipp' center='0.1 0.9 0'/>\n  <HAnimJoint name='tail' center='0 0.9 -0.1'/>\n</HAnimJoint></HAnimHumanoid>",
+        "<HAnimHumanoid>\n<HAnimJoint containerField='skeleton' name='humanoid_root' center='0 1 0'>\n  <HAnimJoint name='l_hipp' center='0.1 0.9 0'><HAnimJoint name='l_knee' center='0.1 0.5 0'/>\n  <HAnimSite name='l_hipp_pt' translation='0.1 0.8 0'/></HAnimJoint>\n  <HAnimJoint name='tail' center='0 0.9 -0.1'/>\n</HAnimJoint></HAnimHumanoid>",
     );
+    let fig = parse_str(&src).expect("unknown joints are carried along");
+    assert_eq!(fig.warnings.len(), 1, "{:?}", fig.warnings);
+    let w = &fig.warnings[0];
+    assert!(
+        w.starts_with("t.x3d:3:") && w.contains(": warning: "),
+        "{w}"
+    );
+    assert!(w.contains("`l_hipp` at 3:"), "{w}");
+    assert!(w.contains("did you mean `l_hip`"), "{w}");
+    assert!(w.contains("`tail` at 5:"), "{w}");
+    // The knee under the unknown joint hangs on its nearest modelled ancestor, and so does
+    // the unknown joint's site.
+    assert_eq!(
+        parent_of(&fig, JointName::LKnee),
+        Some(JointName::HumanoidRoot)
+    );
+    assert_eq!(fig.sites[0].joint, JointName::HumanoidRoot);
+    // A root outside the table has nothing to ride on: still an error naming the joint.
+    let bad = doc(
+        "<HAnimHumanoid>\n<HAnimJoint containerField='skeleton' name='pelvis_root' center='0 1 0'>\n  <HAnimJoint name='l_hip' center='0.1 0.9 0'/>\n  <HAnimJoint name='r_hip' center='-0.1 0.9 0'/>\n</HAnimJoint></HAnimHumanoid>",
+    );
+    let err = parse_str(&bad).unwrap_err().to_string();
+    assert!(err.starts_with("t.x3d:2:"), "{err}");
+    assert!(
+        err.contains("root joint is not a modelled H-Anim joint"),
+        "{err}"
+    );
+    assert!(err.contains("`pelvis_root` at 2:"), "{err}");
+}
+
+#[test]
+fn carried_joints_count_towards_the_joint_limit() {
+    let extra: String = (0..300)
+        .map(|i| {
+            format!(
+                "<HAnimJoint name='extra_{i}' center='0 {} 0'/>",
+                1.0 + f64::from(i) * 1e-3
+            )
+        })
+        .collect();
+    let src = doc(&format!(
+        "<HAnimHumanoid><HAnimJoint containerField='skeleton' name='humanoid_root' center='0 1 0'>{extra}</HAnimJoint></HAnimHumanoid>"
+    ));
     let err = parse_str(&src).unwrap_err().to_string();
-    assert!(err.starts_with("t.x3d:3:"), "{err}");
-    assert!(err.contains("`l_hipp` at 3:"), "{err}");
-    assert!(err.contains("did you mean `l_hip`"), "{err}");
-    assert!(err.contains("`tail` at 4:"), "{err}");
+    assert!(err.contains("301 joints, over the limit of 256"), "{err}");
+    assert!(err.contains("and 290 more"), "{err}");
+}
+
+#[test]
+fn a_joints_translation_moves_its_centre_and_its_subtree() {
+    // X3D: a joint's transform is T·C·R·SR·S·−SR·−C, so its pivot is at T + C in the
+    // parent's frame and everything under it moves with it; a rotation about the centre
+    // leaves the centre where it is and turns the children about it.
+    let src = doc(
+        "<HAnimHumanoid><HAnimJoint containerField='skeleton' name='humanoid_root' center='0 1 0'>
+           <HAnimJoint name='l_shoulder' center='0.2 1.4 0' translation='0 0.1 0' rotation='0 0 1 1.5707963267948966'>
+             <HAnimJoint name='l_elbow' center='0.2 1.1 0'/>
+           </HAnimJoint></HAnimJoint></HAnimHumanoid>",
+    );
+    let fig = parse_str(&src).unwrap();
+    let sh = joint(&fig, JointName::LShoulder).center;
+    let el = joint(&fig, JointName::LElbow).center;
+    assert!(sh.distance(DVec3::new(0.2, 1.5, 0.0)) < 1e-9, "{sh}");
+    // The elbow, 0.3 m below the shoulder, turned +90° about Z: 0.3 m to the shoulder's +X.
+    assert!(el.distance(DVec3::new(0.5, 1.5, 0.0)) < 1e-9, "{el}");
 }
 
 #[test]
@@ -468,4 +528,101 @@ fn boxman_geometry_reaches_the_skeleton_and_moves_with_its_joints() {
     let d_rest = m.vertices[0].distance(sk.rest()[knee]);
     assert!((moved.distance(w.pos[knee]) - d_rest).abs() < 1e-12);
     assert!(moved.z > m.vertices[0].z + 0.05, "the calf swung forward");
+}
+
+/// Every vertex of every mesh within `tol` metres of a bone of its joint: a segment between
+/// two of the joint's points (its centre, its child joints' centres, its sites), all posed
+/// by `w` (`None`: the rest pose).
+fn meshes_ride_on_their_joints(
+    sk: &strider::skeleton::Skeleton,
+    w: &strider::skeleton::WorldPose,
+    tol: f64,
+    when: &str,
+) {
+    let rest = sk.rest();
+    let posed = |j: usize, p: DVec3| w.pos[j] + w.rot[j] * (p - rest[j]);
+    let dist_to_segment = |p: DVec3, a: DVec3, b: DVec3| {
+        let ab = b - a;
+        let t = ((p - a).dot(ab) / ab.length_squared().max(1e-18)).clamp(0.0, 1.0);
+        p.distance(a + ab * t)
+    };
+    for m in sk.meshes() {
+        let j = m.joint;
+        let mut points = vec![w.pos[j]];
+        points.extend(
+            (0..rest.len())
+                .filter(|&c| sk.parent_of(c) == Some(j))
+                .map(|c| w.pos[c]),
+        );
+        points.extend(
+            sk.sites()
+                .iter()
+                .filter(|s| s.joint == j)
+                .map(|s| posed(j, s.rest)),
+        );
+        for v in &m.vertices {
+            let p = posed(j, *v);
+            let mut best = f64::INFINITY;
+            for (k, a) in points.iter().enumerate() {
+                for b in &points[k..] {
+                    best = best.min(dist_to_segment(p, *a, *b));
+                }
+            }
+            assert!(
+                best <= tol,
+                "{when}: a vertex of the mesh on `{}` is {:.3} m from its joint's bones",
+                sk.names()[j],
+                best
+            );
+        }
+    }
+}
+
+/// Segment boxes placed by nested Transforms that use every field (translation, rotation,
+/// center, scale, scaleOrientation; one under a joint outside any segment, one on a joint
+/// outside the H-Anim table): each rides on its joint, at rest and while walking.
+#[test]
+fn segment_geometry_placed_by_nested_transforms_rides_on_its_joint() {
+    let data = common::repo_path("tests/data");
+    let dir = common::TempDir::new("x3d-segment-transforms");
+    let figure = data.join("segment_transforms.x3d");
+    let scene_path = dir.join("walk.xml");
+    std::fs::write(
+        &scene_path,
+        format!(
+            "<scene fps=\"30\" duration=\"2\"><figure src=\"{}\"/><walk velocity=\"1.3\"/><look geometry=\"mesh\"/></scene>",
+            figure.display()
+        ),
+    )
+    .unwrap();
+    let sc = strider::scene::load_with(&scene_path, &[data]).expect("scene");
+    let sk = &sc.skeleton;
+    assert_eq!(sk.meshes().len(), 15, "one box per segment");
+    let tris: usize = sk.meshes().iter().map(|m| m.triangles.len()).sum();
+    assert_eq!(tris, 15 * 12);
+    // The joint outside the table (`ponytail`) is carried on the skull base, with a warning.
+    let skullbase = sk.index_of(JointName::Skullbase).unwrap();
+    assert_eq!(
+        sk.meshes().iter().filter(|m| m.joint == skullbase).count(),
+        2
+    );
+    assert!(
+        sc.figure_warnings.len() == 1 && sc.figure_warnings[0].contains("`ponytail`"),
+        "{:?}",
+        sc.figure_warnings
+    );
+    // Boxes are 6 cm × 4 cm across, so their corners are 3.6 cm from the bone's axis.
+    let mut w = strider::skeleton::WorldPose::default();
+    sk.forward(&sk.rest_pose(), &mut w);
+    meshes_ride_on_their_joints(sk, &w, 0.04, "rest");
+    let anim = strider::motion::Animator::new(&sc).expect("motion");
+    let mut pose = sk.rest_pose();
+    for k in 0..12 {
+        let t = f64::from(k) * 0.15;
+        anim.pose_at(sk, t, &mut pose);
+        sk.forward(&pose, &mut w);
+        // The walk moves the figure: this is not the rest pose again.
+        assert!(w.pos[0].z > 0.1 * t, "t = {t}: the figure walks");
+        meshes_ride_on_their_joints(sk, &w, 0.04, &format!("walking, t = {t} s"));
+    }
 }

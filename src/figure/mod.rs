@@ -285,6 +285,7 @@ pub fn builtin_raw() -> RawFigure {
         sites: Vec::new(),
         height: Some(DEFAULT_HEIGHT),
         meshes: Vec::new(),
+        warnings: Vec::new(),
     }
 }
 
@@ -418,6 +419,7 @@ pub fn parse_figure(el: &Element) -> Result<RawFigure, XmlError> {
         sites,
         height,
         meshes: Vec::new(),
+        warnings: Vec::new(),
     })
 }
 

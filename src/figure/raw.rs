@@ -56,4 +56,8 @@ pub struct RawFigure {
     pub height: Option<f64>,
     /// Segment geometry per joint (empty for figures without geometry).
     pub meshes: Vec<RawMesh>,
+    /// What the user should hear about how the file was read, each a line of the form
+    /// `FILE:LINE:COL: warning: …` (X3D joints outside the H-Anim table, carried along on
+    /// their nearest modelled ancestor). Empty for built-in figures.
+    pub warnings: Vec<String>,
 }

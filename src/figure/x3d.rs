@@ -17,8 +17,9 @@
 //!   `containerField='joints'` and only a `USE` under `skeleton`: `USE` is resolved to its
 //!   `DEF` wherever it appears. A file with no skeleton field at all falls back to the
 //!   one joint tree declared under `joints`.
-//! * A joint's `center` is its absolute rest position in the humanoid frame. Nodes are
-//!   composed as X3D transforms (the humanoid's `translation`, `rotation` (axis-angle),
+//! * A joint's `center` is its absolute rest position in the humanoid frame (moved by the
+//!   joint's own `translation`, zero in a rest-pose file). Nodes are
+//!   composed as X3D transforms, `T · C · R · SR · S · −SR · −C` each, nested (the humanoid's `translation`, `rotation` (axis-angle),
 //!   `scale`, `scaleOrientation`, `center`; likewise any `Transform` and the joints' own
 //!   transform fields, identity in a rest-pose file), so a centimetre file whose humanoid
 //!   has `scale='0.01 0.01 0.01'` yields metre centres.
@@ -28,8 +29,10 @@
 //!   DEF is not a joint name). H-Anim 1.1, 200x and V2 spellings and the `hanim_` prefix
 //!   are accepted whatever the humanoid's `version` says. V2 LOA4 foot and hand joints
 //!   that strider does not model ([`V2_UNMODELLED`]) are merged into their nearest
-//!   modelled ancestor (their sites and geometry ride on it). Any other name is an error
-//!   that lists every unknown name with its position.
+//!   modelled ancestor (their sites and geometry ride on it). Any other name is carried
+//!   along the same way, with a warning ([`RawFigure::warnings`]) that lists the names with
+//!   their positions; it is an error when the skeleton's root itself is not a modelled
+//!   joint, or when the modelled and carried joints together pass [`MAX_JOINTS`].
 //! * Sites (`HAnimSite` inside segments) keep their names; their `translation` composed
 //!   with the enclosing transforms is an absolute humanoid-frame position (true of the
 //!   Web3D files). Contact sites for the walk are derived from the feature points:
@@ -54,7 +57,7 @@ use glam::{DAffine3, DQuat, DVec3};
 use super::error::FigureError;
 use super::raw::{RawFigure, RawJoint, RawMesh, RawSite};
 use crate::hanim::JointName;
-use crate::skeleton::{JointLimits, Side};
+use crate::skeleton::{JointLimits, Side, MAX_JOINTS};
 use crate::xml::{self, Attr, Element, Loc, XmlError};
 
 /// ISO 19774-1:2019 (V2) LOA4 joint names that have no counterpart in strider's H-Anim
@@ -524,8 +527,11 @@ impl<'a> Walker<'a> {
         owner: Option<JointName>,
         out: &mut Vec<RawJoint>,
     ) -> Result<(), XmlError> {
-        let center = m.transform_point3(vec3_field(n, "center", DVec3::ZERO)?);
+        // The joint's own transform is X3D's (T·C·R·SR·S·−SR·−C, about its `center`), so
+        // its pivot lands at T + C in the parent's frame: the centre moves with the
+        // joint's `translation` (zero in a rest-pose file) and not with its rotation.
         let inner = m * transform_of(n)?;
+        let center = inner.transform_point3(vec3_field(n, "center", DVec3::ZERO)?);
         match classify_joint(n) {
             JointClass::Known(name) => {
                 let limits = limits_of(n)?;
@@ -554,6 +560,13 @@ impl<'a> Walker<'a> {
                     .map(|a| a.loc.clone())
                     .unwrap_or_else(|| at.loc.clone());
                 self.unknown.push((name, loc));
+                // Carried along on the nearest modelled ancestor (its geometry, sites and
+                // skin weights ride there; its child joints hang there), as the V2 joints
+                // strider does not model are. Under no modelled joint (a root of its own)
+                // there is nothing to carry it on: the caller refuses that.
+                if let (Some(o), Some(w)) = (owner, skin_weights(n, JointName::HumanoidRoot)?) {
+                    self.skin.push(SkinWeights { joint: o, ..w });
+                }
                 self.visit_children(n, inner, owner, out)?;
             }
         }
@@ -814,48 +827,40 @@ pub fn parse_x3d(root: &Element) -> Result<RawFigure, FigureError> {
     let mut tree = Vec::new();
     w.visit(first, m, None, &mut tree)?;
 
-    if !w.unknown.is_empty() {
-        let (_, loc) = &w.unknown[0];
-        // The first few, each with a suggestion (an edit-distance search over the table),
-        // then a count: a file with 100 000 unknown names gets a short message quickly.
-        const LISTED: usize = 10;
-        let mut list: Vec<String> = w
-            .unknown
-            .iter()
-            .take(LISTED)
-            .map(|(name, l)| {
-                if name.is_empty() {
-                    format!("a joint without name or DEF at {}:{}", l.line, l.col)
-                } else {
-                    format!(
-                        "`{}` at {}:{}{}",
-                        xml::truncate(name, 60),
-                        l.line,
-                        l.col,
-                        xml::suggestion(name, JointName::spellings())
-                    )
-                }
-            })
-            .collect();
-        if w.unknown.len() > LISTED {
-            list.push(format!("and {} more", w.unknown.len() - LISTED));
-        }
-        return Err(XmlError {
-            loc: loc.clone(),
-            message: format!(
-                "{} joint name{} not in the H-Anim joint table: {}; joint names are H-Anim 1.1, 200x or V2 names such as humanoid_root, l_hip, l_knee, l_ankle (l_talocrural)",
-                w.unknown.len(),
-                if w.unknown.len() == 1 { " is" } else { "s are" },
-                list.join(", ")
-            ),
-        }
-        .into());
-    }
     let root_joint = match tree.len() {
         1 => tree.pop(),
         _ => None,
+    };
+    let mut warnings = Vec::new();
+    if let Some((_, loc)) = w.unknown.first() {
+        let known = root_joint.as_ref().map_or(0, count_joints);
+        let total = known + w.unknown.len();
+        let names = unknown_list(&w.unknown);
+        let message = if root_joint.is_none() {
+            format!(
+                "the skeleton's root joint is not a modelled H-Anim joint, so the joints outside the table have no joint to ride on: {names}; joint names are H-Anim 1.1, 200x or V2 names such as humanoid_root, l_hip, l_knee, l_ankle (l_talocrural)"
+            )
+        } else if total > MAX_JOINTS {
+            format!("the figure has {total} joints, over the limit of {MAX_JOINTS}: {names}")
+        } else {
+            warnings.push(format!(
+                "{loc}: warning: {names}; {} carried along on the nearest H-Anim joint above {}: {} geometry, sites and child joints ride on that joint, which is what is drawn and exported",
+                if w.unknown.len() == 1 { "it is" } else { "they are" },
+                if w.unknown.len() == 1 { "it" } else { "each" },
+                if w.unknown.len() == 1 { "its" } else { "their" }
+            ));
+            String::new()
+        };
+        if !message.is_empty() {
+            return Err(XmlError {
+                loc: loc.clone(),
+                message,
+            }
+            .into());
+        }
     }
-    .ok_or_else(|| first.error("the skeleton's root joint is not a modelled H-Anim joint"))?;
+    let root_joint = root_joint
+        .ok_or_else(|| first.error("the skeleton's root joint is not a modelled H-Anim joint"))?;
 
     skin_meshes(&mut w, humanoid, m)?;
     derive_contact_sites(&root_joint, &mut w.sites);
@@ -864,7 +869,46 @@ pub fn parse_x3d(root: &Element) -> Result<RawFigure, FigureError> {
         sites: w.sites,
         height: None,
         meshes: w.meshes,
+        warnings,
     })
+}
+
+/// Joints in the tree under (and with) `j`.
+fn count_joints(j: &RawJoint) -> usize {
+    1 + j.children.iter().map(count_joints).sum::<usize>()
+}
+
+/// `N joint names are not in the H-Anim joint table: …`: the first few names with their
+/// positions, each with a suggestion (an edit-distance search over the table), then a
+/// count, so a file with 100 000 unknown names gets a short message quickly.
+fn unknown_list(unknown: &[(String, Loc)]) -> String {
+    const LISTED: usize = 10;
+    let mut list: Vec<String> = unknown
+        .iter()
+        .take(LISTED)
+        .map(|(name, l)| {
+            if name.is_empty() {
+                format!("a joint without name or DEF at {}:{}", l.line, l.col)
+            } else {
+                format!(
+                    "`{}` at {}:{}{}",
+                    xml::truncate(name, 60),
+                    l.line,
+                    l.col,
+                    xml::suggestion(name, JointName::spellings())
+                )
+            }
+        })
+        .collect();
+    if unknown.len() > LISTED {
+        list.push(format!("and {} more", unknown.len() - LISTED));
+    }
+    format!(
+        "{} joint name{} not in the H-Anim joint table: {}",
+        unknown.len(),
+        if unknown.len() == 1 { " is" } else { "s are" },
+        list.join(", ")
+    )
 }
 
 /// Splits a seamless skin into rigid per-joint meshes (largest weight wins).

@@ -144,6 +144,14 @@ impl Renderer {
 /// Warnings about how the scene's frames will be drawn, decided once before any frame: a
 /// ground grid too dense for the image is drawn coarser (see [`ground::GridStep`]).
 pub(crate) fn scene_warnings(scene: &crate::scene::Scene) -> Vec<String> {
+    // The figure file's own warnings (joints carried along) come first.
+    let mut warnings = scene.figure_warnings.clone();
+    warnings.extend(ground_warnings(scene));
+    warnings
+}
+
+/// The ground-grid part of [`scene_warnings`].
+fn ground_warnings(scene: &crate::scene::Scene) -> Vec<String> {
     let look = &scene.look;
     if look.ground == crate::scene::GroundStyle::None {
         return Vec::new();

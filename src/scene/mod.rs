@@ -125,6 +125,9 @@ pub struct Scene {
     pub look: LookSpec,
     /// Overlays (`<overlay>`); none without the element.
     pub overlay: OverlaySpec,
+    /// Warnings from reading the figure file (`FILE:LINE:COL: warning: …`; see
+    /// [`figure::RawFigure::warnings`]), printed with the scene's other warnings.
+    pub figure_warnings: Vec<String>,
 }
 
 /// Errors loading a scene.
@@ -232,12 +235,9 @@ pub fn parse_within(
 ) -> Result<Scene, SceneError> {
     let root = xml::parse_document(src, file, XmlLimits::SCENE)?;
     let (fps, duration, frames) = parse_root(&root)?;
-    let skeleton = Arc::new(parse_figure(
-        root.single_child("figure")?,
-        base,
-        figure_dirs,
-        &root,
-    )?);
+    let (skeleton, figure_warnings) =
+        parse_figure(root.single_child("figure")?, base, figure_dirs, &root)?;
+    let skeleton = Arc::new(skeleton);
     let walk = parse_walk_spec(root.single_child("walk")?, skeleton.height())?;
     let camera = parse_camera(root.single_child("camera")?, skeleton.height())?;
     let image = parse_image(root.single_child("image")?)?;
@@ -256,6 +256,7 @@ pub fn parse_within(
         script,
         look,
         overlay,
+        figure_warnings,
     })
 }
 
@@ -311,17 +312,20 @@ fn parse_walk_spec(el: Option<&Element>, height: f64) -> Result<Option<WalkSpec>
     }))
 }
 
+/// The scene's figure, with the warnings its file gave.
 fn parse_figure(
     el: Option<&Element>,
     base: &Path,
     figure_dirs: &[PathBuf],
     root: &Element,
-) -> Result<Skeleton, SceneError> {
+) -> Result<(Skeleton, Vec<String>), SceneError> {
     let Some(el) = el else {
-        return figure::builtin_skeleton(1.75).map_err(|source| SceneError::Figure {
-            loc: root.loc.clone(),
-            source,
-        });
+        return figure::builtin_skeleton(1.75)
+            .map(|sk| (sk, Vec::new()))
+            .map_err(|source| SceneError::Figure {
+                loc: root.loc.clone(),
+                source,
+            });
     };
     el.check_attrs(&["height", "src"])?;
     el.check_children(&[])?;
@@ -336,12 +340,17 @@ fn parse_figure(
         source,
     };
     match el.attr("src") {
-        None => figure::builtin_skeleton(height.unwrap_or(1.75)).map_err(wrap),
+        None => figure::builtin_skeleton(height.unwrap_or(1.75))
+            .map(|sk| (sk, Vec::new()))
+            .map_err(wrap),
         Some(src) => {
             let path: PathBuf = base.join(src.value.trim());
             confine(&path, src, base, figure_dirs)?;
             let raw = figure::load_file(&path).map_err(wrap)?;
-            raw.build(height, &path.display().to_string()).map_err(wrap)
+            let sk = raw
+                .build(height, &path.display().to_string())
+                .map_err(wrap)?;
+            Ok((sk, raw.warnings))
         }
     }
 }

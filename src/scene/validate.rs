@@ -127,7 +127,8 @@ pub fn validate(src: &[u8], file: &Path, base: &Path, figure_dirs: &[PathBuf]) -
         errors,
         root.single_child("figure")
             .map_err(SceneError::from)
-            .and_then(|el| parse_figure(el, base, figure_dirs, &root)),
+            .and_then(|el| parse_figure(el, base, figure_dirs, &root))
+            .map(|(sk, _)| sk),
     );
     // The parts that depend on the figure are checked against the default one when the
     // figure has an error of its own.

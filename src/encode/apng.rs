@@ -1,6 +1,23 @@
 //! Animated PNG, written chunk by chunk: each frame is compressed by the thread that
 //! rendered it (the png crate's adaptive filter and fast deflater, as a standalone PNG), and
 //! the sink only puts the compressed frames in order into one file.
+//!
+//! Why frames are stored whole (measured 2026-12-21 on the default 10 s clip, 300 frames
+//! at 640×480, 44.7 KB a frame): about 19 300 pixels change from one frame to the next
+//! (6.3 %), and they are the shaded figure, whose filtered bytes carry ~4 bits each
+//! (order-0 entropy of the Paeth residuals of the changed pixels: ~1.5 bytes a pixel,
+//! ~29 KB a frame); the still background already costs almost nothing. So
+//! * changed rectangles (fcTL offsets, blend `SOURCE`): −1.3 %, slower (the copy and
+//!   comparison of frames);
+//! * blend `OVER` with unchanged pixels transparent (zeroed, or their colour carried
+//!   from the pixel above or to the left so the filters predict them exactly): −3 % to
+//!   +4 %, whichever filter and deflater;
+//! * zlib instead of the fast deflater, whole frames (miniz / zlib-rs): level 2 −19 %
+//!   (−17 %) at 7× (2.6×) the encoding time, level 6 −28 % at 11× (6×);
+//! * a palette: not lossless (68 000 colours in the clip, 4 300 in a frame, and an APNG
+//!   has one colour type and one `PLTE` for all frames).
+//!
+//! A lossless APNG of this clip 3× smaller is out of reach; another codec would be needed.
 
 use std::cell::RefCell;
 use std::fs::File;

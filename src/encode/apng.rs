@@ -13,7 +13,7 @@
 //!   from the pixel above or to the left so the filters predict them exactly): −3 % to
 //!   +4 %, whichever filter and deflater;
 //! * zlib instead of the fast deflater, whole frames (miniz / zlib-rs): level 2 −19 %
-//!   (−17 %) at 7× (2.6×) the encoding time, level 6 −28 % at 11× (6×);
+//!   (−17 %) at 7× (2–3×) the encoding time, level 6 −28 % at 11× (4–6×);
 //! * a palette: not lossless (68 000 colours in the clip, 4 300 in a frame, and an APNG
 //!   has one colour type and one `PLTE` for all frames).
 //!

@@ -111,7 +111,8 @@ def placed_box(a, b, indent):
     S = np.array([0.03, 0.4 * L, 0.02])
     K = SR @ np.diag(S) @ SR.T
     R = Ro.T @ from_to(np.array([0, 0, 1.0]), d)
-    C = np.array([0.05, 0.1, 0.02 * k])
+    # A centre far from the box: a reader that gets S, SR or R wrong moves the box off.
+    C = np.array([0.4, -0.6, 0.3 + 0.02 * k])
     target = Co + Ro.T @ (mid - To - Co)  # where the box centre must be, in the outer frame
     T = target - C + R @ K @ C
     p = " " * indent

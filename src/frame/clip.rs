@@ -21,8 +21,8 @@ fn sample_step(fps: f64) -> f64 {
 /// Knee flexion of `side` at `t` from the plan's targets, degrees: the law of cosines on
 /// the hip–ankle distance (what the leg's IK solves exactly).
 fn knee_flexion(plan: &WalkPlan, side: Side, t: f64) -> f64 {
-    let hip = plan.hip(side, &plan.pelvis(t));
-    let d = hip.distance(plan.foot(side, t).ankle);
+    let hip = plan.hip(side, &plan.pelvis_world(t));
+    let d = hip.distance(plan.foot_world(side, t).ankle);
     let rig = plan.rig(side);
     let (a, b) = (rig.upper_length(), rig.lower_length());
     let inner = ((a * a + b * b - d * d) / (2.0 * a * b))
@@ -72,8 +72,8 @@ fn hud_curves(plan: &WalkPlan, s: &Samples, hud: Hud, window: Range<usize>) -> H
                 Hud::AnkleSpeed => Side::BOTH
                     .iter()
                     .map(|&side| {
-                        let a = plan.foot(side, t - 0.5 * s.dt).ankle;
-                        let b = plan.foot(side, t + 0.5 * s.dt).ankle;
+                        let a = plan.foot_world(side, t - 0.5 * s.dt).ankle;
+                        let b = plan.foot_world(side, t + 0.5 * s.dt).ankle;
                         a.distance(b) / s.dt
                     })
                     .fold(0.0f64, f64::max),
@@ -127,9 +127,9 @@ pub(crate) fn clip_data(scene: &Scene, animator: &Animator, times: (f64, f64)) -
         Trail::All => {
             clip.path = TrailPath::new(sample_step(fps), times, |t| {
                 [
-                    plan.foot(Side::Left, t).ankle,
-                    plan.foot(Side::Right, t).ankle,
-                    plan.pelvis(t).position,
+                    plan.foot_world(Side::Left, t).ankle,
+                    plan.foot_world(Side::Right, t).ankle,
+                    plan.pelvis_world(t).position,
                 ]
             });
         }
@@ -157,11 +157,11 @@ pub(crate) fn clip_data(scene: &Scene, animator: &Animator, times: (f64, f64)) -
         };
         for k in k0..=k1 {
             let t = k as f64 * dt;
-            let l = plan.foot(Side::Left, t);
-            let r = plan.foot(Side::Right, t);
+            let l = plan.foot_world(Side::Left, t);
+            let r = plan.foot_world(Side::Right, t);
             s.left.push(l.ankle);
             s.right.push(r.ankle);
-            s.pelvis.push(plan.pelvis(t).position);
+            s.pelvis.push(plan.pelvis_world(t).position);
             s.stance
                 .push([l.contact != Contact::Swing, r.contact != Contact::Swing]);
         }
@@ -176,7 +176,7 @@ pub(crate) fn clip_data(scene: &Scene, animator: &Animator, times: (f64, f64)) -
             // Every plant from the one the foot stands on at t = 0 to the last one that has
             // begun (a standing position before a start shows from the first frame).
             for (t_hs, t_flat) in plan.plants_between(side, 0.0, t_b) {
-                let foot = plan.foot(side, t_flat);
+                let foot = plan.foot_world(side, t_flat);
                 let (Contact::Flat, Some(q)) = (foot.contact, foot.rotation) else {
                     continue;
                 };

@@ -6,6 +6,7 @@
 //! footsteps of a start from standing and of a stop.
 pub mod params;
 pub mod plan;
+pub mod route;
 pub mod transition;
 
 pub use params::{GaitError, GaitParams, WalkAttributes};

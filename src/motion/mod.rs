@@ -117,7 +117,20 @@ impl Animator {
         // The figure's joint limits, checked on the motion as it will be drawn.
         let times = limits::checked_instants(scene.frame_count, scene.fps);
         let sk = &scene.skeleton;
-        let outside = limits::limit_warnings(sk, &times, &mut |t, pose| a.pose_at(sk, t, pose));
+        let mut outside = limits::limit_warnings(sk, &times, &mut |t, pose| a.pose_at(sk, t, pose));
+        if let (Some(w), Some(spec)) = (&a.walk, &scene.walk) {
+            let at = spec
+                .loc
+                .as_ref()
+                .map(|l| format!("{l}: "))
+                .unwrap_or_default();
+            outside.extend(
+                w.plan
+                    .route_warnings()
+                    .into_iter()
+                    .map(|m| format!("{at}warning: <route>: {m}")),
+            );
+        }
         a.warnings.clone_from(&outside);
         a.limit_warnings = outside;
         Ok(a)
@@ -191,10 +204,11 @@ impl Animator {
             .map(|l| format!("{l}: "))
             .unwrap_or_default();
         let sk = &scene.skeleton;
-        let plan = WalkPlan::new(sk, spec.params).map_err(|source| MotionError::Plan {
-            loc: loc.clone(),
-            source,
-        })?;
+        let plan = WalkPlan::with_route(sk, spec.params, spec.route.clone(), scene.duration)
+            .map_err(|source| MotionError::Plan {
+                loc: loc.clone(),
+                source,
+            })?;
         let leg = |side: Side| {
             sk.leg(side)
                 .map(|l| (l.hip, l.knee, l.ankle, l.toe_joint))
@@ -262,7 +276,7 @@ impl Animator {
                 let mut sum = DVec3::ZERO;
                 for i in 0..n {
                     let dt = (i as f64 + 0.5) / n as f64 - 0.5;
-                    sum += w.plan.pelvis(t + dt * tc).position;
+                    sum += w.plan.pelvis_world(t + dt * tc).position;
                 }
                 sum / n as f64
             }

@@ -258,6 +258,18 @@ pub(crate) fn sagittal(v: DVec3) -> f64 {
     v.z.atan2(-v.y)
 }
 
+/// The route's part of the upper body's frames at an instant.
+struct Turn {
+    /// Heading of the route at the pelvis, now.
+    pelvis: DQuat,
+    /// Heading the trunk turns to (the route's, [`crate::gait::plan::TRUNK_LEAD`] ahead).
+    trunk: DQuat,
+    /// Heading the head turns to (the route's, [`crate::gait::plan::HEAD_LEAD`] ahead).
+    head: DQuat,
+    /// Lean into the turn, rad, + to the figure's left.
+    lean: f64,
+}
+
 /// The rotation of yaw (about +Y), then obliquity (about +Z), then tilt (about +X), rad.
 fn lab_rotation(tilt: f64, obliquity: f64, yaw: f64) -> DQuat {
     DQuat::from_rotation_y(yaw) * DQuat::from_rotation_z(obliquity) * DQuat::from_rotation_x(tilt)
@@ -371,14 +383,30 @@ impl UpperBody {
         let [ti, ob, ro] = &self.thorax;
         // The trunk line follows the curves: the spine makes up for the pelvis's own tilt
         // and obliquity, which turn the line's lower part.
-        let up = pelvis * DVec3::Y;
+        // On a route the lab frame turns with the heading: the pelvis's part of it now,
+        // the trunk's and the head's a little ahead (they lead into a turn), and the
+        // trunk line and the head lean into the turn (obliquity is + to the right).
+        let turn = plan.route().map(|_| Turn {
+            pelvis: DQuat::from_rotation_y(plan.heading(t, 0.0)),
+            trunk: DQuat::from_rotation_y(plan.heading(t, crate::gait::plan::TRUNK_LEAD)),
+            head: DQuat::from_rotation_y(plan.heading(t, crate::gait::plan::HEAD_LEAD)),
+            lean: plan.lean(t),
+        });
+        let up = match &turn {
+            Some(turn) => turn.pelvis.inverse() * pelvis * DVec3::Y,
+            None => pelvis * DVec3::Y,
+        };
         let (p_tilt, p_obl) = (up.z.atan2(up.y), (-up.x).atan2(up.y));
         let k = 1.0 - self.lever;
-        let thorax = lab_rotation(
+        let lean = turn.as_ref().map_or(0.0, |turn| turn.lean);
+        let mut thorax = lab_rotation(
             (a * (self.lean_offset + ti.at(phase)) - k * p_tilt) / self.lever,
-            (a * ob.at(phase) - k * p_obl) / self.lever,
+            (a * ob.at(phase) - lean - k * p_obl) / self.lever,
             -a * ro.at(phase),
         );
+        if let Some(turn) = &turn {
+            thorax = turn.trunk * thorax;
+        }
         if let Some(spine) = self.spine {
             local[spine] = (pelvis.inverse() * thorax).normalize();
         }
@@ -394,7 +422,13 @@ impl UpperBody {
         }
         if let Some(head) = self.head {
             let [ti, ob, ro] = &self.head_curves;
-            let world = lab_rotation(a * ti.at(phase), a * ob.at(phase), -a * ro.at(phase));
+            let world = match &turn {
+                Some(turn) => {
+                    turn.head
+                        * lab_rotation(a * ti.at(phase), a * ob.at(phase) - lean, -a * ro.at(phase))
+                }
+                None => lab_rotation(a * ti.at(phase), a * ob.at(phase), -a * ro.at(phase)),
+            };
             let mut parent_world = DQuat::IDENTITY;
             for &p in &self.head_chain {
                 parent_world *= local[p];

@@ -15,6 +15,7 @@ pub use limits::{FPS_RANGE, MAX_COORD, MAX_DURATION, MAX_FRAMES, MAX_PIXELS, MAX
 pub use look::{GroundStyle, Hud, LookSpec, OverlaySpec, Trail};
 
 use crate::figure::{self, FigureError};
+use crate::gait::route::{Route, RouteError};
 use crate::gait::{self, GaitError, GaitParams, WalkAttributes};
 use crate::skeleton::Skeleton;
 use crate::xml::{self, Element, FileError, Loc, XmlError, XmlLimits};
@@ -98,6 +99,8 @@ pub struct WalkSpec {
     pub params: GaitParams,
     /// Where the element is, for errors found when the walk is planned.
     pub loc: Option<Loc>,
+    /// The `<route>` the walk follows, built at load (`None`: straight along +Z).
+    pub route: Option<Arc<Route>>,
 }
 
 /// A fully resolved scene.
@@ -305,10 +308,57 @@ fn parse_walk_spec(el: Option<&Element>, height: f64) -> Result<Option<WalkSpec>
         loc: el.loc.clone(),
         source,
     })?;
+    let route = match el.single_child("route")? {
+        Some(r) => Some(Arc::new(parse_route(r, params.step_length)?)),
+        None => None,
+    };
     Ok(Some(WalkSpec {
         params,
         loc: Some(el.loc.clone()),
+        route,
     }))
+}
+
+/// A `<route tension="…"><point x="…" z="…"/>…</route>` for a walk with steps of
+/// `step_length` m; errors name the point (or the route) they are about.
+fn parse_route(el: &Element, step_length: f64) -> Result<Route, XmlError> {
+    el.check_attrs(&["tension"])?;
+    el.check_children(&["point"])?;
+    let tension = el.f64_in("tension", -1e300, 1e300, "")?.unwrap_or(0.0);
+    let mut points = Vec::new();
+    let mut locs = Vec::new();
+    for p in el.children_named("point") {
+        p.check_attrs(&["x", "z"])?;
+        p.check_children(&[])?;
+        let coord = |name: &str| -> Result<f64, XmlError> {
+            p.required(name)?;
+            Ok(p.f64_in(name, -MAX_COORD, MAX_COORD, "m")?.unwrap_or(0.0))
+        };
+        points.push(glam::DVec2::new(coord("x")?, coord("z")?));
+        locs.push(p.loc.clone());
+    }
+    Route::new(&points, tension, step_length).map_err(|e| {
+        let loc = match &e {
+            RouteError::Coincident { index, .. } | RouteError::TooTight { index, .. } => {
+                locs.get(*index).cloned().unwrap_or(el.loc.clone())
+            }
+            RouteError::Tension { .. } => {
+                el.attr("tension").map_or(el.loc.clone(), |a| a.loc.clone())
+            }
+            _ => el.loc.clone(),
+        };
+        let message = match &e {
+            RouteError::Tension { .. } => format!(
+                "<route>: `tension` = {} is out of range; valid: {} to {}",
+                el.attr("tension").map_or("", |a| a.value.trim()),
+                gait::route::TENSION_RANGE.0,
+                gait::route::TENSION_RANGE.1
+            ),
+            RouteError::Coincident { .. } | RouteError::TooTight { .. } => format!("<point>: {e}"),
+            _ => format!("<route>: {e}"),
+        };
+        XmlError { loc, message }
+    })
 }
 
 fn parse_figure(
@@ -425,7 +475,7 @@ fn parse_walk(el: &Element) -> Result<WalkAttributes, XmlError> {
         "start-at",
         "stop-at",
     ])?;
-    el.check_children(&[])?;
+    el.check_children(&["route"])?;
     let standing = el.choice("start", &["steady", "standing"])? == Some("standing");
     let start_at = el.f64_in("start-at", 0.0, MAX_DURATION, "s")?;
     if let (Some(_), false) = (start_at, standing) {

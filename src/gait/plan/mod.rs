@@ -48,6 +48,7 @@ use crate::ik::{EndOrientation, LimbGoal, LimbLimits, LimbRig, LimbSolution, Swi
 use crate::skeleton::{Side, Skeleton};
 
 mod pelvis;
+mod routed;
 mod stance;
 mod steps;
 mod swing;
@@ -56,6 +57,7 @@ mod testkit;
 mod transient;
 
 pub use pelvis::HEIGHT_HARMONICS;
+pub use routed::{HEAD_LEAD, TRUNK_LEAD};
 pub use swing::swing_foot_rotation;
 
 use steps::Phase;
@@ -201,6 +203,8 @@ pub struct WalkPlan {
     /// The overrides around a start and a stop; `None` for a steady walk (and while the
     /// steady pattern itself is being built).
     transient: Option<Transient>,
+    /// The route the walk follows (`None`: path space is the world).
+    warp: Option<Box<routed::Warp>>,
 }
 
 fn smoothstep(u: f64) -> f64 {
@@ -220,6 +224,9 @@ pub enum PlanError {
     /// A curve could not be built (a bug if it happens with validated parameters).
     #[error("curve: {0}")]
     Curve(#[from] CurveError),
+    /// The walk cannot follow its route.
+    #[error("route: {0}")]
+    Route(String),
 }
 
 impl WalkPlan {
@@ -277,6 +284,7 @@ impl WalkPlan {
             timeline,
             offset: 0.0,
             transient: None,
+            warp: None,
         };
         plan.place_steps();
         plan.fit_height();
@@ -334,6 +342,9 @@ impl WalkPlan {
     /// once (a swing foot's orientation depends on its own leg's solution, which is then
     /// re-oriented, not solved again). Allocates nothing once `out` has been used.
     pub fn sample(&self, t: f64, out: &mut WalkSample) {
+        if let Some(w) = self.warp.as_deref() {
+            return self.sample_routed(w, t, out);
+        }
         out.t = t;
         out.pelvis = self.pelvis(t);
         let pelvis = out.pelvis;

@@ -1,0 +1,395 @@
+//! Walking along a route (`<walk><route>`): the planted feet hold, the legs never cross,
+//! and curved walking looks like curved walking (issue #15) — measured on the drawn
+//! figure's world joint positions, as a lab would.
+
+mod common;
+
+use std::path::Path;
+
+use glam::DVec3;
+use strider::analyze::analyze;
+use strider::gait::Contact;
+use strider::hanim::JointName;
+use strider::motion::{Animator, FrameState};
+use strider::scene::{self, Scene};
+use strider::skeleton::Side;
+
+fn parse(xml: &str) -> Scene {
+    scene::parse(xml.as_bytes(), Path::new("route.xml"), Path::new(".")).expect("scene")
+}
+
+/// Points of a circle of `radius` m from the origin heading +Z, turning left (centre at
+/// +X), over `turns` of a full circle, 16 points a circle.
+fn circle_points(radius: f64, turns: f64) -> String {
+    let n = (16.0 * turns).ceil() as usize;
+    (0..=n)
+        .map(|i| {
+            let a = std::f64::consts::TAU * turns * i as f64 / n as f64;
+            format!(
+                "<point x=\"{:.6}\" z=\"{:.6}\"/>",
+                radius - radius * a.cos(),
+                radius * a.sin()
+            )
+        })
+        .collect()
+}
+
+/// A walk at `v` m/s on a circle of radius `r` m (left turn), 100 fps.
+fn circle_scene(r: f64, v: f64, duration: f64) -> Scene {
+    parse(&format!(
+        "<scene fps=\"100\" duration=\"{duration}\"><walk velocity=\"{v}\"><route>{}</route></walk></scene>",
+        circle_points(r, 1.2)
+    ))
+}
+
+/// An S-bend: right, then left, from a standing start to the stop at its end.
+const S_BEND: &str = r#"<scene fps="100" duration="16">
+  <walk velocity="1.3" start="standing" start-at="0.3">
+    <route tension="0.2">
+      <point x="0" z="0"/><point x="0" z="2"/><point x="-1.5" z="4.5"/>
+      <point x="-1.5" z="7"/><point x="0" z="9.5"/><point x="0" z="12"/>
+    </route>
+  </walk>
+</scene>"#;
+
+/// The frames of a scene, each sampled into a fresh world pose.
+fn frames(sc: &Scene) -> Vec<FrameState> {
+    let animator = Animator::new(sc).expect("motion");
+    (0..sc.frame_count)
+        .map(|i| {
+            let mut st = FrameState::new(&sc.skeleton);
+            animator.sample(&sc.skeleton, i as f64 / sc.fps, &mut st);
+            st
+        })
+        .collect()
+}
+
+fn joint(sc: &Scene, name: JointName) -> usize {
+    sc.skeleton.index_of(name).expect("joint")
+}
+
+fn horizontal(v: DVec3) -> DVec3 {
+    DVec3::new(v.x, 0.0, v.z)
+}
+
+/// Heading angle of a world rotation's forward (+Z) axis, rad.
+fn yaw_of(q: glam::DQuat) -> f64 {
+    let f = q * DVec3::Z;
+    f.x.atan2(f.z)
+}
+
+#[test]
+fn planted_feet_hold_and_stay_on_the_ground_on_a_circle_and_an_s_bend() {
+    for sc in [circle_scene(2.0, 1.2, 8.0), parse(S_BEND)] {
+        let r = analyze(&sc, 1).expect("analysis");
+        assert!(r.lowest_foot_mm > -0.5, "lowest {} mm", r.lowest_foot_mm);
+        // Each stance's pivots, on the drawn foot: the heel from heel strike through foot
+        // flat, the toe tip from foot flat to toe off (the ball rocker turns about the
+        // ball with the toes flat, then about the toe tip: the tip never moves).
+        let fs = frames(&sc);
+        for side in Side::BOTH {
+            let leg = sc.skeleton.leg(side).expect("leg");
+            let (mut heel, mut toe): (Option<DVec3>, Option<DVec3>) = (None, None);
+            let mut worst: f64 = 0.0;
+            let mut stances = 0;
+            for st in &fs {
+                let h = sc.skeleton.site_world(leg.heel, &st.world);
+                let t = sc.skeleton.site_world(leg.toe, &st.world);
+                let contact = st.walk.feet[side.index()].contact;
+                let mut hold = |anchor: &mut Option<DVec3>, p: DVec3| {
+                    let a = *anchor.get_or_insert(p);
+                    worst = worst.max(horizontal(p - a).length());
+                };
+                match contact {
+                    Contact::Heel => hold(&mut heel, h),
+                    Contact::Flat => {
+                        hold(&mut heel, h);
+                        hold(&mut toe, t);
+                    }
+                    Contact::Ball => hold(&mut toe, t),
+                    Contact::Swing => {
+                        stances += usize::from(toe.is_some());
+                        heel = None;
+                        toe = None;
+                    }
+                }
+            }
+            assert!(stances >= 4, "{side:?}: {stances} stances");
+            assert!(
+                worst <= 1e-4,
+                "{side:?}: planted foot slides {} mm",
+                worst * 1e3
+            );
+        }
+    }
+}
+
+#[test]
+fn the_legs_never_cross_or_touch() {
+    for sc in [circle_scene(2.0, 1.2, 8.0), parse(S_BEND)] {
+        let fs = frames(&sc);
+        let [la, ra] = [JointName::LAnkle, JointName::RAnkle].map(|j| joint(&sc, j));
+        let [lk, rk] = [JointName::LKnee, JointName::RKnee].map(|j| joint(&sc, j));
+        let mut least_lateral = f64::INFINITY;
+        let mut least_knee = f64::INFINITY;
+        for st in &fs {
+            // Left minus right along the pelvis's left axis (its heading frame).
+            let yaw = yaw_of(st.world.rot[0]);
+            let left = DVec3::new(yaw.cos(), 0.0, -yaw.sin());
+            let d = st.world.pos[la] - st.world.pos[ra];
+            least_lateral = least_lateral.min(d.dot(left));
+            least_knee = least_knee.min((st.world.pos[lk] - st.world.pos[rk]).length());
+        }
+        // Ankle centres stay at least 5 cm apart sideways (the step width is 11 cm):
+        // the swing foot never passes over or behind the stance foot.
+        assert!(
+            least_lateral > 0.05,
+            "ankles {least_lateral} m apart sideways"
+        );
+        assert!(least_knee > 0.08, "knees {least_knee} m apart");
+    }
+}
+
+#[test]
+fn on_a_circle_of_2_m_at_1_2_m_s_the_walk_turns_like_a_walker() {
+    let sc = circle_scene(2.0, 1.2, 8.0);
+    let route = sc
+        .walk
+        .as_ref()
+        .and_then(|w| w.route.clone())
+        .expect("route");
+    let fs = frames(&sc);
+    let sk = &sc.skeleton;
+    let p = sc.walk.as_ref().expect("walk").params;
+    // The steady stretch: after the first two cycles, before the stop.
+    let steady = |t: f64| t > 2.0 * p.t_cycle && t < 6.0;
+
+    // Strides of each foot: consecutive flat-foot ankle positions.
+    let mut plants: [Vec<DVec3>; 2] = [Vec::new(), Vec::new()];
+    for side in Side::BOTH {
+        let mut was_flat = false;
+        for st in &fs {
+            let f = &st.walk.feet[side.index()];
+            let flat = f.contact == Contact::Flat;
+            if flat && !was_flat && steady(st.t) {
+                plants[side.index()].push(f.ankle);
+            }
+            was_flat = flat;
+        }
+    }
+    let stride =
+        |v: &[DVec3]| v.windows(2).map(|w| w[0].distance(w[1])).sum::<f64>() / (v.len() - 1) as f64;
+    let (inner, outer) = (stride(&plants[0]), stride(&plants[1]));
+    // The left foot is inside a left turn: (R − w/2) / (R + w/2) = 0.946 for w = 11 cm.
+    assert!(inner < outer, "inner stride {inner} m, outer {outer} m");
+    let ratio = inner / outer;
+    assert!((ratio - 0.946).abs() < 0.01, "stride ratio {ratio}");
+
+    // Lean: the trunk line (hip midpoint → shoulder midpoint) towards the centre, in the
+    // pelvis's heading frame, averaged over the steady stretch.
+    let [lh, rh, ls, rs] = [
+        JointName::LHip,
+        JointName::RHip,
+        JointName::LShoulder,
+        JointName::RShoulder,
+    ]
+    .map(|j| sk.index_of(j).expect("joint"));
+    let mut lean_sum = 0.0;
+    let mut yaw_lead = 0.0;
+    let mut n = 0.0;
+    let skull = sk.index_of(JointName::Skullbase).expect("head");
+    let mut worst_offset: f64 = 0.0;
+    for st in fs.iter().filter(|st| steady(st.t)) {
+        let w = &st.world.pos;
+        let heading = route_heading_at(&route, w[0]);
+        let left = DVec3::new(heading.cos(), 0.0, -heading.sin());
+        let v = 0.5 * (w[ls] + w[rs]) - 0.5 * (w[lh] + w[rh]);
+        lean_sum += v.dot(left).atan2(v.y);
+        let mut dy = yaw_of(st.world.rot[skull]) - yaw_of(st.world.rot[0]);
+        dy -= (dy / std::f64::consts::TAU).round() * std::f64::consts::TAU;
+        yaw_lead += dy;
+        n += 1.0;
+        worst_offset = worst_offset.max(distance_to_route(&route, w[0]));
+    }
+    let lean = (lean_sum / n).to_degrees();
+    assert!((2.0..=6.0).contains(&lean), "lean {lean}° into the turn");
+    let lead = (yaw_lead / n).to_degrees();
+    // κ v × 0.2 s ≈ 6.9° ahead of the pelvis into the turn.
+    assert!(
+        (3.0..=10.0).contains(&lead),
+        "head yaw leads the pelvis by {lead}°"
+    );
+    assert!(
+        worst_offset < 0.05,
+        "pelvis {worst_offset} m from the route"
+    );
+}
+
+/// The route's heading angle at the point nearest to `p`.
+fn route_heading_at(route: &strider::gait::route::Route, p: DVec3) -> f64 {
+    route.frame(nearest_s(route, p)).yaw
+}
+
+fn nearest_s(route: &strider::gait::route::Route, p: DVec3) -> f64 {
+    let n = (route.length() / 0.005) as usize;
+    (0..=n)
+        .map(|i| i as f64 * 0.005)
+        .min_by(|a, b| {
+            let da = horizontal(route.frame(*a).origin - p).length();
+            let db = horizontal(route.frame(*b).origin - p).length();
+            da.total_cmp(&db)
+        })
+        .unwrap_or(0.0)
+}
+
+fn distance_to_route(route: &strider::gait::route::Route, p: DVec3) -> f64 {
+    horizontal(route.frame(nearest_s(route, p)).origin - p).length()
+}
+
+#[test]
+fn a_route_adds_no_velocity_jump_above_the_straight_walks() {
+    // The straight walk's largest per-frame change of a joint's velocity at 100 fps.
+    let straight = |v: f64, start: &str| {
+        let xml = format!(
+            r#"<scene fps="100" duration="10"><walk velocity="{v}" {start} stop-at="6"/></scene>"#
+        );
+        analyze(&parse(&xml), 1)
+            .expect("analysis")
+            .max_velocity_jump
+    };
+    for (sc, base) in [
+        (circle_scene(2.0, 1.2, 8.0), straight(1.2, "")),
+        (
+            parse(S_BEND),
+            straight(1.3, r#"start="standing" start-at="0.3""#),
+        ),
+    ] {
+        let got = analyze(&sc, 1).expect("analysis").max_velocity_jump;
+        // The outer foot covers 1 + κd more ground than the path (d ≲ 0.15 m from the
+        // route for the toes), so its velocities, and their changes, scale by that much:
+        // allowed, nothing more.
+        let route = sc
+            .walk
+            .as_ref()
+            .and_then(|w| w.route.clone())
+            .expect("route");
+        let kmax = (0..=(route.length() / 0.01) as usize)
+            .map(|i| route.curvature(i as f64 * 0.01).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            got.0 <= base.0.max(0.5) * (1.0 + 0.15 * kmax),
+            "route: {} m/s at {} vs straight {} m/s at {}",
+            got.0,
+            got.1,
+            base.0,
+            base.1
+        );
+    }
+}
+
+#[test]
+fn the_walk_stops_at_the_routes_end() {
+    let sc = parse(S_BEND);
+    let route = sc
+        .walk
+        .as_ref()
+        .and_then(|w| w.route.clone())
+        .expect("route");
+    let fs = frames(&sc);
+    let last = fs.last().expect("frames");
+    let end = route.frame(route.length()).origin;
+    let d = horizontal(last.world.pos[0] - end).length();
+    // Within a step of the end, not past it.
+    let p = sc.walk.as_ref().expect("walk").params;
+    assert!(d < p.step_length, "stands {d} m from the end");
+    let s = nearest_s(&route, last.world.pos[0]);
+    assert!(
+        s < route.length() - 1e-3 || d < 0.05,
+        "past the end: s = {s}"
+    );
+    // And it has stopped: the last second is still.
+    let a = &fs[fs.len() - 100].world.pos;
+    let moved = a
+        .iter()
+        .zip(&last.world.pos)
+        .map(|(a, b)| a.distance(*b))
+        .fold(0.0, f64::max);
+    assert!(moved < 1e-6, "still moving {moved} m in the last second");
+}
+
+#[test]
+fn a_straight_route_along_z_is_the_straight_walk() {
+    let plain =
+        parse(r#"<scene fps="30" duration="3"><walk velocity="1.3" stop-at="20"/></scene>"#);
+    let routed = parse(
+        r#"<scene fps="30" duration="3"><walk velocity="1.3" stop-at="20"><route><point x="0" z="0"/><point x="0" z="40"/></route></walk></scene>"#,
+    );
+    let (a, b) = (frames(&plain), frames(&routed));
+    for (fa, fb) in a.iter().zip(&b) {
+        for (pa, pb) in fa.world.pos.iter().zip(&fb.world.pos) {
+            assert!(pa.distance(*pb) < 1e-4, "t = {}: {pa} vs {pb}", fa.t);
+        }
+    }
+}
+
+#[test]
+fn bad_routes_are_errors_naming_the_point() {
+    let err = |route: &str| {
+        let xml = format!("<scene>\n<walk velocity=\"1.3\">\n{route}\n</walk>\n</scene>");
+        match scene::parse(xml.as_bytes(), Path::new("r.xml"), Path::new(".")) {
+            Ok(_) => panic!("accepted: {route}"),
+            Err(e) => e.to_string(),
+        }
+    };
+    let e = err(r#"<route><point x="0" z="0"/></route>"#);
+    assert!(
+        e.starts_with("r.xml:3:") && e.contains("at least 2 points"),
+        "{e}"
+    );
+    let e = err("<route><point x=\"0\" z=\"0\"/>\n<point x=\"0\" z=\"1\"/>\n  <point x=\"0\" z=\"1\"/></route>");
+    assert!(
+        e.starts_with("r.xml:5:3:") && e.contains("repeats point 1"),
+        "{e}"
+    );
+    let e = err(r#"<route tension="1.5"><point x="0" z="0"/><point x="0" z="1"/></route>"#);
+    assert!(e.contains("tension") && e.contains("0 to 0.9"), "{e}");
+    let e = err("<route><point x=\"0\" z=\"0\"/><point x=\"0\" z=\"2\"/>\n<point x=\"0.5\" z=\"2.2\"/><point x=\"0.5\" z=\"0\"/></route>");
+    assert!(
+        e.starts_with("r.xml:4:") && e.contains("radius") && e.contains("at least one step length"),
+        "{e}"
+    );
+    let e = err(r#"<route><point x="0"/><point x="0" z="1"/></route>"#);
+    assert!(e.contains("`z`"), "{e}");
+}
+
+#[test]
+fn a_turn_too_tight_to_lean_into_is_warned_about_with_the_time() {
+    let sc = circle_scene(1.7, 1.6, 6.0);
+    let animator = Animator::new(&sc).expect("motion");
+    let w: Vec<&String> = animator
+        .warnings()
+        .iter()
+        .filter(|w| w.contains("<route>"))
+        .collect();
+    assert_eq!(w.len(), 1, "{:?}", animator.warnings());
+    assert!(
+        w[0].contains("at t = ") && w[0].contains("less"),
+        "{}",
+        w[0]
+    );
+}
+
+#[test]
+fn shards_of_a_route_scene_are_one_render() {
+    let sc = parse(S_BEND);
+    let animator = Animator::new(&sc).expect("motion");
+    let other = Animator::new(&sc).expect("motion");
+    let mut a = FrameState::new(&sc.skeleton);
+    // Any order, any history: a frame is a function of its index.
+    for i in (0..sc.frame_count).rev().step_by(7) {
+        animator.sample(&sc.skeleton, i as f64 / sc.fps, &mut a);
+        let mut b = FrameState::new(&sc.skeleton);
+        other.sample(&sc.skeleton, i as f64 / sc.fps, &mut b);
+        assert_eq!(a.world, b.world, "frame {i}");
+    }
+}

@@ -111,6 +111,13 @@ pub(crate) fn clip_data(scene: &Scene, animator: &Animator, times: (f64, f64)) -
     let Some(plan) = animator.plan() else {
         return clip;
     };
+    if let (crate::scene::View::Top, Some(route)) = (scene.camera.view, plan.route()) {
+        // Every 5 cm (the line drops steps under 2 px when drawn).
+        let n = (route.length() / 0.05).ceil().max(1.0) as usize;
+        clip.route = (0..=n)
+            .map(|i| route.frame(route.length() * i as f64 / n as f64).origin)
+            .collect();
+    }
     let fps = scene.fps;
     let (t_a, t_b) = times;
     let o = &scene.overlay;

@@ -206,6 +206,9 @@ pub struct ClipData {
     pub footprints: Vec<Footprint>,
     /// The curve HUD's values (left, right) at the sample times, and its axis.
     pub hud: HudCurves,
+    /// The walk's route as a ground polyline (world, m), drawn by the top view; empty
+    /// otherwise.
+    pub route: Vec<DVec3>,
 }
 
 /// The HUD's curves, computed once per clip.

@@ -15,11 +15,24 @@ use super::hud;
 use super::input::FrameInput;
 use super::marks::{dot, fill_rect, trail, OverlayScratch};
 use super::text::{Anchor, HAlign, VAlign};
-use crate::scene::Trail;
+use crate::scene::{Rgba, Trail};
+
+/// Colour of the route line in the top view.
+const ROUTE_COLOUR: Rgba = Rgba::rgb(0x8a, 0x84, 0x78);
 
 /// Draws all overlays the scene asks for.
 pub(crate) fn draw_overlays(r: &mut OverlayScratch, list: &mut DisplayList, f: &FrameInput<'_>) {
     let o = f.overlay;
+    if !f.clip.route.is_empty() {
+        // The route the walk follows, under the trails.
+        r.points.clear();
+        for p in &f.clip.route {
+            let q = f.camera.project(*p);
+            r.points.push((q.x, q.y));
+        }
+        let ui = f.image.height as f32 / 480.0;
+        trail(&mut r.points, list, ROUTE_COLOUR, false, 1.5 * ui);
+    }
     let has_trail = match o.trail {
         Trail::None => false,
         Trail::Seconds(_) => !f.clip.samples.pelvis.is_empty(),

@@ -393,3 +393,38 @@ fn shards_of_a_route_scene_are_one_render() {
         assert_eq!(a.world, b.world, "frame {i}");
     }
 }
+
+#[test]
+fn analyze_reports_each_step_on_the_route() {
+    let sc = circle_scene(2.0, 1.2, 8.0);
+    let r = analyze(&sc, 1).expect("analysis");
+    let steps: Vec<_> = r
+        .route_steps
+        .iter()
+        .filter(|s| s.t > 2.5 && s.t < 7.0)
+        .collect();
+    assert!(steps.len() >= 6, "{} steps", steps.len());
+    let p = sc.walk.as_ref().expect("walk").params;
+    for s in &steps {
+        // Left foot inside the left turn; inner steps shorter than the path's, outer longer.
+        assert_eq!(
+            s.inner,
+            Some(s.side == strider::skeleton::Side::Left),
+            "{s:?}"
+        );
+        if s.inner == Some(true) {
+            assert!(s.length < p.step_length, "{s:?}");
+        } else {
+            assert!(s.length > p.step_length, "{s:?}");
+        }
+        assert!((s.width - 0.11).abs() < 0.02, "{s:?}");
+        assert!((2.0..=6.0).contains(&s.lean), "{s:?}");
+        assert!(s.lateral < 0.05 && s.heading_error.abs() < 5.0, "{s:?}");
+        assert!(s.slide_mm <= 0.1, "{s:?}");
+    }
+    assert!(r.to_text().contains("route steps"));
+    assert!(r.to_json().contains("\"route_steps\":[{"));
+    // Without a route, nothing is added.
+    let plain = analyze(&scene::builtin(), 1).expect("analysis");
+    assert!(plain.route_steps.is_empty() && !plain.to_json().contains("route_steps"));
+}

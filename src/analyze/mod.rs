@@ -8,6 +8,7 @@
 mod json;
 pub mod legs;
 mod norms;
+pub mod route;
 pub mod upper;
 
 use std::fmt::Write as _;
@@ -132,6 +133,8 @@ pub struct GaitReport {
     pub upper: upper::UpperReport,
     /// Leg and pelvis measures (geometric angles, shapes against the norms).
     pub legs: legs::LegsReport,
+    /// Per-step measures along the walk's route (empty without one), see [`route`].
+    pub route_steps: Vec<route::RouteStep>,
 }
 
 /// A joint this close (m) to where it was counts as still.
@@ -587,6 +590,7 @@ pub fn analyze_cancellable(
         &mut visit,
     )
     .ok_or(AnalyzeError::Interrupted)?;
+    rep.route_steps = route::route_steps(scene, animator, rate);
     // The legs' measures need both legs: without them, the second pass on its own.
     let mut pose = Pose {
         root_position: DVec3::ZERO,
@@ -680,6 +684,14 @@ impl GaitReport {
         );
         s.pop();
         let _ = write!(s, ",\"legs\":{{{}}}}}", self.legs.json_members());
+        if !self.route_steps.is_empty() {
+            s.pop();
+            let _ = write!(
+                s,
+                ",\"route_steps\":{}}}",
+                route::to_json(&self.route_steps)
+            );
+        }
         s
     }
 
@@ -744,6 +756,7 @@ impl GaitReport {
             );
         }
         s.push_str(&self.legs.to_text());
+        s.push_str(&route::to_text(&self.route_steps));
         s
     }
 }

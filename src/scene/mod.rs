@@ -65,7 +65,9 @@ pub enum Framing {
 pub struct CameraSpec {
     /// View direction.
     pub view: View,
-    /// Follow the pelvis (smoothed over one gait cycle) instead of staying fixed.
+    /// Follow the pelvis (smoothed over one gait cycle) instead of staying fixed. Along a
+    /// route the camera follows the pelvis's position; the view's direction stays fixed
+    /// (a side view keeps looking along +X, so the figure turns out of profile).
     pub follow: bool,
     /// Point the camera looks at (world, m); a following camera adds the pelvis's
     /// horizontal travel. Default: 0.48 × the figure's height above the origin.

@@ -13,15 +13,15 @@
 //!
 //! Every operation computes each pixel from the image coordinates of its centre, exactly
 //! as if the band were the whole image, so a pixel does not depend on which band it is in.
-//! (The few tiny-skia paths — perspective ground, mesh triangles — are translated into the
-//! band, which rounds differently by a few millionths of a pixel; the band layout is fixed,
-//! so a frame's bytes are still the same on every run and thread count.)
+//! Nothing goes through tiny-skia's path pipeline: polygons (the perspective ground, checker
+//! squares, mesh triangles) are filled by exact area coverage ([`poly`]).
 
-use tiny_skia::{Color, FillRule, Paint, Path, Stroke, Transform};
+use tiny_skia::{Color, Transform};
 
-use super::band::{Band, BAND_ROWS, TINY_MARGIN};
+use super::band::{Band, BAND_ROWS};
 use super::capsule::{self, CapsulePlan, LineScratch, Shade};
 use super::glyph::{self, PlacedGlyph};
+use super::poly::{self, PolyScratch};
 use super::{fill, shapes};
 
 /// One raster operation, image pixels (+y down).
@@ -100,16 +100,19 @@ enum Op {
         range: std::ops::Range<usize>,
         colour: tiny_skia::ColorU8,
     },
-    /// A tiny-skia path `paths[index]`, filled (anti-aliased, non-zero winding).
-    FillPath {
-        index: usize,
+    /// The closed contours `contours[range]` (ranges of `points`) filled as one polygon
+    /// ([`poly::fill`]); `bounds` are the pixels they can touch (left, top, right, bottom).
+    Polygon {
+        range: std::ops::Range<usize>,
+        bounds: (i32, i32, i32, i32),
         c: Color,
     },
-    /// A tiny-skia path `paths[index]`, stroked `width` pixels wide (anti-aliased).
-    StrokePath {
-        index: usize,
+    /// A filled triangle ([`poly::fill`]), the mesh look's unit: its own points, so a
+    /// figure of many thousand triangles needs no look-ups.
+    Triangle {
+        p: [(f32, f32); 3],
+        bounds: (i32, i32, i32, i32),
         c: Color,
-        width: f32,
     },
 }
 
@@ -118,6 +121,7 @@ enum Op {
 pub struct RasterScratch {
     line: LineScratch,
     capsules: CapsulePlan,
+    poly: PolyScratch,
 }
 
 /// A frame's raster operations in painter's order, image pixels; reused across frames
@@ -127,7 +131,12 @@ pub struct DisplayList {
     ops: Vec<Op>,
     points: Vec<(f32, f32)>,
     glyphs: Vec<PlacedGlyph>,
-    paths: Vec<Path>,
+    /// Contours of polygons: ranges of `points`; those from `open_contours` on belong to
+    /// the polygon being built ([`DisplayList::contour`]).
+    contours: Vec<std::ops::Range<usize>>,
+    open_contours: usize,
+    /// The image size the list is recorded for (for polygons' pixel bounds).
+    size: (u32, u32),
     /// How many of `ops` are capsules.
     capsule_count: usize,
 }
@@ -138,8 +147,14 @@ impl DisplayList {
         self.ops.clear();
         self.points.clear();
         self.glyphs.clear();
-        self.paths.clear();
+        self.contours.clear();
+        self.open_contours = 0;
         self.capsule_count = 0;
+    }
+
+    /// Sets the image size (pixels) the next operations are recorded for.
+    pub(crate) fn set_size(&mut self, width: u32, height: u32) {
+        self.size = (width, height);
     }
 
     /// Number of operations recorded.
@@ -242,56 +257,55 @@ impl DisplayList {
         });
     }
 
-    pub(crate) fn fill_path(&mut self, path: Path, c: Color) {
-        self.paths.push(path);
-        self.ops.push(Op::FillPath {
-            index: self.paths.len() - 1,
-            c,
-        });
+    /// Adds a closed contour (image pixels; the last point joins the first) to the polygon
+    /// being built; [`fill_contours`](Self::fill_contours) fills them all as one.
+    pub(crate) fn contour(&mut self, pts: impl IntoIterator<Item = (f32, f32)>) {
+        let start = self.points.len();
+        self.points.extend(pts);
+        if self.points.len() - start < 3 {
+            self.points.truncate(start);
+            return;
+        }
+        self.contours.push(start..self.points.len());
     }
 
-    pub(crate) fn stroke_path(&mut self, path: Path, c: Color, width: f32) {
-        self.paths.push(path);
-        self.ops.push(Op::StrokePath {
-            index: self.paths.len() - 1,
-            c,
-            width,
-        });
+    /// Fills the contours added since the last call as one polygon in `c` (non-zero
+    /// winding, exact area coverage); nothing when there are none or they miss the image.
+    pub(crate) fn fill_contours(&mut self, c: Color) {
+        let range = self.open_contours..self.contours.len();
+        self.open_contours = self.contours.len();
+        let (w, h) = self.size;
+        let pts = self.contours[range.clone()]
+            .iter()
+            .flat_map(|r| self.points[r.clone()].iter().copied());
+        if let Some(bounds) = poly::pixel_bounds(pts, w, h) {
+            self.ops.push(Op::Polygon { range, bounds, c });
+        }
     }
 
-    /// Whether any operation goes through tiny-skia (and so needs bands with margins).
-    fn has_paths(&self) -> bool {
-        !self.paths.is_empty()
+    /// A filled triangle (image pixels; either orientation) in `c`, exact area coverage.
+    pub(crate) fn triangle(&mut self, p: [(f32, f32); 3], c: Color) {
+        let (w, h) = self.size;
+        if let Some(bounds) = poly::pixel_bounds(p.into_iter(), w, h) {
+            self.ops.push(Op::Triangle { p, bounds, c });
+        }
     }
 
     /// Rasterises the list into a whole pixmap of the image's size, band by band: the same
-    /// bands as [`super::Renderer::draw_bands`], so the same bytes. Lists with tiny-skia
-    /// paths are painted through `scratch` (a band with margins) and copied in.
-    pub(crate) fn raster_pixmap(
-        &self,
-        pixmap: &mut tiny_skia::Pixmap,
-        raster: &mut RasterScratch,
-        scratch: &mut Vec<u8>,
-    ) {
+    /// bands as [`super::Renderer::draw_bands`], so the same bytes.
+    pub(crate) fn raster_pixmap(&self, pixmap: &mut tiny_skia::Pixmap, raster: &mut RasterScratch) {
         let (w, h) = (pixmap.width(), pixmap.height());
         let band_bytes = BAND_ROWS as usize * w as usize * 4;
-        let with_paths = self.has_paths();
         for (i, rows) in pixmap.data_mut().chunks_mut(band_bytes).enumerate() {
             let y0 = i as u32 * BAND_ROWS;
-            if with_paths {
-                let n = (rows.len() / (w as usize * 4)) as u32;
-                if let Some(mut band) = Band::with_margins(scratch, w, h, y0, n) {
-                    self.raster(&mut band, raster);
-                    rows.copy_from_slice(band.data());
-                }
-            } else if let Some(mut band) = Band::new(rows, w, h, y0) {
+            if let Some(mut band) = Band::new(rows, w, h, y0) {
                 self.raster(&mut band, raster);
             }
         }
     }
 
-    /// Paints band `y0 .. y0 + rows` into `buf` (resized to the band with margins) and
-    /// returns its rows.
+    /// Paints band `y0 .. y0 + rows` into `buf` (resized to the band) and returns its rows
+    /// (empty when they run past the image).
     pub(crate) fn raster_band<'b>(
         &self,
         buf: &'b mut Vec<u8>,
@@ -301,18 +315,21 @@ impl DisplayList {
         rows: u32,
         raster: &mut RasterScratch,
     ) -> &'b [u8] {
-        let stride = width as usize * 4;
-        match Band::with_margins(buf, width, height, y0, rows) {
+        buf.resize(rows as usize * width as usize * 4, 0);
+        match Band::new(buf, width, height, y0) {
             Some(mut band) => self.raster(&mut band, raster),
             None => return &[],
         }
-        let start = TINY_MARGIN as usize * stride;
-        &buf[start..start + rows as usize * stride]
+        buf
     }
 
     /// Paints every operation into `band`, in order, clipped to its rows.
     pub(crate) fn raster(&self, band: &mut Band<'_>, scratch: &mut RasterScratch) {
-        let RasterScratch { line, capsules } = scratch;
+        let RasterScratch {
+            line,
+            capsules,
+            poly,
+        } = scratch;
         capsules.plan(
             band,
             self.ops.iter().filter_map(|op| match op {
@@ -323,6 +340,7 @@ impl DisplayList {
         );
         let mut capsule = 0;
         let (y0, y1) = band.rows();
+        let (band_top, band_end) = (y0 as i32, y1 as i32);
         let (y0, y1) = (y0 as f32, y1 as f32);
         for op in &self.ops {
             match op {
@@ -365,41 +383,19 @@ impl DisplayList {
                 Op::Glyphs { range, colour } => {
                     glyph::blit(band, &self.glyphs[range.clone()], *colour)
                 }
-                Op::FillPath { index, c } => {
-                    let path = &self.paths[*index];
-                    let b = path.bounds();
-                    if b.bottom() + 1.0 < y0 || b.top() - 1.0 > y1 {
-                        continue;
-                    }
-                    if let Some((mut pm, ts)) = band.tiny() {
-                        pm.fill_path(path, &paint_of(*c), FillRule::Winding, ts, None);
+                Op::Polygon { range, bounds, c } => {
+                    if bounds.3 > band_top && bounds.1 < band_end {
+                        let contours = &self.contours[range.clone()];
+                        poly::fill(band, &self.points, contours, *bounds, *c, poly);
                     }
                 }
-                Op::StrokePath { index, c, width } => {
-                    let path = &self.paths[*index];
-                    let b = path.bounds();
-                    if b.bottom() + width + 1.0 < y0 || b.top() - width - 1.0 > y1 {
-                        continue;
-                    }
-                    if let Some((mut pm, ts)) = band.tiny() {
-                        let stroke = Stroke {
-                            width: *width,
-                            ..Stroke::default()
-                        };
-                        pm.stroke_path(path, &paint_of(*c), &stroke, ts, None);
+                Op::Triangle { p, bounds, c } => {
+                    if bounds.3 > band_top && bounds.1 < band_end {
+                        let whole = std::slice::from_ref(&(0..3));
+                        poly::fill(band, p, whole, *bounds, *c, poly);
                     }
                 }
             }
         }
     }
-}
-
-/// An anti-aliased solid paint.
-fn paint_of(c: Color) -> Paint<'static> {
-    let mut paint = Paint {
-        anti_alias: true,
-        ..Paint::default()
-    };
-    paint.set_color(c);
-    paint
 }

@@ -4,7 +4,7 @@
 //! parts nearer the camera than the pelvis a little brighter.
 
 use glam::DVec3;
-use tiny_skia::{Color, PathBuilder};
+use tiny_skia::Color;
 
 use super::capsule;
 use super::colour::{color, smoothstep, tint_shaded};
@@ -325,22 +325,53 @@ impl Figure {
                     head(list, look, c.x, c.y, r);
                 }
                 Prim::Triangle { p, shade } => {
-                    let c = color(look.body, shade);
-                    let mut pb = PathBuilder::new();
-                    pb.move_to(p[0].x, p[0].y);
-                    pb.line_to(p[1].x, p[1].y);
-                    pb.line_to(p[2].x, p[2].y);
-                    pb.close();
-                    if let Some(path) = pb.finish() {
-                        // A hairline in the same colour closes the anti-aliasing seams
-                        // between neighbouring triangles.
-                        list.fill_path(path.clone(), c);
-                        list.stroke_path(path, c, 0.6);
+                    // Grown by 0.3 px on every side: where two triangles share an edge,
+                    // each covers part of the edge pixels and the background would show
+                    // through the seam (as a 0.6 px outline in the same colour closed it
+                    // when triangles were tiny-skia paths).
+                    if let Some(t) = grown(p.map(|q| (q.x, q.y)), SEAM) {
+                        list.triangle(t, color(look.body, shade));
                     }
                 }
             }
         }
     }
+}
+
+/// How far each mesh triangle is grown to close the seams between neighbours, pixels.
+const SEAM: f32 = 0.3;
+
+/// The triangle `p` (pixels) grown by `d` on every side: each edge moved out by `d` along
+/// its normal, each corner to where the moved edges meet — at most 4 `d` from it, reached
+/// at a 29° corner (a stroke's miter limit of 4); sharper corners move less, so a sliver
+/// does not grow a spike. `None` for a triangle without area (seen edge-on, or with a
+/// non-finite point), which covers nothing.
+fn grown(p: [(f32, f32); 3], d: f32) -> Option<[(f32, f32); 3]> {
+    let area2 = (p[1].0 - p[0].0) * (p[2].1 - p[0].1) - (p[2].0 - p[0].0) * (p[1].1 - p[0].1);
+    // (NaN fails the comparison too.)
+    if area2.abs().partial_cmp(&1e-6) != Some(std::cmp::Ordering::Greater) {
+        return None;
+    }
+    // Outward unit normal of edge i (from p[i] to p[i + 1]): the side away from the
+    // opposite corner, whichever way the triangle winds.
+    let normal = |i: usize| {
+        let (a, b) = (p[i], p[(i + 1) % 3]);
+        let (ex, ey) = (b.0 - a.0, b.1 - a.1);
+        let len = ex.hypot(ey).max(1e-9);
+        let s = area2.signum();
+        (s * ey / len, -s * ex / len)
+    };
+    let n = [normal(0), normal(1), normal(2)];
+    let mut out = p;
+    for (i, q) in out.iter_mut().enumerate() {
+        // Corner i joins edge i − 1 (into it) and edge i (out of it).
+        let (n1, n2) = (n[(i + 2) % 3], n[i]);
+        let cos = n1.0 * n2.0 + n1.1 * n2.1;
+        // The moved edges meet at d (n1 + n2) / (1 + cos), |…| = d √(2 / (1 + cos)).
+        let k = d / (1.0 + cos).max(2.0 / 16.0);
+        *q = (q.0 + k * (n1.0 + n2.0), q.1 + k * (n1.1 + n2.1));
+    }
+    Some(out)
 }
 
 /// A limb: a capsule from `a` to `b` (x, y, radius in pixels; the radii differ under

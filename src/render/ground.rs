@@ -7,7 +7,7 @@
 //! keep a small height so they still read.
 
 use glam::DVec3;
-use tiny_skia::{PathBuilder, Transform};
+use tiny_skia::Transform;
 
 use super::colour::{color, shaded, smoothstep};
 use super::display_list::DisplayList;
@@ -21,13 +21,20 @@ fn edge_on(camera: &Camera) -> bool {
 }
 
 /// The first image row from which the ground paints every pixel with an opaque colour, or
-/// the image height: the background need not be filled below it. Only the edge-on band
-/// (its rows wholly below the horizon) covers whole rows.
+/// the image height: the background need not be filled below it. The edge-on band (its
+/// rows wholly below the horizon) and the top view's plane (the whole image) cover whole
+/// rows.
 pub(crate) fn opaque_from(f: &FrameInput<'_>) -> u32 {
     let look = f.look;
     let cam = f.camera;
     let h = f.image.height;
-    if look.ground == GroundStyle::None || look.ground_color.a != 255 || !edge_on(cam) {
+    if look.ground == GroundStyle::None || look.ground_color.a != 255 {
+        return h;
+    }
+    if !cam.is_perspective() && !edge_on(cam) {
+        return 0;
+    }
+    if !edge_on(cam) {
         return h;
     }
     let target = cam.target();
@@ -183,28 +190,18 @@ pub(crate) fn draw_ground(list: &mut DisplayList, f: &FrameInput<'_>) {
     };
     let centre = DVec3::new(target.x, 0.0, target.z);
     if cam.is_perspective() {
-        let mut pb = PathBuilder::new();
+        // The disc as a 64-gon, its points behind the near plane left out.
         let n = 64;
-        let mut started = false;
-        for i in 0..=n {
+        list.contour((0..=n).filter_map(|i| {
             let a = i as f64 / n as f64 * std::f64::consts::TAU;
             let p = centre + DVec3::new(a.cos(), 0.0, a.sin()) * radius;
             let c = cam.to_camera(p);
-            if c.z < Camera::NEAR {
-                continue;
-            }
-            let q = cam.project_camera(c);
-            if started {
-                pb.line_to(q.x, q.y);
-            } else {
-                pb.move_to(q.x, q.y);
-                started = true;
-            }
-        }
-        pb.close();
-        if let Some(path) = pb.finish() {
-            list.fill_path(path, color(look.ground_color, 1.0));
-        }
+            (c.z >= Camera::NEAR).then(|| {
+                let q = cam.project_camera(c);
+                (q.x, q.y)
+            })
+        }));
+        list.fill_contours(color(look.ground_color, 1.0));
     } else {
         list.fill(color(look.ground_color, 1.0));
     }
@@ -212,7 +209,6 @@ pub(crate) fn draw_ground(list: &mut DisplayList, f: &FrameInput<'_>) {
     let last = |c: f64| ((c + radius) / g).floor() as i64;
     match look.ground {
         GroundStyle::Checker => {
-            let mut pb = PathBuilder::new();
             for i in first(centre.x) - 1..=last(centre.x) {
                 for j in first(centre.z) - 1..=last(centre.z) {
                     if (i + j).rem_euclid(2) != 0 {
@@ -233,22 +229,19 @@ pub(crate) fn draw_ground(list: &mut DisplayList, f: &FrameInput<'_>) {
                     if cs.iter().any(|c| c.z < Camera::NEAR) && cam.is_perspective() {
                         continue;
                     }
-                    let q = cs.map(|c| cam.project_camera(c));
-                    pb.move_to(q[0].x, q[0].y);
-                    for p in &q[1..] {
-                        pb.line_to(p.x, p.y);
-                    }
-                    pb.close();
+                    list.contour(cs.map(|c| {
+                        let q = cam.project_camera(c);
+                        (q.x, q.y)
+                    }));
                 }
             }
-            if let Some(path) = pb.finish() {
-                list.fill_path(path, shaded(look.grid_color, 1.0, 0.45));
-            }
+            list.fill_contours(shaded(look.grid_color, 1.0, 0.45));
         }
         _ => {
-            let stroke_w = ui;
             // Lines of constant x, then of constant z; each spans the disc (or image) and
-            // fades with its distance from the centre.
+            // fades with its distance from the centre. Lines `ui` pixels wide from their
+            // distance field (as trails are), the ink of a stroke that wide.
+            let rgb = [look.grid_color.r, look.grid_color.g, look.grid_color.b].map(f32::from);
             for dir in [0, 1] {
                 let c0 = if dir == 0 { centre.x } else { centre.z };
                 for k in first(c0)..=last(c0) {
@@ -277,16 +270,8 @@ pub(crate) fn draw_ground(list: &mut DisplayList, f: &FrameInput<'_>) {
                     } else {
                         1.0
                     };
-                    let mut pb = PathBuilder::new();
-                    pb.move_to(pa.x, pa.y);
-                    pb.line_to(pb_.x, pb_.y);
-                    if let Some(path) = pb.finish() {
-                        list.stroke_path(
-                            path,
-                            shaded(look.grid_color, 1.0, alpha as f32),
-                            stroke_w,
-                        );
-                    }
+                    let (a, b) = ((pa.x, pa.y), (pb_.x, pb_.y));
+                    list.polyline(&[a, b], ui, rgb, alpha as f32, false);
                 }
             }
         }

@@ -115,7 +115,7 @@ mod tests {
         let mut pixmap = tiny_skia::Pixmap::new(6, 6).expect("pixmap");
         pixmap.fill(Color::WHITE);
         let mut raster = crate::render::display_list::RasterScratch::default();
-        list.raster_pixmap(&mut pixmap, &mut raster, &mut Vec::new());
+        list.raster_pixmap(&mut pixmap, &mut raster);
         for (i, px) in pixmap.data().chunks_exact(4).enumerate() {
             let (x, y) = (i % 6, i / 6);
             let black = (1..4).contains(&x) && y == 3;

@@ -5,8 +5,9 @@
 //! to the encoders ([`crate::pipeline`], [`crate::encode`]); a streamed frame leaves here
 //! as plain RGBA rows ([`Renderer::draw_bands`]). A frame is first recorded into a
 //! [`DisplayList`] of raster operations, then painted band by band ([`display_list`]) —
-//! most shapes straight from their distance fields (limbs, trails, discs, rectangles), the
-//! perspective ground and mesh triangles through tiny-skia. It is painted in layers over the
+//! shapes straight from their distance fields (limbs, trails, grid lines, discs, rectangles),
+//! polygons (the perspective ground, checker squares, mesh triangles) by exact area
+//! coverage ([`poly`]). It is painted in layers over the
 //! background (premultiplied: over an opaque background its bytes are plain RGBA; over a
 //! translucent one [`crate::frame::FrameSource`] converts them to straight alpha):
 //!
@@ -47,6 +48,7 @@ pub mod input;
 pub(crate) mod marks;
 pub mod overlay;
 pub(crate) mod pixel;
+pub(crate) mod poly;
 pub(crate) mod shapes;
 pub mod text;
 
@@ -74,7 +76,7 @@ pub struct Renderer {
     raster: RasterScratch,
     /// The frame being drawn, recorded (kept for its allocations).
     list: DisplayList,
-    /// A band with margins, for streamed frames and frames with tiny-skia paths.
+    /// A band (with margins), for streamed frames.
     band: Vec<u8>,
 }
 
@@ -89,7 +91,7 @@ impl Renderer {
     pub fn draw(&mut self, pixmap: &mut Pixmap, f: &FrameInput<'_>) {
         let mut list = std::mem::take(&mut self.list);
         self.record(&mut list, f);
-        list.raster_pixmap(pixmap, &mut self.raster, &mut self.band);
+        list.raster_pixmap(pixmap, &mut self.raster);
         self.list = list;
     }
 
@@ -126,6 +128,7 @@ impl Renderer {
     /// Records one frame into `list` (emptied first).
     fn record(&mut self, list: &mut DisplayList, f: &FrameInput<'_>) {
         list.clear();
+        list.set_size(f.image.width, f.image.height);
         // The background only where the ground will not paint over it.
         list.clear_rows(ground::opaque_from(f), color(f.image.background, 1.0));
         ground::draw_ground(list, f);

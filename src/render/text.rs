@@ -236,7 +236,7 @@ impl TextRenderer {
     ) -> TextBox {
         let mut list = DisplayList::default();
         let bx = self.draw(&mut list, text, x, y, px, colour, anchor);
-        list.raster_pixmap(pixmap, &mut RasterScratch::default(), &mut Vec::new());
+        list.raster_pixmap(pixmap, &mut RasterScratch::default());
         bx
     }
 

@@ -368,6 +368,10 @@ pub(crate) fn polyline(
     // Pixel indices are relative to the band's first row.
     slot.resize(w as usize * (band_end - band_top) as usize, 0);
     hits.clear();
+    // One segment (a grid line) is every pixel's nearest: each pixel is blended as soon as
+    // its distance is known, with the bytes the recorded hit would give.
+    let direct = n == 2 && !fade;
+    let data = band.data_mut();
     // Pixel centres x + 0.5 within `reach` of the interval lo–hi: columns or rows
     // [first, end), clipped to [0, size).
     let centres = |lo: f32, hi: f32, size: i32| {
@@ -378,7 +382,10 @@ pub(crate) fn polyline(
     for i in 0..n - 1 {
         let (a, b) = (pts[i], pts[i + 1]);
         let (y0, y1) = centres(a.1.min(b.1), a.1.max(b.1), h);
-        let (y0, y1) = band.clip_rows(y0, y1);
+        let (y0, y1) = (
+            y0.clamp(band_top as i32, band_end as i32),
+            y1.clamp(band_top as i32, band_end as i32),
+        );
         if y0 >= y1 {
             continue;
         }
@@ -420,6 +427,10 @@ pub(crate) fn polyline(
                         continue;
                     }
                     let p = row + x as usize + j;
+                    if direct {
+                        blend_line(data, p, d2[j], reach, alpha, None, rgb);
+                        continue;
+                    }
                     let arc = arc0 + seg_len * t[j];
                     match slot[p] {
                         0 => {
@@ -438,21 +449,37 @@ pub(crate) fn polyline(
             }
         }
     }
-    let data = band.data_mut();
     for &(p, d2, arc) in hits.iter() {
         slot[p as usize] = 0;
-        let cov = (reach - d2.sqrt()).min(1.0);
-        if cov <= 0.0 {
-            continue;
-        }
-        let mut k = alpha * cov;
-        if fade {
-            k *= arc / total;
-        }
-        let j = p as usize * 4;
-        for (d, src) in data[j..j + 4].iter_mut().zip(rgb) {
-            let dst = f32::from(*d);
-            *d = (dst + (src - dst) * k + 0.5) as u8;
-        }
+        let fade = fade.then(|| arc / total);
+        blend_line(data, p as usize, d2, reach, alpha, fade, rgb);
+    }
+}
+
+/// Blends pixel `p` of `data` (an index in pixels), at distance² `d2` from a line whose
+/// coverage ramp ends `reach` from its axis, towards `rgb` by `alpha` × its coverage (×
+/// `fade` when given).
+#[inline(always)]
+fn blend_line(
+    data: &mut [u8],
+    p: usize,
+    d2: f32,
+    reach: f32,
+    alpha: f32,
+    fade: Option<f32>,
+    rgb: [f32; 3],
+) {
+    let cov = (reach - d2.sqrt()).min(1.0);
+    if cov <= 0.0 {
+        return;
+    }
+    let mut k = alpha * cov;
+    if let Some(f) = fade {
+        k *= f;
+    }
+    let j = p * 4;
+    for (d, src) in data[j..j + 4].iter_mut().zip(rgb) {
+        let dst = f32::from(*d);
+        *d = (dst + (src - dst) * k + 0.5) as u8;
     }
 }

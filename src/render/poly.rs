@@ -125,6 +125,8 @@ pub(crate) fn fill(
         let mut x = first;
         while x < end {
             sum += acc[x];
+            // Read once: zeroed for the next polygon (the runs below are zero already).
+            acc[x] = 0.0;
             let cov = sum.abs().min(1.0);
             over_cov(&mut px[x * 4..x * 4 + 4], src, cov);
             x += 1;
@@ -147,7 +149,10 @@ pub(crate) fn fill(
             }
             x = stop;
         }
-        acc[first..=last].fill(0.0);
+        // Cells left unread: none before `first`; those from `end` on (past the box).
+        if last >= end {
+            acc[end..=last].fill(0.0);
+        }
     }
 }
 

@@ -429,3 +429,66 @@ fn joint_marker(list: &mut DisplayList, look: &LookSpec, x: f32, y: f32, r: f32,
     list.disc(x, y, r, color(look.joint_color, 1.0));
     list.ring(x, y, r, 1.2, color(look.body, 0.55 * shade));
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::band::Band;
+    use crate::render::poly::{fill, pixel_bounds, PolyScratch};
+
+    /// Paints triangles in white over black (16 × 16), each grown by `d`; the red channel.
+    fn paint(tris: &[[(f32, f32); 3]], d: f32) -> Vec<u8> {
+        let mut img = vec![0u8; 16 * 16 * 4];
+        for px in img.chunks_exact_mut(4) {
+            px[3] = 255;
+        }
+        let mut band = Band::new(&mut img, 16, 16, 0).expect("band");
+        let mut scratch = PolyScratch::default();
+        for &t in tris {
+            let t = if d > 0.0 {
+                grown(t, d).expect("area")
+            } else {
+                t
+            };
+            let b = pixel_bounds(t.into_iter(), 16, 16).expect("inside");
+            fill(
+                &mut band,
+                &t,
+                std::slice::from_ref(&(0..3)),
+                b,
+                Color::WHITE,
+                &mut scratch,
+            );
+        }
+        img.chunks(4).map(|p| p[0]).collect()
+    }
+
+    #[test]
+    fn grown_triangles_close_the_seam_between_neighbours() {
+        // A square cut along its diagonal: painted as they are, the diagonal's pixels show
+        // the background through both halves (a quarter of it); grown by SEAM, a fiftieth.
+        let a = [(2.0, 2.0), (14.0, 2.0), (14.0, 14.0)];
+        let b = [(2.0, 2.0), (14.0, 14.0), (2.0, 14.0)];
+        let diagonal = |img: &[u8]| (3..13).map(|i| img[i * 16 + i]).min().unwrap_or(0);
+        let plain = diagonal(&paint(&[a, b], 0.0));
+        let closed = diagonal(&paint(&[a, b], SEAM));
+        assert!(plain < 200, "the seam shows: {plain}");
+        assert!(closed >= 245, "the seam is closed: {closed}");
+    }
+
+    #[test]
+    fn growing_moves_every_edge_out_by_the_distance() {
+        let t = [(0.0, 0.0), (10.0, 0.0), (0.0, 10.0)];
+        for t in [t, [t[0], t[2], t[1]]] {
+            let g = grown(t, 0.5).expect("area");
+            // The right-angle corner moves by (−0.5, −0.5); the legs stay parallel.
+            let corner = g.iter().find(|p| p.0 < 0.0 && p.1 < 0.0).expect("corner");
+            assert!((corner.0 + 0.5).abs() < 1e-5 && (corner.1 + 0.5).abs() < 1e-5);
+            // The hypotenuse x + y = 10 moves out to x + y = 10 + 0.5 √2.
+            let far = g.iter().map(|p| p.0 + p.1).fold(f32::MIN, f32::max);
+            assert!((far - (10.0 + 0.5 * 2f32.sqrt())).abs() < 1e-4, "{far}");
+        }
+        assert!(grown([(0.0, 0.0), (1.0, 1.0), (2.0, 2.0)], 0.3).is_none());
+        assert!(grown([(0.0, f32::NAN), (1.0, 0.0), (0.0, 1.0)], 0.3).is_none());
+    }
+}

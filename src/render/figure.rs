@@ -4,7 +4,7 @@
 //! parts nearer the camera than the pelvis a little brighter.
 
 use glam::DVec3;
-use tiny_skia::{Color, PathBuilder};
+use tiny_skia::Color;
 
 use super::capsule;
 use super::colour::{color, smoothstep, tint_shaded};
@@ -325,22 +325,53 @@ impl Figure {
                     head(list, look, c.x, c.y, r);
                 }
                 Prim::Triangle { p, shade } => {
-                    let c = color(look.body, shade);
-                    let mut pb = PathBuilder::new();
-                    pb.move_to(p[0].x, p[0].y);
-                    pb.line_to(p[1].x, p[1].y);
-                    pb.line_to(p[2].x, p[2].y);
-                    pb.close();
-                    if let Some(path) = pb.finish() {
-                        // A hairline in the same colour closes the anti-aliasing seams
-                        // between neighbouring triangles.
-                        list.fill_path(path.clone(), c);
-                        list.stroke_path(path, c, 0.6);
+                    // Grown by 0.3 px on every side: where two triangles share an edge,
+                    // each covers part of the edge pixels and the background would show
+                    // through the seam (as a 0.6 px outline in the same colour closed it
+                    // when triangles were tiny-skia paths).
+                    if let Some(t) = grown(p.map(|q| (q.x, q.y)), SEAM) {
+                        list.triangle(t, color(look.body, shade));
                     }
                 }
             }
         }
     }
+}
+
+/// How far each mesh triangle is grown to close the seams between neighbours, pixels.
+const SEAM: f32 = 0.3;
+
+/// The triangle `p` (pixels) grown by `d` on every side: each edge moved out by `d` along
+/// its normal, each corner to where the moved edges meet — at most 4 `d` from it, reached
+/// at a 29° corner (a stroke's miter limit of 4); sharper corners move less, so a sliver
+/// does not grow a spike. `None` for a triangle without area (seen edge-on, or with a
+/// non-finite point), which covers nothing.
+fn grown(p: [(f32, f32); 3], d: f32) -> Option<[(f32, f32); 3]> {
+    let area2 = (p[1].0 - p[0].0) * (p[2].1 - p[0].1) - (p[2].0 - p[0].0) * (p[1].1 - p[0].1);
+    // (NaN fails the comparison too.)
+    if area2.abs().partial_cmp(&1e-6) != Some(std::cmp::Ordering::Greater) {
+        return None;
+    }
+    // Outward unit normal of edge i (from p[i] to p[i + 1]): the side away from the
+    // opposite corner, whichever way the triangle winds.
+    let normal = |i: usize| {
+        let (a, b) = (p[i], p[(i + 1) % 3]);
+        let (ex, ey) = (b.0 - a.0, b.1 - a.1);
+        let len = ex.hypot(ey).max(1e-9);
+        let s = area2.signum();
+        (s * ey / len, -s * ex / len)
+    };
+    let n = [normal(0), normal(1), normal(2)];
+    let mut out = p;
+    for (i, q) in out.iter_mut().enumerate() {
+        // Corner i joins edge i − 1 (into it) and edge i (out of it).
+        let (n1, n2) = (n[(i + 2) % 3], n[i]);
+        let cos = n1.0 * n2.0 + n1.1 * n2.1;
+        // The moved edges meet at d (n1 + n2) / (1 + cos), |…| = d √(2 / (1 + cos)).
+        let k = d / (1.0 + cos).max(2.0 / 16.0);
+        *q = (q.0 + k * (n1.0 + n2.0), q.1 + k * (n1.1 + n2.1));
+    }
+    Some(out)
 }
 
 /// A limb: a capsule from `a` to `b` (x, y, radius in pixels; the radii differ under
@@ -397,4 +428,67 @@ fn head(list: &mut DisplayList, look: &LookSpec, x: f32, y: f32, r: f32) {
 fn joint_marker(list: &mut DisplayList, look: &LookSpec, x: f32, y: f32, r: f32, shade: f32) {
     list.disc(x, y, r, color(look.joint_color, 1.0));
     list.ring(x, y, r, 1.2, color(look.body, 0.55 * shade));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::band::Band;
+    use crate::render::poly::{fill, pixel_bounds, PolyScratch};
+
+    /// Paints triangles in white over black (16 × 16), each grown by `d`; the red channel.
+    fn paint(tris: &[[(f32, f32); 3]], d: f32) -> Vec<u8> {
+        let mut img = vec![0u8; 16 * 16 * 4];
+        for px in img.chunks_exact_mut(4) {
+            px[3] = 255;
+        }
+        let mut band = Band::new(&mut img, 16, 16, 0).expect("band");
+        let mut scratch = PolyScratch::default();
+        for &t in tris {
+            let t = if d > 0.0 {
+                grown(t, d).expect("area")
+            } else {
+                t
+            };
+            let b = pixel_bounds(t.into_iter(), 16, 16).expect("inside");
+            fill(
+                &mut band,
+                &t,
+                std::slice::from_ref(&(0..3)),
+                b,
+                Color::WHITE,
+                &mut scratch,
+            );
+        }
+        img.chunks(4).map(|p| p[0]).collect()
+    }
+
+    #[test]
+    fn grown_triangles_close_the_seam_between_neighbours() {
+        // A square cut along its diagonal: painted as they are, the diagonal's pixels show
+        // the background through both halves (a quarter of it); grown by SEAM, a fiftieth.
+        let a = [(2.0, 2.0), (14.0, 2.0), (14.0, 14.0)];
+        let b = [(2.0, 2.0), (14.0, 14.0), (2.0, 14.0)];
+        let diagonal = |img: &[u8]| (3..13).map(|i| img[i * 16 + i]).min().unwrap_or(0);
+        let plain = diagonal(&paint(&[a, b], 0.0));
+        let closed = diagonal(&paint(&[a, b], SEAM));
+        assert!(plain < 200, "the seam shows: {plain}");
+        assert!(closed >= 245, "the seam is closed: {closed}");
+    }
+
+    #[test]
+    fn growing_moves_every_edge_out_by_the_distance() {
+        let t = [(0.0, 0.0), (10.0, 0.0), (0.0, 10.0)];
+        for t in [t, [t[0], t[2], t[1]]] {
+            let g = grown(t, 0.5).expect("area");
+            // The right-angle corner moves by (−0.5, −0.5); the legs stay parallel.
+            let corner = g.iter().find(|p| p.0 < 0.0 && p.1 < 0.0).expect("corner");
+            assert!((corner.0 + 0.5).abs() < 1e-5 && (corner.1 + 0.5).abs() < 1e-5);
+            // The hypotenuse x + y = 10 moves out to x + y = 10 + 0.5 √2.
+            let far = g.iter().map(|p| p.0 + p.1).fold(f32::MIN, f32::max);
+            assert!((far - (10.0 + 0.5 * 2f32.sqrt())).abs() < 1e-4, "{far}");
+        }
+        assert!(grown([(0.0, 0.0), (1.0, 1.0), (2.0, 2.0)], 0.3).is_none());
+        assert!(grown([(0.0, f32::NAN), (1.0, 0.0), (0.0, 1.0)], 0.3).is_none());
+    }
 }

@@ -6,9 +6,11 @@
 //! footsteps of a start from standing and of a stop.
 pub mod params;
 pub mod plan;
+pub mod speed;
 pub mod transition;
 
 pub use params::{GaitError, GaitParams, WalkAttributes};
+pub use speed::SpeedKey;
 
 /// Resolves a `<walk>` for a figure `body_height` metres tall: the laws
 /// ([`GaitParams::resolve`]), then the footstep timeline of a start and a stop

@@ -191,9 +191,17 @@ impl Animator {
             .map(|l| format!("{l}: "))
             .unwrap_or_default();
         let sk = &scene.skeleton;
-        let plan = WalkPlan::new(sk, spec.params).map_err(|source| MotionError::Plan {
-            loc: loc.clone(),
-            source,
+        let plan = WalkPlan::with_speed_keys(sk, spec.params, &spec.speeds).map_err(|source| {
+            // A speed key's clash is reported at the key.
+            let loc = match &source {
+                PlanError::Speed { index, .. } => spec
+                    .speed_locs
+                    .get(*index)
+                    .map(|l| format!("{l}: "))
+                    .unwrap_or_else(|| loc.clone()),
+                _ => loc.clone(),
+            };
+            MotionError::Plan { loc, source }
         })?;
         let leg = |side: Side| {
             sk.leg(side)

@@ -365,8 +365,7 @@ impl UpperBody {
     /// Writes the spine, arms and head of the pose at `t` seconds into `local` (local joint
     /// rotations relative to rest), with the pelvis's world rotation `pelvis`.
     pub(crate) fn pose(&self, plan: &WalkPlan, t: f64, pelvis: DQuat, local: &mut [DQuat]) {
-        let tc = plan.params().t_cycle;
-        let phase = (t - plan.origin()) / tc;
+        let phase = plan.cycle_phase(t);
         let a = plan.activity(t);
         let [ti, ob, ro] = &self.thorax;
         // The trunk line follows the curves: the spine makes up for the pelvis's own tilt

@@ -98,6 +98,10 @@ pub struct WalkSpec {
     pub params: GaitParams,
     /// Where the element is, for errors found when the walk is planned.
     pub loc: Option<Loc>,
+    /// Velocity keys (`<speed>` children), in increasing time; empty for one speed.
+    pub speeds: Vec<gait::SpeedKey>,
+    /// Where each `<speed>` is, by index into `speeds`.
+    pub speed_locs: Vec<Loc>,
 }
 
 /// A fully resolved scene.
@@ -305,10 +309,89 @@ fn parse_walk_spec(el: Option<&Element>, height: f64) -> Result<Option<WalkSpec>
         loc: el.loc.clone(),
         source,
     })?;
+    let (speeds, speed_locs) = parse_speed_keys(el, &attrs, &params, height)?;
     Ok(Some(WalkSpec {
         params,
         loc: Some(el.loc.clone()),
+        speeds,
+        speed_locs,
     }))
+}
+
+/// The `<speed t="…" velocity="…"/>` children of a `<walk>`: times in increasing order,
+/// after a standing start's `start-at` and before `stop-at`, each velocity within the
+/// walk's range and resolved by the laws (the timing against the start and stop steps is
+/// checked when the walk is planned, which names the element too).
+fn parse_speed_keys(
+    el: &Element,
+    attrs: &WalkAttributes,
+    params: &GaitParams,
+    height: f64,
+) -> Result<(Vec<gait::SpeedKey>, Vec<Loc>), SceneError> {
+    let mut keys: Vec<gait::SpeedKey> = Vec::new();
+    let mut locs = Vec::new();
+    for key in el.children_named("speed") {
+        key.check_attrs(&["t", "velocity"])?;
+        key.check_children(&[])?;
+        let t = key.required("t")?;
+        let t_loc = t.loc.clone();
+        let t = key
+            .f64_in("t", 0.0, MAX_DURATION, "s")?
+            .ok_or_else(|| key.error("<speed> needs `t`"))?;
+        key.required("velocity")?;
+        let velocity = key
+            .f64_in("velocity", MIN_WALK.velocity, 5.0, "m/s")?
+            .ok_or_else(|| key.error("<speed> needs `velocity`"))?;
+        let fail = |message: String| {
+            SceneError::from(XmlError {
+                loc: t_loc.clone(),
+                message,
+            })
+        };
+        if let Some(prev) = keys.last() {
+            if t <= prev.t {
+                return Err(fail(format!(
+                    "<speed> t = {t} s is not after the previous key's t = {} s; valid: speed keys in increasing time, t > {} s",
+                    prev.t, prev.t
+                )));
+            }
+        }
+        if let Some(s) = params.start_at {
+            if t <= s {
+                return Err(fail(format!(
+                    "<speed> t = {t} s is during the standing start (start-at = {s} s); valid: t > {s} s, after the starting steps"
+                )));
+            }
+        }
+        if let Some(s) = params.stop_at {
+            if t >= s {
+                return Err(fail(format!(
+                    "<speed> t = {t} s is at or after stop-at = {s} s; valid: t < {s} s, before the stop"
+                )));
+            }
+        }
+        let key_attrs = WalkAttributes {
+            velocity: Some(velocity),
+            step_length: None,
+            step_frequency: None,
+            double_support: None,
+            start_at: None,
+            stop_at: None,
+            ..attrs.clone()
+        };
+        let key_params =
+            gait::GaitParams::resolve(&key_attrs, height).map_err(|source| SceneError::Walk {
+                loc: key.loc.clone(),
+                source,
+            })?;
+        keys.push(gait::SpeedKey {
+            t,
+            velocity,
+            params: key_params,
+        });
+        locs.push(key.loc.clone());
+    }
+    Ok((keys, locs))
 }
 
 fn parse_figure(
@@ -425,7 +508,7 @@ fn parse_walk(el: &Element) -> Result<WalkAttributes, XmlError> {
         "start-at",
         "stop-at",
     ])?;
-    el.check_children(&[])?;
+    el.check_children(&["speed"])?;
     let standing = el.choice("start", &["steady", "standing"])? == Some("standing");
     let start_at = el.f64_in("start-at", 0.0, MAX_DURATION, "s")?;
     if let (Some(_), false) = (start_at, standing) {

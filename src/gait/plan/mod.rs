@@ -48,6 +48,7 @@ use crate::ik::{EndOrientation, LimbGoal, LimbLimits, LimbRig, LimbSolution, Swi
 use crate::skeleton::{Side, Skeleton};
 
 mod pelvis;
+mod speed;
 mod stance;
 mod steps;
 mod swing;
@@ -56,6 +57,7 @@ mod testkit;
 mod transient;
 
 pub use pelvis::HEIGHT_HARMONICS;
+pub use speed::{SteadyStretch, CHANGE_FRACTIONS};
 pub use swing::swing_foot_rotation;
 
 use steps::Phase;
@@ -201,6 +203,10 @@ pub struct WalkPlan {
     /// The overrides around a start and a stop; `None` for a steady walk (and while the
     /// steady pattern itself is being built).
     transient: Option<Transient>,
+    /// Speed changes: the walk's steady stretches and the changes between them; `None`
+    /// for a walk at one speed (this plan is then the whole walk; with changes it is the
+    /// first stretch's pattern, and the public queries go to the stretches).
+    speed: Option<Box<speed::SpeedPlan>>,
 }
 
 fn smoothstep(u: f64) -> f64 {
@@ -220,6 +226,14 @@ pub enum PlanError {
     /// A curve could not be built (a bug if it happens with validated parameters).
     #[error("curve: {0}")]
     Curve(#[from] CurveError),
+    /// A speed key's timing clashes with the start, the stop or another key.
+    #[error("{message}")]
+    Speed {
+        /// Index of the key (the walk's `<speed>` children, in order).
+        index: usize,
+        /// What clashes, with the valid range.
+        message: String,
+    },
 }
 
 impl WalkPlan {
@@ -277,6 +291,7 @@ impl WalkPlan {
             timeline,
             offset: 0.0,
             transient: None,
+            speed: None,
         };
         plan.place_steps();
         plan.fit_height();
@@ -288,13 +303,60 @@ impl WalkPlan {
         Ok(plan)
     }
 
-    /// The resolved parameters.
+    /// Builds the plan of a walk whose speed changes at `keys` (in increasing time, each
+    /// resolved by the laws: [`crate::gait::SpeedKey`]); with no keys, [`WalkPlan::new`].
+    /// A key's timing against the standing start, the stop and the other keys is checked
+    /// here ([`PlanError::Speed`] names the key and the valid range).
+    pub fn with_speed_keys(
+        skeleton: &Skeleton,
+        params: GaitParams,
+        keys: &[crate::gait::SpeedKey],
+    ) -> Result<WalkPlan, PlanError> {
+        if keys.is_empty() {
+            return WalkPlan::new(skeleton, params);
+        }
+        let sp = speed::SpeedPlan::new(skeleton, params, keys)?;
+        let mut plan = sp.first().clone();
+        plan.speed = Some(Box::new(sp));
+        Ok(plan)
+    }
+
+    /// The walk's steady stretches in time order: one for a walk at one speed (its
+    /// [`WalkPlan::steady_span`]), one per speed with speed changes. In each the walk is
+    /// the steady pattern of the stretch's parameters.
+    pub fn steady_stretches(&self) -> Vec<SteadyStretch> {
+        match &self.speed {
+            Some(sp) => sp.stretches(),
+            None => {
+                let (from, to) = self.steady_span();
+                vec![SteadyStretch {
+                    from,
+                    to,
+                    params: self.params,
+                }]
+            }
+        }
+    }
+
+    /// Gait cycles since the left foot's step-0 heel strike at `t` (continuous: the arms
+    /// and trunk swing by it). `(t − origin) / t_cycle` at one speed.
+    pub fn cycle_phase(&self, t: f64) -> f64 {
+        match &self.speed {
+            Some(sp) => sp.cycle_phase(t),
+            None => (t - self.origin()) / self.params.t_cycle,
+        }
+    }
+
+    /// The resolved parameters (with speed changes, the first stretch's).
     pub fn params(&self) -> &GaitParams {
         &self.params
     }
 
     /// How much of the gait's rhythm is present at `t`: 0 standing still, 1 walking.
     pub fn activity(&self, t: f64) -> f64 {
+        if let Some(sp) = &self.speed {
+            return sp.activity(t);
+        }
         match self.tl() {
             Some(tl) => tl.activity(t),
             None => 1.0,
@@ -311,6 +373,10 @@ impl WalkPlan {
     /// transitions (`−∞` / `+∞` where there is none), outside their windows and outside
     /// every step built for them. Empty (start ≥ end) when a start runs into a stop.
     pub fn steady_span(&self) -> (f64, f64) {
+        if let Some(sp) = &self.speed {
+            let s = sp.stretches()[0];
+            return (s.from, s.to);
+        }
         match &self.transient {
             Some(tr) => tr.steady(),
             None => (f64::NEG_INFINITY, f64::INFINITY),
@@ -320,6 +386,9 @@ impl WalkPlan {
     /// The foot of `side` at time `t` (for measuring; a frame uses [`WalkPlan::sample`],
     /// which evaluates the pelvis and solves each leg once).
     pub fn foot(&self, side: Side, t: f64) -> FootTarget {
+        if let Some(sp) = &self.speed {
+            return sp.foot(side, t);
+        }
         match self.phase(side, t) {
             Phase::Stance { k, tau } => self.stance_foot_adjusted(side, k, tau, t),
             Phase::Swing { k, since } => {
@@ -334,6 +403,11 @@ impl WalkPlan {
     /// once (a swing foot's orientation depends on its own leg's solution, which is then
     /// re-oriented, not solved again). Allocates nothing once `out` has been used.
     pub fn sample(&self, t: f64, out: &mut WalkSample) {
+        if let Some(sp) = &self.speed {
+            // The stretches and changes in path space.
+            sp.sample(t, out);
+            return;
+        }
         out.t = t;
         out.pelvis = self.pelvis(t);
         let pelvis = out.pelvis;

@@ -168,6 +168,9 @@ impl WalkPlan {
     pub fn pelvis(&self, t: f64) -> PelvisTarget {
         #[cfg(test)]
         super::counts::PELVIS.with(|c| c.set(c.get() + 1));
+        if let Some(sp) = &self.speed {
+            return sp.pelvis(t);
+        }
         let mut pelvis = self.pelvis_flat(t);
         let w = std::f64::consts::TAU / self.params.t_cycle;
         let phase = t - self.timeline.origin;

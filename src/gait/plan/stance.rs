@@ -261,6 +261,29 @@ impl WalkPlan {
 
     /// Whether cycle `k` of `side` is a step of a start or a stop that rolls its own way
     /// (a standing foot, or a swing built for a transition).
+    /// The stance foot with its pre-swing roll computed for the pelvis `pelvis` (the same
+    /// frame as the plant), at least the steady pattern's: for a pattern evaluated under
+    /// another pelvis (a speed change), whose trailing leg would otherwise be pulled straight.
+    pub(super) fn stance_foot_live(
+        &self,
+        side: Side,
+        k: i64,
+        tau: f64,
+        t: f64,
+        pelvis: &PelvisTarget,
+    ) -> FootTarget {
+        let nominal = self.stance_foot(side, k, tau);
+        if tau / self.params.t_stance < HEEL_OFF || nominal.contact != Contact::Ball {
+            return nominal;
+        }
+        let live = self.preswing_roll_live(side, k, tau, t, pelvis, nominal);
+        let roll = match &self.preswing_roll[side.index()] {
+            Some(table) => table.distance(tau / self.params.t_stance).max(live),
+            None => live,
+        };
+        self.rolled_foot(side, k, roll)
+    }
+
     fn is_transition_step(&self, side: Side, k: i64) -> bool {
         self.is_standing(side, k)
             || self

@@ -175,6 +175,9 @@ impl WalkPlan {
     /// cycle's heel-strike time (`−∞` for a standing position held from before the clip) and a
     /// time at which the foot is flat on that plant.
     pub fn plants_between(&self, side: Side, t_a: f64, t_b: f64) -> Vec<(f64, f64)> {
+        if let Some(sp) = &self.speed {
+            return sp.plants_between(side, t_a, t_b);
+        }
         let p = &self.params;
         let first = self.first_heel_strike(side);
         let mut k0 = ((t_a - p.t_stance - first) / p.t_cycle).floor() as i64;

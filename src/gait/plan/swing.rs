@@ -54,6 +54,25 @@ pub(super) struct SwingPath {
     land_correction: DVec3,
 }
 
+impl SwingPath {
+    /// Where the path aims past its landing point at heel strike (world, m; see
+    /// `land_correction`).
+    pub(super) fn land_correction(&self) -> DVec3 {
+        self.land_correction
+    }
+
+    /// How far along its path the swing is `since` seconds after toe off, as a fraction of
+    /// the path's length (0 at toe off, 1 at heel strike; held outside).
+    pub(super) fn progress(&self, since: f64) -> f64 {
+        let total = self.timing.total_distance();
+        if total > 0.0 {
+            (self.timing.distance(since) / total).clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    }
+}
+
 /// A swing that stands still at the origin, in the plan until the real ones are built.
 pub(super) fn placeholder() -> Result<SwingPath, PlanError> {
     let spline = CardinalSpline::new(&[DVec3::ZERO, DVec3::Z], 0.0)?;
@@ -198,7 +217,7 @@ impl WalkPlan {
     /// The point the soft reach limit maps onto `ankle` (the inverse of
     /// [`within_reach`](Self::within_reach) for a pelvis): where the swing path must aim
     /// at heel strike for the foot to land exactly on `ankle`.
-    fn reach_preimage(&self, side: Side, pelvis: &PelvisTarget, ankle: DVec3) -> DVec3 {
+    pub(super) fn reach_preimage(&self, side: Side, pelvis: &PelvisTarget, ankle: DVec3) -> DVec3 {
         let hip = self.hip(side, pelvis);
         let v = ankle - hip;
         let d = v.length();

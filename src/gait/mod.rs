@@ -7,9 +7,11 @@
 pub mod params;
 pub mod plan;
 pub mod route;
+pub mod speed;
 pub mod transition;
 
 pub use params::{GaitError, GaitParams, WalkAttributes};
+pub use speed::SpeedKey;
 
 /// Resolves a `<walk>` for a figure `body_height` metres tall: the laws
 /// ([`GaitParams::resolve`]), then the footstep timeline of a start and a stop

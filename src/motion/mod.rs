@@ -204,11 +204,28 @@ impl Animator {
             .map(|l| format!("{l}: "))
             .unwrap_or_default();
         let sk = &scene.skeleton;
-        let plan = WalkPlan::with_route(sk, spec.params, spec.route.clone(), scene.duration)
-            .map_err(|source| MotionError::Plan {
-                loc: loc.clone(),
-                source,
-            })?;
+        // A route and speed keys are never both present (the scene loader refuses the pair).
+        let plan = if spec.route.is_some() {
+            WalkPlan::with_route(sk, spec.params, spec.route.clone(), scene.duration).map_err(
+                |source| MotionError::Plan {
+                    loc: loc.clone(),
+                    source,
+                },
+            )?
+        } else {
+            WalkPlan::with_speed_keys(sk, spec.params, &spec.speeds).map_err(|source| {
+            // A speed key's clash is reported at the key.
+            let loc = match &source {
+                PlanError::Speed { index, .. } => spec
+                    .speed_locs
+                    .get(*index)
+                    .map(|l| format!("{l}: "))
+                    .unwrap_or_else(|| loc.clone()),
+                _ => loc.clone(),
+            };
+            MotionError::Plan { loc, source }
+        })?
+        };
         let leg = |side: Side| {
             sk.leg(side)
                 .map(|l| (l.hip, l.knee, l.ankle, l.toe_joint))

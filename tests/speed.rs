@@ -324,3 +324,31 @@ fn the_valid_times_the_messages_give_are_valid() {
     let sc = parse(&walk("<speed t=\"15\" velocity=\"0.8\"/>", stop)).expect("scene");
     animate(&sc).expect("the earliest valid stop plans");
 }
+
+/// The target for planted feet through a change (0.1 mm per step); measured
+/// 0.15 mm at 4 samples a frame, open (the regression bound above is 0.2 mm).
+#[test]
+#[ignore = "open target (#15): a planted foot slides 0.15 mm through a change; target 0.1 mm"]
+fn target_feet_slide_at_most_a_tenth_of_a_millimetre_through_the_changes() {
+    let r = analyze(&load("speed_change.xml"), 4).expect("analysis");
+    for f in &r.feet {
+        assert!(f.max_slide_mm <= 0.1, "{} mm", f.max_slide_mm);
+    }
+}
+
+/// The target for the knees through a change: nothing above the steady walks;
+/// measured up to 2.0 × (0.8 → 1.6 m/s), open.
+#[test]
+#[ignore = "open target (#15): the knee's velocity jump through a change is up to 2 x the steady walk's"]
+fn target_a_change_adds_no_knee_velocity_jump() {
+    let sc = load("speed_change.xml");
+    let a = animate(&sc).expect("motion");
+    let plan = a.plan().expect("walk");
+    let st = plan.steady_stretches();
+    for w in st.windows(2) {
+        let (from, to) = (w[0].to, w[1].from);
+        let knee = steady_jump(w[0].params.velocity)[0].max(steady_jump(w[1].params.velocity)[0]);
+        let got = max_jump(&a, &sc, from - 0.2, to + 0.2, 100.0);
+        assert!(got[0].0 <= knee * 1.02, "{} m/s vs {knee}", got[0].0);
+    }
+}

@@ -214,17 +214,17 @@ impl Animator {
             )?
         } else {
             WalkPlan::with_speed_keys(sk, spec.params, &spec.speeds).map_err(|source| {
-            // A speed key's clash is reported at the key.
-            let loc = match &source {
-                PlanError::Speed { index, .. } => spec
-                    .speed_locs
-                    .get(*index)
-                    .map(|l| format!("{l}: "))
-                    .unwrap_or_else(|| loc.clone()),
-                _ => loc.clone(),
-            };
-            MotionError::Plan { loc, source }
-        })?
+                // A speed key's clash is reported at the key.
+                let loc = match &source {
+                    PlanError::Speed { index, .. } => spec
+                        .speed_locs
+                        .get(*index)
+                        .map(|l| format!("{l}: "))
+                        .unwrap_or_else(|| loc.clone()),
+                    _ => loc.clone(),
+                };
+                MotionError::Plan { loc, source }
+            })?
         };
         let leg = |side: Side| {
             sk.leg(side)

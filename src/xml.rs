@@ -165,13 +165,17 @@ impl<'a> LineIndex<'a> {
     }
 }
 
+/// The message of a parse stopped by the interrupt flag ([`crate::pipeline::Cancel::current`]).
+pub const INTERRUPTED: &str = "interrupted while reading the file";
+
 /// Parses a whole document into its root element.
 ///
 /// Refuses: files over `limits.max_bytes`, invalid UTF-8, DOCTYPEs that declare entities
 /// (billion laughs, external entities), references to entities other than the five
 /// predefined ones, nesting deeper than `limits.max_depth`, more than
 /// `limits.max_elements` elements, attribute values longer than `limits.max_attr_bytes`,
-/// mismatched tags, an empty document and more than one root element.
+/// mismatched tags, an empty document and more than one root element. Stops with
+/// [`INTERRUPTED`] once the thread's current [`crate::pipeline::Cancel`] is set.
 pub fn parse_document(src: &[u8], file: &Path, limits: XmlLimits) -> Result<Element, XmlError> {
     let file_name = file.display().to_string();
     let mut lines = LineIndex::new(src, &file_name);
@@ -227,8 +231,15 @@ pub fn parse_document(src: &[u8], file: &Path, limits: XmlLimits) -> Result<Elem
     let mut stack: Vec<Element> = Vec::new();
     let mut root: Option<Element> = None;
     let mut elements = 0usize;
+    // A 64 MB X3D file takes a second or more to parse: poll the interrupt flag.
+    let cancel = crate::pipeline::Cancel::current();
+    let mut events = 0usize;
     loop {
         let before = reader.buffer_position() as usize;
+        events += 1;
+        if events % 4096 == 0 && cancel.is_cancelled() {
+            return Err(err_at(&mut lines, before, INTERRUPTED.to_string()));
+        }
         let event = match reader.read_event() {
             Ok(ev) => ev,
             Err(e) => {

@@ -241,15 +241,16 @@ fn an_interrupted_export_removes_its_temporary() {
             "-o".as_ref(),
             out.as_os_str(),
         ]);
-        if format == "csv" {
-            // Mid-write: the temporary is there.
-            wait_until(&mut child, format, || !common::temporaries(&dir).is_empty());
-        } else {
-            std::thread::sleep(Duration::from_millis(300));
-            still_running(&mut child, format);
-        }
+        // Mid-write (both stream one frame at a time): the temporary is there.
+        wait_until(&mut child, format, || !common::temporaries(&dir).is_empty());
         let (code, err) = terminate(child, format);
         assert_eq!(code, Some(130), "{format}: {err}");
+        // Stopped by the writer's own check of the flag (per frame), not by the grace
+        // period's forced exit 0.6 s after the signal.
+        assert!(
+            err.contains("interrupted") && !err.contains("exiting now"),
+            "{format}: {err}"
+        );
         assert!(
             common::temporaries(&dir).is_empty(),
             "{format}: {:?}",
@@ -347,5 +348,98 @@ fn sigterm_while_ffmpeg_is_stuck_kills_it_and_leaves_nothing() {
     assert!(!out.exists());
     for f in ffmpeg {
         assert!(!alive(f), "ffmpeg {f} outlived strider");
+    }
+}
+
+/// A legal X3D figure near the importer's limits (BoxMan with 900 000 extra nodes and a
+/// 30 MB coordinate list, ~50 MB): reading it takes a second or more.
+fn huge_x3d(dir: &common::TempDir) -> std::path::PathBuf {
+    let boxman = std::fs::read_to_string(common::repo_path("scenes/figures/BoxMan.x3d"))
+        .expect("BoxMan.x3d");
+    let mut extra = String::from("<Transform>");
+    for _ in 0..900_000 {
+        extra.push_str("<WorldInfo info='\"x\"'/>");
+    }
+    extra.push_str("</Transform><Shape><IndexedFaceSet coordIndex='0 1 2 -1'><Coordinate point='");
+    for i in 0..1_500_000u32 {
+        extra.push_str(&format!(
+            "0.{:04} 1.{:04} 0.{:04} ",
+            i % 9999,
+            (i * 7) % 9999,
+            (i * 3) % 9999
+        ));
+    }
+    extra.push_str("'/></IndexedFaceSet></Shape></Scene>");
+    let doc = boxman.replacen("</Scene>", &extra, 1);
+    assert!(
+        doc.len() > 40 << 20 && doc.len() < 64 << 20,
+        "{}",
+        doc.len()
+    );
+    std::fs::write(dir.join("huge.x3d"), doc).expect("x3d");
+    let scene = dir.join("huge.xml");
+    std::fs::write(
+        &scene,
+        r#"<scene duration="1"><figure src="huge.x3d"/><image width="64" height="48"/></scene>"#,
+    )
+    .expect("scene");
+    scene
+}
+
+/// SIGTERM while a huge (legal) X3D figure is being read: every command that loads a scene
+/// stops at the importer's own check of the flag (its message, not the grace period's
+/// forced exit, which would say "exiting now" 0.6 s after the signal), exits 130 and
+/// leaves no file behind.
+#[test]
+fn sigterm_during_the_x3d_import_ends_every_command() {
+    let dir = common::TempDir::new("interrupt-x3d");
+    let scene = huge_x3d(&dir);
+    let before = common::files_in(&dir);
+    let out_dir = dir.join("out");
+    let csv = dir.join("a.csv");
+    let plots = dir.join("plots");
+    let commands: Vec<(&str, Vec<&std::ffi::OsStr>)> = vec![
+        (
+            "render",
+            vec![
+                "render".as_ref(),
+                scene.as_os_str(),
+                "-o".as_ref(),
+                out_dir.as_os_str(),
+            ],
+        ),
+        (
+            "export",
+            vec![
+                "export".as_ref(),
+                scene.as_os_str(),
+                "-o".as_ref(),
+                csv.as_os_str(),
+            ],
+        ),
+        ("validate", vec!["validate".as_ref(), scene.as_os_str()]),
+        ("info", vec!["info".as_ref(), scene.as_os_str()]),
+        (
+            "plot",
+            vec![
+                "plot".as_ref(),
+                scene.as_os_str(),
+                "-o".as_ref(),
+                plots.as_os_str(),
+            ],
+        ),
+    ];
+    for (what, args) in commands {
+        let mut child = spawn(&args);
+        // Well inside the read (a second or more of parsing and node building).
+        std::thread::sleep(Duration::from_millis(250));
+        still_running(&mut child, what);
+        let (code, err) = terminate(child, what);
+        assert_eq!(code, Some(130), "{what}: {err}");
+        assert!(
+            err.contains("interrupted while reading the file") && !err.contains("exiting now"),
+            "{what}: {err}"
+        );
+        assert_eq!(common::files_in(&dir), before, "{what}: files left behind");
     }
 }

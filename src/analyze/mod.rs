@@ -170,18 +170,18 @@ fn flexion(a: DVec3, b: DVec3, c: DVec3) -> f64 {
 
 /// Analyses the scene's walk, sampling it at `samples_per_frame` × the scene's frame rate.
 pub fn analyze(scene: &Scene, samples_per_frame: usize) -> Result<GaitReport, AnalyzeError> {
-    let animator = Animator::build(scene, &crate::pipeline::Cancel::new())
-        .map_err(|_| AnalyzeError::NoWalk)?;
+    let animator = Animator::build(scene, &Cancel::current()).map_err(|_| AnalyzeError::NoWalk)?;
     analyze_with(scene, &animator, samples_per_frame)
 }
 
-/// As [`analyze`], with the scene's motion already built.
+/// As [`analyze`], with the scene's motion already built. Both stop (an error) once the
+/// thread's current flag ([`Cancel::current`]) is set.
 pub fn analyze_with(
     scene: &Scene,
     animator: &Animator,
     samples_per_frame: usize,
 ) -> Result<GaitReport, AnalyzeError> {
-    analyze_cancellable(scene, animator, samples_per_frame, &Cancel::new())
+    analyze_cancellable(scene, animator, samples_per_frame, &Cancel::current())
 }
 
 /// Velocity jumps kept one by one for their median up to this many; beyond, the median is

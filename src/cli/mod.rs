@@ -295,27 +295,13 @@ pub struct RenderArgs {
     /// Write the `--stats` JSON line to FILE (it must not be an input or the output).
     #[arg(long, value_name = "FILE")]
     pub stats_file: Option<PathBuf>,
-    /// Frames: `N` (one), `A..B` (A included, B excluded), `A..` or `..B`; default all.
-    #[arg(long, value_name = "N|A..B", allow_hyphen_values = true)]
-    pub frames: Option<String>,
-    /// Image size WxH in pixels, overriding the scene's, e.g. `1280x720`.
-    #[arg(long, value_name = "WxH")]
-    pub size: Option<String>,
-    /// Render N whole gait cycles of the steady walk, frame times spread over exactly N
-    /// cycles, so a GIF/APNG/MP4 loops without a jump (`--frames` then counts the loop's
-    /// frames).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1000))]
-    pub cycles: Option<u32>,
+    /// `--frames`, `--size`, `--cycles`, `--quality`, `--loop`.
+    #[command(flatten)]
+    pub shared: common::ClipArgs,
     /// PNG sequence: first remove the `frame_NNNN.png` files in OUT outside the rendered
     /// range (nothing else is touched).
     #[arg(long)]
     pub clean: bool,
-    /// MP4 quality: the x264 CRF, 0 (lossless) to 51 (worst); default 20.
-    #[arg(long, value_name = "CRF", value_parser = clap::value_parser!(u8).range(0..=51))]
-    pub quality: Option<u8>,
-    /// GIF/APNG: how many times the clip plays; 0 (the default) loops forever.
-    #[arg(long = "loop", value_name = "N", default_value_t = 0)]
-    pub loop_count: u16,
     /// Render only shard I of N (0 ≤ I < N) of the frames (of the `--frames` range when
     /// given): a contiguous piece, into a directory output (a PNG sequence; `strider join`
     /// makes the clip). `auto` reads I and N from STRIDER_SHARD_INDEX/STRIDER_SHARD_COUNT,
@@ -446,8 +432,8 @@ fn shard_of(
 
 fn render(args: &RenderArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
     // Every command-line value first: a usage error costs nothing and writes nothing.
-    let spec = frames_arg(args.frames.as_deref())?;
-    let size = args.size.as_deref().map(parse_size).transpose()?;
+    let spec = frames_arg(args.shared.frames.as_deref())?;
+    let size = args.shared.size.as_deref().map(parse_size).transpose()?;
     if args.sheet_frames == 0 {
         return Err(usage(
             "--sheet-frames 0: a contact sheet needs at least one frame",
@@ -465,7 +451,7 @@ fn render(args: &RenderArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
     }
     // The motion, built once: unreachable goals and paths are warnings; say them, then
     // render anyway. Without --cycles the range is checked first (it needs no motion).
-    let (animator, timing, range) = match args.cycles {
+    let (animator, timing, range) = match args.shared.cycles {
         None => {
             let range = spec.resolve(scene.frame_count).map_err(usage)?;
             let animator = strider::motion::Animator::build(&scene, cancel())?;
@@ -547,11 +533,11 @@ fn render(args: &RenderArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
                 cancel: cancel().clone(),
             };
             let mut options = SinkOptions::default();
-            if let Some(q) = args.quality {
+            if let Some(q) = args.shared.quality {
                 options.mp4.crf = q;
             }
-            options.gif.plays = args.loop_count;
-            options.apng_plays = u32::from(args.loop_count);
+            options.gif.plays = args.shared.loop_count;
+            options.apng_plays = u32::from(args.shared.loop_count);
             let progress = TermProgress::new(pipeline::job_indices(&job).len());
             // No context wrapper: pipeline errors already start with the file (and
             // line:column) they are about, which is what a reader of a CI log looks for first.
@@ -654,23 +640,36 @@ pub fn main() -> i32 {
         }
     };
     install_interrupt_handler();
-    let result = match &cli.command {
-        Command::Render(a) => render(a, &cli.figure_dirs),
-        Command::Info(a) => info::run(a, &cli.figure_dirs),
-        Command::Ik(a) => ik::run(a, &mut std::io::stdout().lock()),
-        Command::Analyze(a) => analyze(a, &cli.figure_dirs),
-        Command::Export(a) => export(a, &cli.figure_dirs),
-        Command::Plot(a) => plot(a, &cli.figure_dirs),
-        Command::Report(a) => report::run(a, &cli.figure_dirs),
-        // Its own exit codes: 1 is a differing frame, 2 any error.
-        Command::Check(a) => return check::main(a, &cli.figure_dirs),
-        Command::Plan(a) => plan::run(a, &cli.figure_dirs),
-        Command::Join(a) => join::run(a, &cli.figure_dirs),
-        // Its own exit codes: 1 is an invalid scene.
-        Command::Validate(a) => return validate::main(a, &cli.figure_dirs),
-        Command::Schema(a) => meta::schema(a),
-        Command::Completions(a) => meta::completions(a),
-        Command::Man(a) => meta::man(a),
+    // Inside the handler's flag's scope: the stages that take no flag (XML and X3D
+    // parsing, plot) poll it too. `Err(code)`: a command with its own exit codes.
+    let dispatched: Result<anyhow::Result<()>, i32> = cancel().scope(|| {
+        Ok(match &cli.command {
+            Command::Render(a) => render(a, &cli.figure_dirs),
+            Command::Info(a) => info::run(a, &cli.figure_dirs),
+            Command::Ik(a) => ik::run(a, &mut std::io::stdout().lock()),
+            Command::Analyze(a) => analyze(a, &cli.figure_dirs),
+            Command::Export(a) => export(a, &cli.figure_dirs),
+            Command::Plot(a) => plot(a, &cli.figure_dirs),
+            Command::Report(a) => report::run(a, &cli.figure_dirs),
+            // Its own exit codes: 1 is a differing frame, 2 any error.
+            Command::Check(a) => return Err(check::main(a, &cli.figure_dirs)),
+            Command::Plan(a) => plan::run(a, &cli.figure_dirs),
+            Command::Join(a) => join::run(a, &cli.figure_dirs),
+            // Its own exit codes: 1 is an invalid scene.
+            Command::Validate(a) => return Err(validate::main(a, &cli.figure_dirs)),
+            Command::Schema(a) => meta::schema(a),
+            Command::Completions(a) => meta::completions(a),
+            Command::Man(a) => meta::man(a),
+        })
+    });
+    let result = match dispatched {
+        Ok(r) => r,
+        Err(code) if code != 130 && cancel().is_cancelled() => {
+            // validate or check, stopped mid-file: an interruption, not a verdict.
+            eprintln!("error: interrupted; no partial file left");
+            return 130;
+        }
+        Err(code) => return code,
     };
     match result {
         Ok(()) => 0,

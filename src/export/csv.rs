@@ -109,8 +109,9 @@ pub fn write_csv(
     frames: Range<usize>,
     out: &mut impl Write,
 ) -> Result<(), ExportError> {
-    let animator = Animator::build(scene, &pipeline::Cancel::new())?;
-    write_csv_with(scene, &animator, frames, &pipeline::Cancel::new(), out)
+    let cancel = pipeline::Cancel::current();
+    let animator = Animator::build(scene, &cancel)?;
+    write_csv_with(scene, &animator, frames, &cancel, out)
 }
 
 /// As [`write_csv`], with the motion already built.

@@ -195,9 +195,38 @@ fn kind_of(name: &str) -> Kind {
     }
 }
 
+/// Polls the interrupt flag ([`crate::pipeline::Cancel::current`]) every few thousand
+/// nodes: a 64 MB file has up to a million of them.
+struct Poll {
+    cancel: crate::pipeline::Cancel,
+    count: usize,
+}
+
+impl Poll {
+    fn new() -> Poll {
+        Poll {
+            cancel: crate::pipeline::Cancel::current(),
+            count: 0,
+        }
+    }
+
+    /// `Err` (at `loc`) once the flag is set; looks at it every 1024th call.
+    fn tick(&mut self, loc: &Loc) -> Result<(), XmlError> {
+        self.count += 1;
+        if self.count % 1024 == 0 && self.cancel.is_cancelled() {
+            return Err(XmlError {
+                loc: loc.clone(),
+                message: xml::INTERRUPTED.to_string(),
+            });
+        }
+        Ok(())
+    }
+}
+
 /// Converts the element tree into nodes. Prototype declarations are skipped (their
 /// bodies are templates, not scene content, and have their own DEF namespace).
-fn normalize(el: &Element) -> Result<Node, XmlError> {
+fn normalize(el: &Element, poll: &mut Poll) -> Result<Node, XmlError> {
+    poll.tick(&el.loc)?;
     let def = el.attr("DEF").map(|a| a.value.trim().to_string());
     let use_ = el.attr("USE").cloned();
     let container = el
@@ -236,7 +265,7 @@ fn normalize(el: &Element) -> Result<Node, XmlError> {
                     _ => fname,
                 };
                 for c in &fv.children {
-                    let mut child = normalize(c)?;
+                    let mut child = normalize(c, poll)?;
                     child.container = Some(container.clone());
                     node.children.push(child);
                 }
@@ -251,7 +280,7 @@ fn normalize(el: &Element) -> Result<Node, XmlError> {
                 .cloned()
                 .collect();
             for c in &el.children {
-                node.children.push(normalize(c)?);
+                node.children.push(normalize(c, poll)?);
             }
         }
     }
@@ -259,7 +288,12 @@ fn normalize(el: &Element) -> Result<Node, XmlError> {
 }
 
 /// Records every DEF; a name defined twice is an error.
-fn index_defs<'a>(n: &'a Node, defs: &mut HashMap<&'a str, &'a Node>) -> Result<(), XmlError> {
+fn index_defs<'a>(
+    n: &'a Node,
+    defs: &mut HashMap<&'a str, &'a Node>,
+    poll: &mut Poll,
+) -> Result<(), XmlError> {
+    poll.tick(&n.loc)?;
     if let Some(d) = &n.def {
         if let Some(prev) = defs.insert(d.as_str(), n) {
             return Err(n.error(format!(
@@ -270,7 +304,7 @@ fn index_defs<'a>(n: &'a Node, defs: &mut HashMap<&'a str, &'a Node>) -> Result<
         }
     }
     for c in &n.children {
-        index_defs(c, defs)?;
+        index_defs(c, defs, poll)?;
     }
     Ok(())
 }
@@ -408,6 +442,7 @@ struct Walker<'a> {
     /// Nodes on the current path, to refuse `USE` cycles.
     active: HashSet<*const Node>,
     visits: usize,
+    poll: Poll,
     sites: Vec<RawSite>,
     meshes: Vec<RawMesh>,
     unknown: Vec<(String, Loc)>,
@@ -432,6 +467,7 @@ impl<'a> Walker<'a> {
     }
 
     fn enter(&mut self, n: &'a Node, at: &Node) -> Result<(), XmlError> {
+        self.poll.tick(&at.loc)?;
         self.visits += 1;
         if self.visits > MAX_VISITS {
             return Err(at.error(format!(
@@ -752,9 +788,10 @@ fn skin_weights(n: &Node, joint: JointName) -> Result<Option<SkinWeights>, XmlEr
 
 /// Parses an `<X3D>` document (or a bare `<HAnimHumanoid>`) into a raw figure.
 pub fn parse_x3d(root: &Element) -> Result<RawFigure, FigureError> {
-    let doc = normalize(root)?;
+    let mut poll = Poll::new();
+    let doc = normalize(root, &mut poll)?;
     let mut defs = HashMap::new();
-    index_defs(&doc, &mut defs)?;
+    index_defs(&doc, &mut defs, &mut poll)?;
     let humanoid = find_humanoid(&doc).ok_or_else(|| {
         root.error("no HAnimHumanoid in the file (expected <HAnimHumanoid> or <ProtoInstance name='Humanoid'>)")
     })?;
@@ -763,6 +800,7 @@ pub fn parse_x3d(root: &Element) -> Result<RawFigure, FigureError> {
         defs,
         active: HashSet::new(),
         visits: 0,
+        poll,
         sites: Vec::new(),
         meshes: Vec::new(),
         unknown: Vec::new(),

@@ -197,7 +197,7 @@ impl<'a> FrameSource<'a> {
     /// Builds the motion for `scene`, with overlay data for frames `range` only; the
     /// targets' reach is checked at those frames only (see [`Animator::check_reach`]).
     pub fn for_range(scene: &'a Scene, range: Range<usize>) -> Result<FrameSource<'a>, FrameError> {
-        let cancel = crate::pipeline::Cancel::new();
+        let cancel = crate::pipeline::Cancel::current();
         let mut animator = Animator::build(scene, &cancel)?;
         let times = range.clone().map(|i| Timing::Scene.time(scene, i));
         animator.check_reach(scene, times, &cancel)?;

@@ -83,8 +83,10 @@ impl Animator {
     /// taken outside the figure's limits at up to [`limits::MAX_CHECKED_INSTANTS`] instants,
     /// see [`warnings`](Self::warnings); a caller that shows only some frames builds with
     /// [`build`](Self::build) and checks those with [`check_reach`](Self::check_reach).
+    /// Stops with [`MotionError::Interrupted`] once the thread's current flag
+    /// ([`Cancel::current`]) is set.
     pub fn new(scene: &Scene) -> Result<Animator, MotionError> {
-        let cancel = Cancel::new();
+        let cancel = Cancel::current();
         let mut a = Animator::build(scene, &cancel)?;
         let times = (0..scene.frame_count).map(|i| i as f64 / scene.fps);
         a.check_reach(scene, times, &cancel)?;

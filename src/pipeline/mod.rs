@@ -67,6 +67,35 @@ impl Cancel {
             Ok(())
         }
     }
+
+    /// Runs `f` with this flag as the calling thread's current one ([`Cancel::current`]),
+    /// then restores the previous one (also when `f` panics). The stages whose signatures
+    /// take no flag poll the current one: XML parsing (scene, figure and X3D files), the
+    /// X3D importer, [`crate::motion::Animator::new`] and [`crate::plot::plot_scene`].
+    /// The command line runs every command inside the scope of its signal handler's flag.
+    pub fn scope<R>(&self, f: impl FnOnce() -> R) -> R {
+        struct Restore(Option<Cancel>);
+        impl Drop for Restore {
+            fn drop(&mut self) {
+                let previous = self.0.take();
+                CURRENT.with(|c| *c.borrow_mut() = previous);
+            }
+        }
+        let previous = CURRENT.with(|c| c.borrow_mut().replace(self.clone()));
+        let _restore = Restore(previous);
+        f()
+    }
+
+    /// The calling thread's current flag: the one of the innermost [`Cancel::scope`]
+    /// around the call, else a flag that is never set.
+    pub fn current() -> Cancel {
+        CURRENT.with(|c| c.borrow().clone()).unwrap_or_default()
+    }
+}
+
+thread_local! {
+    /// The flag of the innermost [`Cancel::scope`] on this thread.
+    static CURRENT: std::cell::RefCell<Option<Cancel>> = const { std::cell::RefCell::new(None) };
 }
 
 /// Errors of a render run.

@@ -49,7 +49,7 @@ pub fn ankle_series(scene: &Scene) -> Result<AnkleSeries, PlotError> {
     if scene.walk.is_none() {
         return Err(PlotError::NoWalk);
     }
-    let animator = Animator::build(scene, &crate::pipeline::Cancel::new())?;
+    let animator = Animator::build(scene, &crate::pipeline::Cancel::current())?;
     Ok(plan_series(walk_plan(&animator)?))
 }
 
@@ -124,7 +124,7 @@ pub(super) fn walk_curves(scene: &Scene) -> Result<WalkCurves, PlotError> {
     if scene.walk.is_none() {
         return Err(PlotError::NoWalk);
     }
-    let animator = Animator::build(scene, &crate::pipeline::Cancel::new())?;
+    let animator = Animator::build(scene, &crate::pipeline::Cancel::current())?;
     let plan = walk_plan(&animator)?;
     let ankles = plan_series(plan);
     // Sample the figure at ≥ 120 Hz so events and curves are well resolved.

@@ -104,7 +104,9 @@ pub fn render_figures(scene: &Scene) -> Result<Vec<Figure>, PlotError> {
 
 /// Renders the scene's figures and writes them into `dir` (created if missing), each
 /// through a temporary file of its own and a rename (the atomic-write routine of every
-/// output, `encode::atomic`). Returns the paths written.
+/// output, `encode::atomic`). Returns the paths written. The motion build and the
+/// analysis stop (an error, nothing written) once the thread's current flag
+/// ([`crate::pipeline::Cancel::current`]) is set.
 pub fn plot_scene(scene: &Scene, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
     if dir.exists() && !dir.is_dir() {
         return Err(PlotError::NotADirectory(dir.display().to_string()));

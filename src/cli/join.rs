@@ -6,11 +6,16 @@ use std::path::PathBuf;
 use strider::encode::{OutputFormat, SinkOptions};
 use strider::pipeline::{self, JoinJob};
 
-use super::common::{cancel, load_scene, usage};
+use super::common::{cancel, load_scene, usage, ClipArgs};
 use super::{frames_arg, parse_size, FormatArg};
 
 /// `strider join`.
 #[derive(Debug, clap::Args)]
+#[command(
+    mut_arg("frames", |a| a.help("The frames of the clip, as given to `render` (the whole range the shards split)")),
+    mut_arg("size", |a| a.help("Image size WxH the shards were rendered at (`render --size`)")),
+    mut_arg("cycles", |a| a.help("The shards were rendered with `--cycles N`")),
+)]
 pub struct JoinArgs {
     /// Scene file (XML) the shards rendered (without it, the built-in default scene): it
     /// gives the clip's frames, size and rate.
@@ -25,27 +30,15 @@ pub struct JoinArgs {
     /// Output format (apng, gif or mp4); without it, chosen from FILE's extension.
     #[arg(long, value_enum)]
     pub format: Option<FormatArg>,
-    /// The frames of the clip, as given to `render` (the whole range the shards split).
-    #[arg(long, value_name = "N|A..B", allow_hyphen_values = true)]
-    pub frames: Option<String>,
-    /// Image size WxH the shards were rendered at (`render --size`).
-    #[arg(long, value_name = "WxH")]
-    pub size: Option<String>,
-    /// The shards were rendered with `--cycles N`.
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1000))]
-    pub cycles: Option<u32>,
-    /// MP4 quality: the x264 CRF, 0 (lossless) to 51 (worst); default 20.
-    #[arg(long, value_name = "CRF", value_parser = clap::value_parser!(u8).range(0..=51))]
-    pub quality: Option<u8>,
-    /// GIF/APNG: how many times the clip plays; 0 (the default) loops forever.
-    #[arg(long = "loop", value_name = "N", default_value_t = 0)]
-    pub loop_count: u16,
+    /// `--frames`, `--size`, `--cycles`, `--quality`, `--loop`.
+    #[command(flatten)]
+    pub shared: ClipArgs,
 }
 
 /// Runs `strider join`.
 pub fn run(args: &JoinArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
-    let spec = frames_arg(args.frames.as_deref())?;
-    let size = args.size.as_deref().map(parse_size).transpose()?;
+    let spec = frames_arg(args.shared.frames.as_deref())?;
+    let size = args.shared.size.as_deref().map(parse_size).transpose()?;
     let format = OutputFormat::from_path_and_flag(&args.output, args.format.map(FormatArg::name))
         .map_err(|e| usage(e.to_string()))?;
     if !matches!(
@@ -63,7 +56,7 @@ pub fn run(args: &JoinArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
         scene.image.width = w;
         scene.image.height = h;
     }
-    let timing = match args.cycles {
+    let timing = match args.shared.cycles {
         None => pipeline::Timing::Scene,
         Some(n) => {
             let animator = strider::motion::Animator::build(&scene, cancel())?;
@@ -75,11 +68,11 @@ pub fn run(args: &JoinArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
         fps: timing.fps(&scene),
         ..SinkOptions::default()
     };
-    if let Some(q) = args.quality {
+    if let Some(q) = args.shared.quality {
         options.mp4.crf = q;
     }
-    options.gif.plays = args.loop_count;
-    options.apng_plays = u32::from(args.loop_count);
+    options.gif.plays = args.shared.loop_count;
+    options.apng_plays = u32::from(args.shared.loop_count);
     let job = JoinJob {
         dirs: &args.from,
         range: range.clone(),

@@ -11,7 +11,7 @@ use strider::json;
 use strider::encode::OutputFormat;
 use strider::pipeline::{self, shard};
 
-use super::common::{load_scene, usage};
+use super::common::{load_scene, usage, ClipArgs};
 use super::{frames_arg, parse_size};
 
 /// The job file's kind.
@@ -37,6 +37,13 @@ impl Target {
 
 /// `strider plan`.
 #[derive(Debug, clap::Args)]
+#[command(
+    mut_arg("frames", |a| a.help("Frames to split, as for `render` (default all)")),
+    mut_arg("size", |a| a.help("Image size WxH, as for `render`")),
+    mut_arg("cycles", |a| a.help("Seamless loop of N gait cycles, as for `render`")),
+    mut_arg("quality", |a| a.help("MP4 quality for the join, as for `render`")),
+    mut_arg("loop_count", |a| a.help("GIF/APNG plays for the join, as for `render`")),
+)]
 pub struct PlanArgs {
     /// Scene file (XML), as the cluster's jobs will see the path. Without it, the built-in
     /// default scene.
@@ -70,21 +77,9 @@ pub struct PlanArgs {
     /// that holds the scene and the frames.
     #[arg(long, value_name = "NAME", default_value = "strider-work")]
     pub claim: String,
-    /// Frames to split, as for `render` (default all).
-    #[arg(long, value_name = "N|A..B", allow_hyphen_values = true)]
-    pub frames: Option<String>,
-    /// Image size WxH, as for `render`.
-    #[arg(long, value_name = "WxH")]
-    pub size: Option<String>,
-    /// Seamless loop of N gait cycles, as for `render`.
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1000))]
-    pub cycles: Option<u32>,
-    /// MP4 quality for the join, as for `render`.
-    #[arg(long, value_name = "CRF", value_parser = clap::value_parser!(u8).range(0..=51))]
-    pub quality: Option<u8>,
-    /// GIF/APNG plays for the join, as for `render`.
-    #[arg(long = "loop", value_name = "N")]
-    pub loop_count: Option<u16>,
+    /// `--frames`, `--size`, `--cycles`, `--quality`, `--loop`.
+    #[command(flatten)]
+    pub shared: ClipArgs,
 }
 
 /// A path as text for a job file (which must be text).
@@ -121,8 +116,8 @@ fn json_list(words: &[String]) -> String {
 
 /// Runs `strider plan`.
 pub fn run(args: &PlanArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
-    let spec = frames_arg(args.frames.as_deref())?;
-    let size = args.size.as_deref().map(parse_size).transpose()?;
+    let spec = frames_arg(args.shared.frames.as_deref())?;
+    let size = args.shared.size.as_deref().map(parse_size).transpose()?;
     if args.shards == 0 {
         return Err(usage("--shards 0: the shard count must be at least 1"));
     }
@@ -159,7 +154,7 @@ pub fn run(args: &PlanArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
         scene.image.width = w;
         scene.image.height = h;
     }
-    let count = match args.cycles {
+    let count = match args.shared.cycles {
         None => scene.frame_count,
         Some(n) => {
             let animator = strider::motion::Animator::build(&scene, super::cancel())?;
@@ -188,13 +183,13 @@ pub fn run(args: &PlanArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
     for d in figure_dirs {
         shared.extend(["--figure-dir".to_string(), text("--figure-dir", d)?]);
     }
-    if let Some(f) = &args.frames {
+    if let Some(f) = &args.shared.frames {
         shared.push(format!("--frames={f}"));
     }
-    if let Some(s) = &args.size {
+    if let Some(s) = &args.shared.size {
         shared.extend(["--size".to_string(), s.clone()]);
     }
-    if let Some(n) = args.cycles {
+    if let Some(n) = args.shared.cycles {
         shared.extend(["--cycles".to_string(), n.to_string()]);
     }
     let frames_dir = text("--frames-dir", &args.frames_dir)?;
@@ -212,10 +207,11 @@ pub fn run(args: &PlanArgs, figure_dirs: &[PathBuf]) -> anyhow::Result<()> {
         text("--clip", &args.clip)?,
     ]);
     join.extend(shared.iter().cloned());
-    if let Some(q) = args.quality {
+    if let Some(q) = args.shared.quality {
         join.extend(["--quality".to_string(), q.to_string()]);
     }
-    if let Some(l) = args.loop_count {
+    // 0, the default, loops forever: nothing to pass on.
+    if let Some(l) = Some(args.shared.loop_count).filter(|&l| l != 0) {
         join.extend(["--loop".to_string(), l.to_string()]);
     }
 

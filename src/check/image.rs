@@ -125,9 +125,20 @@ pub fn decode_png(bytes: &[u8]) -> Result<Image, CheckError> {
     );
     decoder.set_transformations(::png::Transformations::normalize_to_color8());
     let mut reader = decoder.read_info().map_err(|e| bad(&e))?;
-    let size = reader
-        .output_buffer_size()
-        .ok_or_else(|| CheckError::Decode("the image is too large".into()))?;
+    // The png crate's limits bound its own buffers, not the frame the caller allocates:
+    // a 64-byte header may declare 64 × 16 777 264 pixels (4 GiB). Checked before any
+    // allocation.
+    let (w, h) = (reader.info().width, reader.info().height);
+    let too_large = || {
+        CheckError::Decode(format!(
+            "the image is {w}×{h} pixels; a reference image may have at most {} pixels",
+            DECODE_LIMIT / 4
+        ))
+    };
+    let size = reader.output_buffer_size().ok_or_else(too_large)?;
+    if size > DECODE_LIMIT || u64::from(w) * u64::from(h) * 4 > DECODE_LIMIT as u64 {
+        return Err(too_large());
+    }
     let mut buf = vec![0u8; size];
     let info = reader.next_frame(&mut buf).map_err(|e| bad(&e))?;
     let (w, h) = (info.width, info.height);
@@ -180,6 +191,20 @@ pub fn png_size(head: &[u8]) -> Option<(u32, u32)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Found by `cargo fuzz run png` (an out-of-memory: a 4 GiB frame allocated for a
+    /// 64 × 16 777 264 header): refused from the header, before any allocation.
+    #[test]
+    fn a_header_larger_than_the_limit_is_refused_before_allocating() {
+        let bytes =
+            include_bytes!("../../tests/data/fuzz-regressions/png/header-64x16777264-4gib.png");
+        assert_eq!(png_size(bytes), Some((64, 16_777_264)));
+        let e = decode_png(bytes).unwrap_err().to_string();
+        assert!(
+            e.contains("64×16777264 pixels; a reference image may have at most"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn pngs_decode_to_rgba8_whatever_their_colour_type() {

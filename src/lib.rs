@@ -57,6 +57,7 @@ pub(crate) mod render;
 pub mod report;
 pub mod scene;
 pub mod skeleton;
+pub mod terrain;
 pub mod xml;
 
 pub use analyze::{analyze, GaitReport};

@@ -7,10 +7,12 @@ use std::sync::Arc;
 use glam::DVec3;
 
 mod colour;
+pub mod ground;
 mod limits;
 pub mod look;
 
 pub use colour::Rgba;
+pub use ground::GroundSpec;
 pub use limits::{FPS_RANGE, MAX_COORD, MAX_DURATION, MAX_FRAMES, MAX_PIXELS, MAX_SIDE};
 pub use look::{GroundStyle, Hud, LookSpec, OverlaySpec, Trail};
 
@@ -125,6 +127,8 @@ pub struct Scene {
     pub look: LookSpec,
     /// Overlays (`<overlay>`); none without the element.
     pub overlay: OverlaySpec,
+    /// The ground the walk goes over (`<ground>`); flat without the element.
+    pub ground: GroundSpec,
 }
 
 /// Errors loading a scene.
@@ -244,6 +248,7 @@ pub fn parse_within(
     let script = script::parse_script(&root, &skeleton)?;
     let look = look::parse_look(root.single_child("look")?)?;
     let overlay = look::parse_overlay(root.single_child("overlay")?)?;
+    let ground = ground::parse_ground(root.single_child("ground")?)?;
     Ok(Scene {
         source: file.display().to_string(),
         fps,
@@ -256,6 +261,7 @@ pub fn parse_within(
         script,
         look,
         overlay,
+        ground,
     })
 }
 
@@ -276,6 +282,7 @@ fn parse_root(root: &Element) -> Result<(f64, f64, f64), XmlError> {
         "image",
         "look",
         "overlay",
+        "ground",
         "path",
         "keyframes",
         "goal",

@@ -177,6 +177,13 @@ pub fn validate(src: &[u8], file: &Path, base: &Path, figure_dirs: &[PathBuf]) -
             .map(drop)
             .map_err(SceneError::from),
     );
+    keep_in(
+        errors,
+        root.single_child("ground")
+            .and_then(super::ground::parse_ground)
+            .map(drop)
+            .map_err(SceneError::from),
+    );
     if !report.errors.is_empty() {
         return report;
     }

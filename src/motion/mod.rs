@@ -191,10 +191,12 @@ impl Animator {
             .map(|l| format!("{l}: "))
             .unwrap_or_default();
         let sk = &scene.skeleton;
-        let plan = WalkPlan::new(sk, spec.params).map_err(|source| MotionError::Plan {
-            loc: loc.clone(),
-            source,
-        })?;
+        let plan = WalkPlan::new(sk, spec.params)
+            .and_then(|plan| plan.on_ground(&scene.ground.terrain, |i| scene.ground.describe(i)))
+            .map_err(|source| MotionError::Plan {
+                loc: loc.clone(),
+                source,
+            })?;
         let leg = |side: Side| {
             sk.leg(side)
                 .map(|l| (l.hip, l.knee, l.ankle, l.toe_joint))

@@ -47,6 +47,7 @@ use crate::curves::{CurveError, TimedCardinal};
 use crate::ik::{EndOrientation, LimbGoal, LimbLimits, LimbRig, LimbSolution, Swivel, Target};
 use crate::skeleton::{Side, Skeleton};
 
+mod ground;
 mod pelvis;
 mod stance;
 mod steps;
@@ -201,6 +202,9 @@ pub struct WalkPlan {
     /// The overrides around a start and a stop; `None` for a steady walk (and while the
     /// steady pattern itself is being built).
     transient: Option<Transient>,
+    /// The walk on a terrain that is not flat ([`WalkPlan::on_ground`]); `None` on flat
+    /// ground, where no terrain code runs.
+    ground: Option<Box<ground::GroundWalk>>,
 }
 
 fn smoothstep(u: f64) -> f64 {
@@ -217,6 +221,10 @@ pub enum PlanError {
     /// A leg could not be rigged for IK.
     #[error("leg rig: {0}")]
     Rig(String),
+    /// The terrain asks for what the figure cannot walk (a foot longer than a tread, a
+    /// leg too short for a riser): the feature, the bound and the shortfall.
+    #[error("{0}")]
+    Terrain(String),
     /// A curve could not be built (a bug if it happens with validated parameters).
     #[error("curve: {0}")]
     Curve(#[from] CurveError),
@@ -277,6 +285,7 @@ impl WalkPlan {
             timeline,
             offset: 0.0,
             transient: None,
+            ground: None,
         };
         plan.place_steps();
         plan.fit_height();
@@ -320,6 +329,25 @@ impl WalkPlan {
     /// The foot of `side` at time `t` (for measuring; a frame uses [`WalkPlan::sample`],
     /// which evaluates the pelvis and solves each leg once).
     pub fn foot(&self, side: Side, t: f64) -> FootTarget {
+        let foot = self.foot_path(side, t);
+        match &self.ground {
+            None => foot,
+            Some(g) => self.foot_on_ground(g, side, t, foot),
+        }
+    }
+
+    /// The pelvis at time `t` (world, m and rad): on flat ground the walk's own (see
+    /// `pelvis_path`), on a terrain raised and moved along with it.
+    pub fn pelvis(&self, t: f64) -> PelvisTarget {
+        let pelvis = self.pelvis_path(t);
+        match &self.ground {
+            None => pelvis,
+            Some(g) => g.pelvis(t, pelvis),
+        }
+    }
+
+    /// The foot of `side` at `t` on flat ground, path space.
+    fn foot_path(&self, side: Side, t: f64) -> FootTarget {
         match self.phase(side, t) {
             Phase::Stance { k, tau } => self.stance_foot_adjusted(side, k, tau, t),
             Phase::Swing { k, since } => {
@@ -334,8 +362,11 @@ impl WalkPlan {
     /// once (a swing foot's orientation depends on its own leg's solution, which is then
     /// re-oriented, not solved again). Allocates nothing once `out` has been used.
     pub fn sample(&self, t: f64, out: &mut WalkSample) {
+        if let Some(g) = &self.ground {
+            return self.sample_on_ground(g, t, out);
+        }
         out.t = t;
-        out.pelvis = self.pelvis(t);
+        out.pelvis = self.pelvis_path(t);
         let pelvis = out.pelvis;
         for side in Side::BOTH {
             let i = side.index();

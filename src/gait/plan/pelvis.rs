@@ -20,7 +20,7 @@ const LANDING_KNEE: f64 = 1.0 * std::f64::consts::PI / 180.0;
 /// Least knee flexion a stance leg is ever asked to hold, radians: near full extension the
 /// knee angle is ill-conditioned (1 mm of reach is several degrees), so the pelvis never
 /// pulls a stance knee straighter than this.
-const STANCE_KNEE_MIN: f64 = 3.0 * std::f64::consts::PI / 180.0;
+pub(super) const STANCE_KNEE_MIN: f64 = 3.0 * std::f64::consts::PI / 180.0;
 
 impl WalkPlan {
     /// The pelvis's forward travel at `t`, m from the rest position.
@@ -159,13 +159,14 @@ impl WalkPlan {
         pelvis
     }
 
-    /// The pelvis at time `t` (world, m and rad). Its height is the legs' constraint
+    /// The pelvis at time `t` in path space on flat ground (m and rad; [`WalkPlan::pelvis`]
+    /// adds the terrain). Its height is the legs' constraint
     /// height (compass gait with stance-knee flexion and reach caps) low-passed over the
     /// cycle (a Fourier series of [`HEIGHT_HARMONICS`] harmonics fitted at load time),
     /// lowered by the largest amount the smoothing rose above a leg's reach: smooth to
     /// every derivative, and every leg target stays reachable. Around a start or a stop the
     /// same constraint height smoothed in time takes over, cross-faded over a cycle.
-    pub fn pelvis(&self, t: f64) -> PelvisTarget {
+    pub(super) fn pelvis_path(&self, t: f64) -> PelvisTarget {
         #[cfg(test)]
         super::counts::PELVIS.with(|c| c.set(c.get() + 1));
         let mut pelvis = self.pelvis_flat(t);
@@ -220,7 +221,7 @@ impl WalkPlan {
             self.height_series = fit(&target);
             over = 0.0;
             for (i, r) in raw.iter().enumerate() {
-                let d = self.pelvis(o + i as f64 * tc / n as f64).position.y - r;
+                let d = self.pelvis_path(o + i as f64 * tc / n as f64).position.y - r;
                 if d > 0.0 {
                     target[i] -= d;
                 }

@@ -221,7 +221,7 @@ impl WalkPlan {
     /// the foot rolls further than nominal when the trailing leg needs it to keep its knee
     /// flexing towards toe off instead of being pulled straight by the advancing pelvis.
     pub(super) fn stance_foot_adjusted(&self, side: Side, k: i64, tau: f64, t: f64) -> FootTarget {
-        self.stance_foot_with(side, k, tau, t, || self.pelvis(t))
+        self.stance_foot_with(side, k, tau, t, || self.pelvis_path(t))
     }
 
     /// [`stance_foot_adjusted`](Self::stance_foot_adjusted) with the pelvis at `t` given

@@ -65,7 +65,7 @@ impl WalkPlan {
     }
 
     /// Global step index of cycle `k` of `side`.
-    fn step_index(side: Side, k: i64) -> i64 {
+    pub(super) fn step_index(side: Side, k: i64) -> i64 {
         2 * k + i64::from(side == Side::Right)
     }
 

@@ -116,7 +116,7 @@ impl WalkPlan {
         shift: DVec3,
     ) -> FootTarget {
         let mut sol = LimbSolution::default();
-        self.swing_target_with(side, sw, since, shift, &self.pelvis(t), &mut sol)
+        self.swing_target_with(side, sw, since, shift, &self.pelvis_path(t), &mut sol)
     }
 
     /// [`swing_target`](Self::swing_target) for a given pelvis; `sol` receives the leg's
@@ -271,13 +271,13 @@ impl WalkPlan {
                 .acos();
             (dz.atan2(-dy) + alpha, knee)
         };
-        let (thigh0, knee0) = sagittal(self.hip(side, &self.pelvis(t_to)), a_to);
-        let (thigh1, knee1) = sagittal(self.hip(side, &self.pelvis(t_hs1)), a_hs);
+        let (thigh0, knee0) = sagittal(self.hip(side, &self.pelvis_path(t_to)), a_to);
+        let (thigh1, knee1) = sagittal(self.hip(side, &self.pelvis_path(t_hs1)), a_hs);
         let mut interior: Vec<DVec3> = keys
             .iter()
             .map(|&(sigma, hip_frac, knee_frac, bump)| {
                 let t = t_to + sigma * p.t_swing;
-                let hip = self.hip(side, &self.pelvis(t));
+                let hip = self.hip(side, &self.pelvis_path(t));
                 let a = thigh0 + (thigh1 - thigh0) * hip_frac;
                 let knee = knee0 + (knee1 - knee0) * knee_frac + (bump * knee_scale).to_radians();
                 // Never nearly straight in the air: near full extension the knee angle is
@@ -337,7 +337,7 @@ impl WalkPlan {
             }
             swing = self.swing_from(side, k, a_to, &interior, &sigmas, a_hs, v_to, t_to, t_hs1)?;
         }
-        swing.land_correction = self.reach_preimage(side, &self.pelvis(t_hs1), a_hs) - a_hs;
+        swing.land_correction = self.reach_preimage(side, &self.pelvis_path(t_hs1), a_hs) - a_hs;
         Ok(swing)
     }
 
@@ -388,7 +388,7 @@ impl WalkPlan {
         // swing and to its heel-strike rotation; both ends measured on the IK solutions so
         // the foot turns continuously through toe off and heel strike.
         let euler_at = |t: f64| -> DVec3 {
-            let pelvis = self.pelvis(t);
+            let pelvis = self.pelvis_path(t);
             let foot = self.foot_nominal(side, t);
             let mut sol = LimbSolution::default();
             self.solve_leg(side, &pelvis, &foot, &mut sol);

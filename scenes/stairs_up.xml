@@ -1,0 +1,11 @@
+<!-- Up a flight of six 17 cm × 28 cm steps: one foot per tread, the pelvis rising smoothly. -->
+<scene fps="30" duration="7">
+  <figure height="1.75"/>
+  <walk velocity="1.0"/>
+  <ground>
+    <stairs riser="0.17" tread="0.28" count="6" start="2.5" direction="up"/>
+  </ground>
+  <camera view="side" follow="true"/>
+  <image width="320" height="240" background="#ffffff"/>
+  <look ground="grid" shadow="true" footprints="true"/>
+</scene>

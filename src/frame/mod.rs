@@ -322,6 +322,7 @@ impl<'a> FrameSource<'a> {
             skeleton: &self.scene.skeleton,
             world: &state.world,
             clip: &self.clip,
+            terrain: &self.scene.ground.terrain,
         };
         draw(renderer, &input)
     }

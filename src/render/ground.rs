@@ -27,7 +27,11 @@ pub(crate) fn opaque_from(f: &FrameInput<'_>) -> u32 {
     let look = f.look;
     let cam = f.camera;
     let h = f.image.height;
-    if look.ground == GroundStyle::None || look.ground_color.a != 255 || !edge_on(cam) {
+    if look.ground == GroundStyle::None
+        || look.ground_color.a != 255
+        || !edge_on(cam)
+        || !f.terrain.is_flat()
+    {
         return h;
     }
     let target = cam.target();
@@ -105,6 +109,56 @@ fn disc_radius(cam: &Camera, g: f64) -> f64 {
     (12.0 * g).clamp(4.0, 40.0).max(cam.target().y * 8.0)
 }
 
+/// The side view of a terrain that is not flat: its profile along the path (a straight
+/// walk's path is +Z) as a solid in the ground colour, outlined in the grid colour, with a
+/// tick at every step edge.
+fn draw_profile(list: &mut DisplayList, f: &FrameInput<'_>, target: DVec3, h: f32, ui: f32) {
+    let cam = f.camera;
+    let t = f.terrain;
+    let px_per_m = f64::from(cam.project(target).px_per_m);
+    let half = f64::from(f.image.width) / px_per_m / 2.0 + 1.0;
+    let (a, b) = (target.z - half, target.z + half);
+    let at = |s: f64, y: f64| {
+        let p = cam.project(DVec3::new(target.x, y, s));
+        (p.x, p.y)
+    };
+    // Vertices at the ends and on both sides of every breakpoint (a riser's two heights).
+    let mut pts = vec![at(a, t.height(a, 0.0))];
+    for s in t.breaks_between(a, b) {
+        pts.push(at(s, t.height(s - 1e-9, 0.0)));
+        pts.push(at(s, t.height(s, 0.0)));
+    }
+    pts.push(at(b, t.height(b, 0.0)));
+    let bottom = h + 2.0;
+    let mut pb = PathBuilder::new();
+    pb.move_to(pts[0].0, bottom);
+    for &(x, y) in &pts {
+        pb.line_to(x, y);
+    }
+    pb.line_to(pts[pts.len() - 1].0, bottom);
+    pb.close();
+    if let Some(path) = pb.finish() {
+        list.fill_path(path, color(f.look.ground_color, 1.0));
+    }
+    let grid = color(f.look.grid_color, 1.0);
+    let mut line = PathBuilder::new();
+    line.move_to(pts[0].0, pts[0].1);
+    for &(x, y) in &pts[1..] {
+        line.line_to(x, y);
+    }
+    if let Some(path) = line.finish() {
+        if let Some(outline) = path.stroke(
+            &tiny_skia::Stroke {
+                width: 1.5 * ui,
+                ..Default::default()
+            },
+            1.0,
+        ) {
+            list.fill_path(outline, grid);
+        }
+    }
+}
+
 /// Draws the ground plane and its lines.
 pub(crate) fn draw_ground(list: &mut DisplayList, f: &FrameInput<'_>) {
     let look = f.look;
@@ -123,7 +177,6 @@ pub(crate) fn draw_ground(list: &mut DisplayList, f: &FrameInput<'_>) {
             return;
         }
         let top = horizon.max(0.0);
-        list.rect_aa(0.0, top, w, h, color(look.ground_color, 1.0));
         // The ground axis that runs across the image, and the visible span along it.
         let across = cam.project(target + DVec3::Z).x - cam.project(target).x;
         let axis = if across.abs() > 1e-3 {
@@ -131,6 +184,11 @@ pub(crate) fn draw_ground(list: &mut DisplayList, f: &FrameInput<'_>) {
         } else {
             DVec3::X
         };
+        if !f.terrain.is_flat() && axis == DVec3::Z {
+            draw_profile(list, f, target, h, ui);
+            return;
+        }
+        list.rect_aa(0.0, top, w, h, color(look.ground_color, 1.0));
         let px_per_m = cam.project(target).px_per_m as f64;
         let half_span = f64::from(w) / px_per_m / 2.0 + g;
         let along = target.dot(axis);

@@ -31,6 +31,8 @@ pub struct FrameInput<'a> {
     pub world: &'a WorldPose,
     /// Per-clip data (trajectories, footprints).
     pub clip: &'a ClipData,
+    /// The ground's height profile along the path (flat: the plane y = 0).
+    pub terrain: &'a crate::terrain::Terrain,
 }
 
 /// Trajectory and contact samples on the absolute time grid `k · dt`, for the indices

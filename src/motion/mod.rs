@@ -214,7 +214,7 @@ impl Animator {
                     source,
                 },
             )?
-        } else {
+        } else if !spec.speeds.is_empty() {
             WalkPlan::with_speed_keys(sk, spec.params, &spec.speeds).map_err(|source| {
                 // A speed key's clash is reported at the key.
                 let loc = match &source {
@@ -227,6 +227,17 @@ impl Animator {
                 };
                 MotionError::Plan { loc, source }
             })?
+        } else {
+            // Ramps and stairs: the straight one-speed walk moved onto the surface (flat
+            // ground leaves the plan as it is).
+            WalkPlan::new(sk, spec.params)
+                .and_then(|plan| {
+                    plan.on_ground(&scene.ground.terrain, |i| scene.ground.describe(i))
+                })
+                .map_err(|source| MotionError::Plan {
+                    loc: loc.clone(),
+                    source,
+                })?
         };
         let leg = |side: Side| {
             sk.leg(side)

@@ -7,10 +7,12 @@ use std::sync::Arc;
 use glam::DVec3;
 
 mod colour;
+pub mod ground;
 mod limits;
 pub mod look;
 
 pub use colour::Rgba;
+pub use ground::GroundSpec;
 pub use limits::{FPS_RANGE, MAX_COORD, MAX_DURATION, MAX_FRAMES, MAX_PIXELS, MAX_SIDE};
 pub use look::{GroundStyle, Hud, LookSpec, OverlaySpec, Trail};
 
@@ -137,6 +139,8 @@ pub struct Scene {
     /// Warnings from reading the figure file (`FILE:LINE:COL: warning: …`; see
     /// [`figure::RawFigure::warnings`]), printed with the scene's other warnings.
     pub figure_warnings: Vec<String>,
+    /// The ground the walk goes over (`<ground>`); flat without the element.
+    pub ground: GroundSpec,
 }
 
 /// Errors loading a scene.
@@ -253,6 +257,20 @@ pub fn parse_within(
     let script = script::parse_script(&root, &skeleton)?;
     let look = look::parse_look(root.single_child("look")?)?;
     let overlay = look::parse_overlay(root.single_child("overlay")?)?;
+    let ground_el = root.single_child("ground")?;
+    let ground = ground::parse_ground(ground_el)?;
+    if let (Some(el), Some(w)) = (ground_el, &walk) {
+        // Terrain moves the one-speed straight walk onto the surface; along a route or
+        // through speed changes it is not built yet, so the pair is refused rather than
+        // walked on flat ground.
+        if !ground.terrain.is_flat() && (w.route.is_some() || !w.speeds.is_empty()) {
+            return Err(el
+                .error(
+                    "a <ground> with ramps or stairs cannot be combined with a <route> or <speed> keys (terrain is walked straight at one speed); remove one of them",
+                )
+                .into());
+        }
+    }
     Ok(Scene {
         source: file.display().to_string(),
         fps,
@@ -266,6 +284,7 @@ pub fn parse_within(
         look,
         overlay,
         figure_warnings,
+        ground,
     })
 }
 
@@ -286,6 +305,7 @@ fn parse_root(root: &Element) -> Result<(f64, f64, f64), XmlError> {
         "image",
         "look",
         "overlay",
+        "ground",
         "path",
         "keyframes",
         "goal",

@@ -47,6 +47,7 @@ use crate::curves::{CurveError, TimedCardinal};
 use crate::ik::{EndOrientation, LimbGoal, LimbLimits, LimbRig, LimbSolution, Swivel, Target};
 use crate::skeleton::{Side, Skeleton};
 
+mod ground;
 mod pelvis;
 mod routed;
 mod speed;
@@ -211,6 +212,9 @@ pub struct WalkPlan {
     /// for a walk at one speed (this plan is then the whole walk; with changes it is the
     /// first stretch's pattern, and the public queries go to the stretches).
     speed: Option<Box<speed::SpeedPlan>>,
+    /// The walk on a terrain that is not flat ([`WalkPlan::on_ground`]); `None` on flat
+    /// ground, where no terrain code runs.
+    ground: Option<Box<ground::GroundWalk>>,
 }
 
 fn smoothstep(u: f64) -> f64 {
@@ -227,6 +231,10 @@ pub enum PlanError {
     /// A leg could not be rigged for IK.
     #[error("leg rig: {0}")]
     Rig(String),
+    /// The terrain asks for what the figure cannot walk (a foot longer than a tread, a
+    /// leg too short for a riser): the feature, the bound and the shortfall.
+    #[error("{0}")]
+    Terrain(String),
     /// A curve could not be built (a bug if it happens with validated parameters).
     #[error("curve: {0}")]
     Curve(#[from] CurveError),
@@ -300,6 +308,7 @@ impl WalkPlan {
             transient: None,
             warp: None,
             speed: None,
+            ground: None,
         };
         plan.place_steps();
         plan.fit_height();
@@ -397,6 +406,25 @@ impl WalkPlan {
         if let Some(sp) = &self.speed {
             return sp.foot(side, t);
         }
+        let foot = self.foot_path(side, t);
+        match &self.ground {
+            None => foot,
+            Some(g) => self.foot_on_ground(g, side, t, foot),
+        }
+    }
+
+    /// The pelvis at time `t` (world, m and rad): on flat ground the walk's own (see
+    /// `pelvis_path`), on a terrain raised and moved along with it.
+    pub fn pelvis(&self, t: f64) -> PelvisTarget {
+        let pelvis = self.pelvis_path(t);
+        match &self.ground {
+            None => pelvis,
+            Some(g) => g.pelvis(t, pelvis),
+        }
+    }
+
+    /// The foot of `side` at `t` on flat ground, path space.
+    fn foot_path(&self, side: Side, t: f64) -> FootTarget {
         match self.phase(side, t) {
             Phase::Stance { k, tau } => self.stance_foot_adjusted(side, k, tau, t),
             Phase::Swing { k, since } => {
@@ -419,8 +447,11 @@ impl WalkPlan {
             sp.sample(t, out);
             return;
         }
+        if let Some(g) = &self.ground {
+            return self.sample_on_ground(g, t, out);
+        }
         out.t = t;
-        out.pelvis = self.pelvis(t);
+        out.pelvis = self.pelvis_path(t);
         let pelvis = out.pelvis;
         for side in Side::BOTH {
             let i = side.index();

@@ -428,3 +428,28 @@ fn the_cli_refuses_a_too_steep_ramp_with_file_line_and_bound() {
     assert!(err.contains("steep.xml:4:9"), "{err}");
     assert!(err.contains("-15 to 15"), "{err}");
 }
+
+/// `strider analyze` measures contact against the surface, not the plane y = 0: on the
+/// terrain scenes the lowest foot point is on the surface (not a metre below it on the way
+/// down), planted feet hardly slide, and the descent's stance share is the lab's.
+#[test]
+fn analyze_measures_heights_above_the_surface() {
+    for name in ["ramp_up", "stairs_up", "stairs_down"] {
+        let r = strider::analyze::analyze(&load(name), 2).expect("analysis");
+        assert!(
+            r.lowest_foot_mm > -1.0,
+            "{name}: lowest {} mm",
+            r.lowest_foot_mm
+        );
+        for f in &r.feet {
+            assert!(f.max_slide_mm <= 0.1, "{name}: slide {} mm", f.max_slide_mm);
+        }
+        if name == "stairs_down" {
+            assert!(
+                (60.0..=70.0).contains(&r.stance_pct),
+                "descent stance {} %",
+                r.stance_pct
+            );
+        }
+    }
+}

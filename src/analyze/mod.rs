@@ -389,6 +389,7 @@ pub fn analyze_cancellable(
         return Err(AnalyzeError::TooShort(2.0 * tc));
     }
     let sk = &scene.skeleton;
+    let terrain = &scene.ground.terrain;
     let rate = scene.fps * samples_per_frame.max(1) as f64;
     let n = (scene.duration * rate).round() as usize;
     let dt = 1.0 / rate;
@@ -443,7 +444,15 @@ pub fn analyze_cancellable(
         let in_steady = steady(i);
         let mut on = [false; 2];
         for side in Side::BOTH {
-            let pts = foot_points(sk, &world, side).unwrap_or([DVec3::ZERO; 3]);
+            let mut pts = foot_points(sk, &world, side).unwrap_or([DVec3::ZERO; 3]);
+            if !terrain.is_flat() {
+                // Heights above the surface under each point (a straight walk on a terrain:
+                // the path distance is z), so contact, clearance and the lowest point
+                // measure what a viewer sees on ramps and stairs.
+                for p in &mut pts {
+                    p.y -= terrain.height(p.z, p.x);
+                }
+            }
             let foot = &mut feet[side.index()];
             foot.push(i, pts, dt, n);
             on[side.index()] = foot.prev.is_some_and(|(l, _)| l <= CONTACT_HEIGHT);
@@ -698,6 +707,14 @@ impl GaitReport {
     /// A human-readable report.
     pub fn to_text(&self) -> String {
         let mut s = String::new();
+        if self.steady_span.1 <= self.steady_span.0 {
+            // A start running into a stop (a short route, say): the cycle measures below
+            // (cadence, stance, the joint curves) have no steady walking to be taken on.
+            let _ = writeln!(
+                s,
+                "no steady walking in the scene (between the first and last cycle, outside a start or stop): the cycle measures read 0"
+            );
+        }
         let _ = writeln!(s, "cadence            {:8.2} steps/min", self.cadence);
         let _ = writeln!(s, "step length        {:8.4} m", self.step_length);
         let _ = writeln!(s, "speed              {:8.4} m/s", self.speed);

@@ -453,3 +453,32 @@ fn analyze_measures_heights_above_the_surface() {
         }
     }
 }
+
+/// A following side camera rises with the stairs: at the top of the flight the whole figure
+/// is in frame (the head was cut off when the camera followed horizontally only) and the
+/// treads under it are drawn (they vanished once the plane y = 0 left the image).
+#[test]
+fn a_following_camera_keeps_the_climber_and_the_treads_in_frame() {
+    let dir = common::TempDir::new("terrain-follow");
+    let out = dir.path().join("f.png");
+    let o = common::strider()
+        .args(["render", "--frames", "209"])
+        .arg(common::scene_path("stairs_up.xml"))
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .expect("run strider");
+    common::assert_success(&o);
+    let img = common::read_png(&out);
+    let (w, h) = img.dimensions();
+    let background = |x: u32, y: u32| img.get_pixel(x, y).0 == [255, 255, 255, 255];
+    // The top rows are background: nothing of the figure above the image.
+    for y in 0..4 {
+        assert!((0..w).all(|x| background(x, y)), "figure pixels in row {y}");
+    }
+    // The bottom rows are ground (the top landing), not background.
+    for y in h - 4..h {
+        let ground = (0..w).filter(|&x| !background(x, y)).count();
+        assert!(ground > w as usize / 2, "row {y}: {ground} of {w} pixels are ground");
+    }
+}

@@ -311,7 +311,21 @@ impl<'a> FrameSource<'a> {
         renderer: &mut Renderer,
         draw: impl FnOnce(&mut Renderer, &FrameInput<'_>) -> R,
     ) -> R {
-        let camera = Camera::new(&self.scene.camera, &self.scene.image, Some(state.follow));
+        let terrain = &self.scene.ground.terrain;
+        let camera = if terrain.is_flat() || !self.scene.camera.follow {
+            Camera::new(&self.scene.camera, &self.scene.image, Some(state.follow))
+        } else {
+            // On ramps and stairs a following camera also rises with the ground under the
+            // followed point (smoothed over a metre, so it glides over the steps), keeping
+            // the figure in frame as it climbs or descends.
+            let lift = terrain.smoothed(state.follow.z, 1.0);
+            let mut spec = self.scene.camera.clone();
+            spec.target.y += lift;
+            if let crate::scene::Eye::At(p) = &mut spec.eye {
+                p.y += lift;
+            }
+            Camera::new(&spec, &self.scene.image, Some(state.follow))
+        };
         let input = FrameInput {
             index,
             t: state.t,

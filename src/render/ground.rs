@@ -160,11 +160,6 @@ pub(crate) fn draw_ground(list: &mut DisplayList, f: &FrameInput<'_>) {
     let g = step.drawn;
     let target = cam.target();
     if edge_on(cam) {
-        let horizon = cam.project(DVec3::new(target.x, 0.0, target.z)).y;
-        if horizon >= h {
-            return;
-        }
-        let top = horizon.max(0.0);
         // The ground axis that runs across the image, and the visible span along it.
         let across = cam.project(target + DVec3::Z).x - cam.project(target).x;
         let axis = if across.abs() > 1e-3 {
@@ -173,9 +168,16 @@ pub(crate) fn draw_ground(list: &mut DisplayList, f: &FrameInput<'_>) {
             DVec3::X
         };
         if !f.terrain.is_flat() && axis == DVec3::Z {
+            // (Before the horizon test: a camera risen with the stairs may have the plane
+            // y = 0 below the image while the treads are in it.)
             draw_profile(list, f, target, h, ui);
             return;
         }
+        let horizon = cam.project(DVec3::new(target.x, 0.0, target.z)).y;
+        if horizon >= h {
+            return;
+        }
+        let top = horizon.max(0.0);
         list.rect_aa(0.0, top, w, h, color(look.ground_color, 1.0));
         let px_per_m = cam.project(target).px_per_m as f64;
         let half_span = f64::from(w) / px_per_m / 2.0 + g;
@@ -347,6 +349,16 @@ fn soft_ellipse(list: &mut DisplayList, ts: Transform, col: crate::scene::Rgba, 
     list.soft_ellipse(&ts, shaded(col, 1.0, alpha));
 }
 
+/// The ground's height under world (x, z), m: the terrain's (a straight walk's path
+/// distance is z), 0 on flat ground.
+fn surface_y(f: &FrameInput<'_>, x: f64, z: f64) -> f64 {
+    if f.terrain.is_flat() {
+        0.0
+    } else {
+        f.terrain.height(z, x)
+    }
+}
+
 /// Contact shadows: a broad one under the body and one under each foot whose opacity
 /// falls as the foot lifts (gone by a quarter of the figure's leg length).
 pub(crate) fn draw_shadows(list: &mut DisplayList, f: &FrameInput<'_>) {
@@ -358,7 +370,7 @@ pub(crate) fn draw_shadows(list: &mut DisplayList, f: &FrameInput<'_>) {
     let root = f.world.pos[0];
     let ts = ground_ellipse(
         cam,
-        DVec3::new(root.x, 0.0, root.z),
+        DVec3::new(root.x, surface_y(f, root.x, root.z), root.z),
         DVec3::Z,
         0.2 * h,
         0.13 * h,
@@ -368,9 +380,13 @@ pub(crate) fn draw_shadows(list: &mut DisplayList, f: &FrameInput<'_>) {
     for leg in f.clip.legs.iter().flatten() {
         let heel = f.skeleton.site_world(leg.heel, f.world);
         let toe = f.skeleton.site_world(leg.toe, f.world);
-        let lift = heel.y.min(toe.y).max(0.0);
-        let fade = 1.0 - smoothstep(lift / (0.14 * h));
         let mid = 0.5 * (heel + toe);
+        // Heights above the surface under the foot (a tread, a ramp), where the shadow lies.
+        let ground = surface_y(f, mid.x, mid.z);
+        let lift = (heel.y - surface_y(f, heel.x, heel.z))
+            .min(toe.y - surface_y(f, toe.x, toe.z))
+            .max(0.0);
+        let fade = 1.0 - smoothstep(lift / (0.14 * h));
         let dir = DVec3::new(toe.x - heel.x, 0.0, toe.z - heel.z);
         let len = dir.length();
         let u = if len > 1e-6 { dir / len } else { DVec3::Z };
@@ -378,7 +394,7 @@ pub(crate) fn draw_shadows(list: &mut DisplayList, f: &FrameInput<'_>) {
         let spread = 1.0 + 0.5 * (1.0 - fade);
         let ts = ground_ellipse(
             cam,
-            DVec3::new(mid.x, 0.0, mid.z),
+            DVec3::new(mid.x, ground, mid.z),
             u,
             (0.5 * len + 0.02 * h) * spread,
             0.035 * h * spread,
@@ -414,7 +430,9 @@ pub(crate) fn draw_footprints(list: &mut DisplayList, f: &FrameInput<'_>) {
         }
         let u = dir / len;
         for (at, ru, rv) in [(0.68, 0.3 * len, 0.024 * h), (0.16, 0.15 * len, 0.019 * h)] {
-            let c = p.heel + dir * at;
+            let mut c = p.heel + dir * at;
+            // On a terrain the print lies on the surface under it (its tread).
+            c.y = surface_y(f, c.x, c.z);
             if cam.is_perspective() && cam.to_camera(c).z < Camera::NEAR {
                 continue;
             }

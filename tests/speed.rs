@@ -151,43 +151,64 @@ fn feet_stay_planted_and_above_the_ground_through_the_changes() {
     }
 }
 
-#[test]
-fn a_change_adds_no_velocity_jump_above_the_steady_walks() {
+/// One speed change of `speed_change.xml`: the velocities either side, the largest
+/// per-frame velocity jump at 100 fps through it (knees, other joints: m/s and when) and the
+/// steady walks' largest at those two speeds (knees, other joints).
+struct ChangeJumps {
+    from_v: f64,
+    to_v: f64,
+    got: [(f64, f64); 2],
+    steady: [f64; 2],
+}
+
+fn change_jumps() -> Vec<ChangeJumps> {
     let sc = load("speed_change.xml");
     let a = animate(&sc).expect("motion");
     let plan = a.plan().expect("walk");
     let st = plan.steady_stretches();
-    for w in st.windows(2) {
-        let (from, to) = (w[0].to, w[1].from);
-        assert!(to > from + 1.0, "a change window: {from}..{to}");
-        let (a_steady, b_steady) = (
-            steady_jump(w[0].params.velocity),
-            steady_jump(w[1].params.velocity),
-        );
-        let got = max_jump(&a, &sc, from - 0.2, to + 0.2, 100.0);
+    st.windows(2)
+        .map(|w| {
+            let (from, to) = (w[0].to, w[1].from);
+            assert!(to > from + 1.0, "a change window: {from}..{to}");
+            let (a_steady, b_steady) = (
+                steady_jump(w[0].params.velocity),
+                steady_jump(w[1].params.velocity),
+            );
+            ChangeJumps {
+                from_v: w[0].params.velocity,
+                to_v: w[1].params.velocity,
+                got: max_jump(&a, &sc, from - 0.2, to + 0.2, 100.0),
+                steady: [a_steady[0].max(b_steady[0]), a_steady[1].max(b_steady[1])],
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn a_change_adds_no_velocity_jump_above_the_steady_walks() {
+    for c in change_jumps() {
         // Every joint but the knees: nothing above the steady walks.
-        let bound = a_steady[1].max(b_steady[1]);
         assert!(
-            got[1].0 <= bound * 1.02,
-            "{} → {} m/s: velocity jump {} m/s at {} s, the steady walks {bound} m/s",
-            w[0].params.velocity,
-            w[1].params.velocity,
-            got[1].0,
-            got[1].1
+            c.got[1].0 <= c.steady[1] * 1.02,
+            "{} → {} m/s: velocity jump {} m/s at {} s, the steady walks {} m/s",
+            c.from_v,
+            c.to_v,
+            c.got[1].0,
+            c.got[1].1,
+            c.steady[1]
         );
         // The knees: the swing knee straightens against the leg's soft reach limit just
         // before heel strike, a known defect of the steady walk (1.8–2.4 m/s here); the
         // changes make it up to 2 × worse (measured 1.3 → 0.8: ≤ 1.6 ×, 0.8 → 1.6: 2.0 ×;
-        // known and open, see the plan's `speed` module). This bound only keeps it from
-        // growing.
-        let knee = a_steady[0].max(b_steady[0]);
+        // the target is the ignored test below). This bound only keeps it from growing.
         assert!(
-            got[0].0 <= knee * 2.1,
-            "{} → {} m/s: knee velocity jump {} m/s at {} s, the steady walks {knee} m/s",
-            w[0].params.velocity,
-            w[1].params.velocity,
-            got[0].0,
-            got[0].1
+            c.got[0].0 <= c.steady[0] * 2.1,
+            "{} → {} m/s: knee velocity jump {} m/s at {} s, the steady walks {} m/s",
+            c.from_v,
+            c.to_v,
+            c.got[0].0,
+            c.got[0].1,
+            c.steady[0]
         );
     }
 }
@@ -341,14 +362,14 @@ fn target_feet_slide_at_most_a_tenth_of_a_millimetre_through_the_changes() {
 #[test]
 #[ignore = "open target (#15): the knee's velocity jump through a change is up to 2 x the steady walk's"]
 fn target_a_change_adds_no_knee_velocity_jump() {
-    let sc = load("speed_change.xml");
-    let a = animate(&sc).expect("motion");
-    let plan = a.plan().expect("walk");
-    let st = plan.steady_stretches();
-    for w in st.windows(2) {
-        let (from, to) = (w[0].to, w[1].from);
-        let knee = steady_jump(w[0].params.velocity)[0].max(steady_jump(w[1].params.velocity)[0]);
-        let got = max_jump(&a, &sc, from - 0.2, to + 0.2, 100.0);
-        assert!(got[0].0 <= knee * 1.02, "{} m/s vs {knee}", got[0].0);
+    for c in change_jumps() {
+        assert!(
+            c.got[0].0 <= c.steady[0] * 1.02,
+            "{} → {} m/s: knee {} m/s vs {}",
+            c.from_v,
+            c.to_v,
+            c.got[0].0,
+            c.steady[0]
+        );
     }
 }

@@ -479,6 +479,9 @@ fn a_following_camera_keeps_the_climber_and_the_treads_in_frame() {
     // The bottom rows are ground (the top landing), not background.
     for y in h - 4..h {
         let ground = (0..w).filter(|&x| !background(x, y)).count();
-        assert!(ground > w as usize / 2, "row {y}: {ground} of {w} pixels are ground");
+        assert!(
+            ground > w as usize / 2,
+            "row {y}: {ground} of {w} pixels are ground"
+        );
     }
 }

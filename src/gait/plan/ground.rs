@@ -294,6 +294,17 @@ impl GroundWalk {
     }
 }
 
+/// The foot of footstep `j` (the plan's step count from the left foot's step 0: even
+/// left, odd right) and its step index among that foot's steps.
+fn footstep(j: i64) -> (Side, i64) {
+    let side = if j.rem_euclid(2) == 0 {
+        Side::Left
+    } else {
+        Side::Right
+    };
+    (side, (j - i64::from(side == Side::Right)).div_euclid(2))
+}
+
 impl WalkPlan {
     /// The foot of `side` at `t` on the terrain, from its flat-ground target `foot`.
     pub(super) fn foot_on_ground(
@@ -450,13 +461,8 @@ impl WalkPlan {
             |a: DVec3, b: DVec3, n: usize| (0..=n).map(move |i| a.lerp(b, i as f64 / n as f64));
         let mut places = Vec::with_capacity(zs.len());
         for (i, (&z, &s)) in zs.iter().zip(&ss).enumerate() {
-            let jj = j0 + i as i64;
-            let side = if jj.rem_euclid(2) == 0 {
-                Side::Left
-            } else {
-                Side::Right
-            };
-            let plant = self.plant(side, (jj - i64::from(side == Side::Right)).div_euclid(2));
+            let (side, k) = footstep(j0 + i as i64);
+            let plant = self.plant(side, k);
             let (sh, st) = (s + heel.z, s + toe.z);
             let alpha = ((terrain.height(st, 0.0) - terrain.height(sh, 0.0)) / (st - sh)).atan();
             let mut pl = Placement {
@@ -529,14 +535,8 @@ impl WalkPlan {
             g.places.len()
         ];
         for (i, sw_out) in swings.iter_mut().enumerate().skip(2) {
-            let j_on = j0 + i as i64;
-            let j_off = j_on - 2;
-            let side = if j_off.rem_euclid(2) == 0 {
-                Side::Left
-            } else {
-                Side::Right
-            };
-            let k = (j_off - i64::from(side == Side::Right)).div_euclid(2);
+            // The swing onto footstep j0 + i leaves from footstep j0 + i − 2, same foot.
+            let (side, k) = footstep(j0 + i as i64 - 2);
             let t_off = self.first_heel_strike(side) + k as f64 * p.t_cycle + p.t_stance;
             let t_on = t_off + p.t_swing;
             let dt = 1e-5;
@@ -563,14 +563,8 @@ impl WalkPlan {
         g.swings = swings;
         let samples = 120;
         for i in 2..g.places.len() {
-            let j_on = j0 + i as i64;
-            let j_off = j_on - 2;
-            let side = if j_off.rem_euclid(2) == 0 {
-                Side::Left
-            } else {
-                Side::Right
-            };
-            let k = (j_off - i64::from(side == Side::Right)).div_euclid(2);
+            // The swing onto footstep j0 + i leaves from footstep j0 + i − 2, same foot.
+            let (side, k) = footstep(j0 + i as i64 - 2);
             let t_off = self.first_heel_strike(side) + k as f64 * p.t_cycle + p.t_stance;
             let mut height = 0.0f64;
             for n in 1..samples {

@@ -363,14 +363,15 @@ pub(crate) fn polyline(
     let hw = 0.5 * width;
     let reach = hw + 0.5;
     let reach2 = reach * reach;
+    if n == 2 && !fade {
+        // One segment (a grid line) is every pixel's nearest: no record of hits needed.
+        return segment(band, pts[0], pts[1], reach, rgb, alpha);
+    }
     let (w, h) = (band.width() as i32, band.height() as i32);
     let (band_top, band_end) = band.rows();
     // Pixel indices are relative to the band's first row.
     slot.resize(w as usize * (band_end - band_top) as usize, 0);
     hits.clear();
-    // One segment (a grid line) is every pixel's nearest: each pixel is blended as soon as
-    // its distance is known, with the bytes the recorded hit would give.
-    let direct = n == 2 && !fade;
     let data = band.data_mut();
     // Pixel centres x + 0.5 within `reach` of the interval lo–hi: columns or rows
     // [first, end), clipped to [0, size).
@@ -427,10 +428,6 @@ pub(crate) fn polyline(
                         continue;
                     }
                     let p = row + x as usize + j;
-                    if direct {
-                        blend_line(data, p, d2[j], reach, alpha, None, rgb);
-                        continue;
-                    }
                     let arc = arc0 + seg_len * t[j];
                     match slot[p] {
                         0 => {
@@ -453,6 +450,77 @@ pub(crate) fn polyline(
         slot[p as usize] = 0;
         let fade = fade.then(|| arc / total);
         blend_line(data, p as usize, d2, reach, alpha, fade, rgb);
+    }
+}
+
+/// Paints the one segment a–b (pixels) as [`polyline`] paints a line of two points
+/// without a fade, to the same bytes: each pixel centre within `reach` of the segment is
+/// blended once by its distance, computed by the same expression. Only the pixels near
+/// the segment are visited — on each row the columns within `reach` of the infinite line
+/// (grown by a rounding margin) — instead of a chunk of lanes per row and an exact stadium
+/// span, which made a perspective grid of ~50 long thin lines cost more than the figure.
+fn segment(
+    band: &mut Band<'_>,
+    a: (f32, f32),
+    b: (f32, f32),
+    reach: f32,
+    rgb: [f32; 3],
+    alpha: f32,
+) {
+    let reach2 = reach * reach;
+    let (w, h) = (band.width() as i32, band.height() as i32);
+    let (band_top, band_end) = band.rows();
+    let centres = |lo: f32, hi: f32, size: i32| {
+        let first = ceil_i32(lo - reach - 0.5).max(0);
+        let end = floor_i32(hi + reach - 0.5).saturating_add(1).min(size);
+        (first, end)
+    };
+    let (y0, y1) = centres(a.1.min(b.1), a.1.max(b.1), h);
+    let (y0, y1) = (
+        y0.clamp(band_top as i32, band_end as i32),
+        y1.clamp(band_top as i32, band_end as i32),
+    );
+    if y0 >= y1 {
+        return;
+    }
+    let (x0, x1) = centres(a.0.min(b.0), a.0.max(b.0), w);
+    let (bx, by) = (b.0 - a.0, b.1 - a.1);
+    let bb = bx * bx + by * by;
+    let inv_bb = if bb > 1e-9 { 1.0 / bb } else { 0.0 };
+    let len = bb.sqrt();
+    // A centre within `reach` of the segment is within `reach` of its line: on the row at
+    // yc, within `half` of the line's x there. Rows of a (nearly) horizontal segment take
+    // the box's columns.
+    const MARGIN: f32 = 0.01;
+    let slanted = by.abs() > 1e-6 * len;
+    let (dxdy, half) = if slanted {
+        (bx / by, reach * len / by.abs() + MARGIN)
+    } else {
+        (0.0, 0.0)
+    };
+    let data = band.data_mut();
+    for y in y0..y1 {
+        let yc = y as f32 + 0.5;
+        let qy = yc - a.1;
+        let (xs, xe) = if slanted {
+            let xl = a.0 + dxdy * qy;
+            (
+                ceil_i32(xl - half - 0.5).max(x0),
+                floor_i32(xl + half - 0.5).saturating_add(1).min(x1),
+            )
+        } else {
+            (x0, x1)
+        };
+        let row = (y - band_top as i32) as usize * w as usize;
+        for x in xs..xe {
+            let qx = x as f32 + 0.5 - a.0;
+            let t = ((qx * bx + qy * by) * inv_bb).clamp(0.0, 1.0);
+            let (dx, dy) = (qx - bx * t, qy - by * t);
+            let d2 = dx * dx + dy * dy;
+            if d2 < reach2 {
+                blend_line(data, row + x as usize, d2, reach, alpha, None, rgb);
+            }
+        }
     }
 }
 
@@ -480,6 +548,80 @@ fn blend_line(
     let j = p * 4;
     for (d, src) in data[j..j + 4].iter_mut().zip(rgb) {
         let dst = f32::from(*d);
-        *d = (dst + (src - dst) * k + 0.5) as u8;
+        // In 0.5..=255.5 (`alpha`, coverage and fade are at most 1), where truncation
+        // through i32 is the saturating cast's result without its range checks.
+        *d = (dst + (src - dst) * k + 0.5) as i32 as u8;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every pixel of the band, with the segment's distance expression and blend: what
+    /// [`segment`] must give while visiting only the pixels near the line.
+    fn reference(band: &mut Band<'_>, a: (f32, f32), b: (f32, f32), reach: f32, alpha: f32) {
+        let rgb = [20.0, 90.0, 200.0];
+        let (w, (top, end)) = (band.width() as usize, band.rows());
+        let (bx, by) = (b.0 - a.0, b.1 - a.1);
+        let bb = bx * bx + by * by;
+        let inv_bb = if bb > 1e-9 { 1.0 / bb } else { 0.0 };
+        let data = band.data_mut();
+        for y in top..end {
+            let qy = y as f32 + 0.5 - a.1;
+            for x in 0..w {
+                let qx = x as f32 + 0.5 - a.0;
+                let t = ((qx * bx + qy * by) * inv_bb).clamp(0.0, 1.0);
+                let (dx, dy) = (qx - bx * t, qy - by * t);
+                let d2 = dx * dx + dy * dy;
+                if d2 < reach * reach {
+                    let p = (y - top) as usize * w + x;
+                    blend_line(data, p, d2, reach, alpha, None, rgb);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_segment_paints_exactly_the_pixels_every_pixel_would_give() {
+        // Segments at every angle (horizontal, vertical, nearly each, steep and shallow
+        // diagonals), partly outside the image, one a point, in two bands of one image.
+        let (w, h) = (96u32, 80u32);
+        let mut segs = vec![
+            ((3.2, 10.5), (90.7, 10.5)),
+            ((40.5, -5.0), (40.5, 85.0)),
+            ((2.0, 30.0), (94.0, 30.4)),
+            ((50.0, 2.0), (50.3, 78.0)),
+            ((48.0, 40.0), (48.0, 40.0)),
+            ((-20.0, 90.0), (120.0, -15.0)),
+        ];
+        for k in 0..24 {
+            let ang = k as f32 * 0.2618 + 0.05;
+            let (c, s) = (ang.cos(), ang.sin());
+            segs.push((
+                (47.3 - 45.0 * c, 39.1 - 45.0 * s),
+                (47.3 + 30.0 * c, 39.1 + 30.0 * s),
+            ));
+        }
+        for &(a, b) in &segs {
+            for (reach, alpha) in [(1.0, 1.0), (1.25, 0.4), (2.3, 0.8)] {
+                for (y0, rows) in [(0u32, 64u32), (64, 16)] {
+                    let mut got = vec![200u8; (w * rows * 4) as usize];
+                    let mut want = got.clone();
+                    let Some(mut band) = Band::new(&mut got, w, h, y0) else {
+                        panic!("band");
+                    };
+                    segment(&mut band, a, b, reach, [20.0, 90.0, 200.0], alpha);
+                    let Some(mut band) = Band::new(&mut want, w, h, y0) else {
+                        panic!("band");
+                    };
+                    reference(&mut band, a, b, reach, alpha);
+                    assert!(
+                        got == want,
+                        "segment {a:?}–{b:?}, reach {reach}, rows from {y0}"
+                    );
+                }
+            }
+        }
     }
 }

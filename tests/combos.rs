@@ -27,14 +27,14 @@ const STAIRS: &str =
     r#"<ground><stairs riser="0.17" tread="0.3" count="4" start="2" direction="up"/></ground>"#;
 
 #[test]
-fn a_route_with_speed_keys_is_refused_at_the_key() {
+fn a_route_with_speed_keys_is_valid() {
+    // Long enough to walk the change and stop at its end.
+    let route = r#"<route><point x="0" z="0"/><point x="0" z="6"/><point x="3" z="14"/></route>"#;
     let xml = format!(
-        "<scene duration=\"6\">\n<walk velocity=\"1.3\">{ROUTE}\n<speed t=\"3\" velocity=\"0.9\"/></walk>\n</scene>\n"
+        "<scene duration=\"16\">\n<walk velocity=\"1.3\">{route}\n<speed t=\"3\" velocity=\"0.9\"/></walk>\n</scene>\n"
     );
     let (code, err) = validate_xml(&xml);
-    assert_eq!(code, Some(1), "{err}");
-    assert!(err.contains(":3:"), "names the <speed> line: {err}");
-    assert!(err.contains("cannot be combined with <route>"), "{err}");
+    assert_eq!(code, Some(0), "{err}");
 }
 
 #[test]

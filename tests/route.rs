@@ -78,42 +78,49 @@ fn yaw_of(q: glam::DQuat) -> f64 {
     f.x.atan2(f.z)
 }
 
+/// For each foot: its stances and how far the drawn foot's pivots moved while planted, m
+/// — the heel from heel strike through foot flat, the toe tip from foot flat to toe off
+/// (the ball rocker turns about the ball with the toes flat, then about the toe tip: the
+/// tip never moves).
+fn planted_slide(sc: &Scene) -> [(usize, f64); 2] {
+    let fs = frames(sc);
+    Side::BOTH.map(|side| {
+        let leg = sc.skeleton.leg(side).expect("leg");
+        let (mut heel, mut toe): (Option<DVec3>, Option<DVec3>) = (None, None);
+        let mut worst: f64 = 0.0;
+        let mut stances = 0;
+        for st in &fs {
+            let h = sc.skeleton.site_world(leg.heel, &st.world);
+            let t = sc.skeleton.site_world(leg.toe, &st.world);
+            let contact = st.walk.feet[side.index()].contact;
+            let mut hold = |anchor: &mut Option<DVec3>, p: DVec3| {
+                let a = *anchor.get_or_insert(p);
+                worst = worst.max(horizontal(p - a).length());
+            };
+            match contact {
+                Contact::Heel => hold(&mut heel, h),
+                Contact::Flat => {
+                    hold(&mut heel, h);
+                    hold(&mut toe, t);
+                }
+                Contact::Ball => hold(&mut toe, t),
+                Contact::Swing => {
+                    stances += usize::from(toe.is_some());
+                    heel = None;
+                    toe = None;
+                }
+            }
+        }
+        (stances, worst)
+    })
+}
+
 #[test]
 fn planted_feet_hold_and_stay_on_the_ground_on_a_circle_and_an_s_bend() {
     for sc in [circle_scene(2.0, 1.2, 8.0), parse(S_BEND)] {
         let r = analyze(&sc, 1).expect("analysis");
         assert!(r.lowest_foot_mm > -0.5, "lowest {} mm", r.lowest_foot_mm);
-        // Each stance's pivots, on the drawn foot: the heel from heel strike through foot
-        // flat, the toe tip from foot flat to toe off (the ball rocker turns about the
-        // ball with the toes flat, then about the toe tip: the tip never moves).
-        let fs = frames(&sc);
-        for side in Side::BOTH {
-            let leg = sc.skeleton.leg(side).expect("leg");
-            let (mut heel, mut toe): (Option<DVec3>, Option<DVec3>) = (None, None);
-            let mut worst: f64 = 0.0;
-            let mut stances = 0;
-            for st in &fs {
-                let h = sc.skeleton.site_world(leg.heel, &st.world);
-                let t = sc.skeleton.site_world(leg.toe, &st.world);
-                let contact = st.walk.feet[side.index()].contact;
-                let mut hold = |anchor: &mut Option<DVec3>, p: DVec3| {
-                    let a = *anchor.get_or_insert(p);
-                    worst = worst.max(horizontal(p - a).length());
-                };
-                match contact {
-                    Contact::Heel => hold(&mut heel, h),
-                    Contact::Flat => {
-                        hold(&mut heel, h);
-                        hold(&mut toe, t);
-                    }
-                    Contact::Ball => hold(&mut toe, t),
-                    Contact::Swing => {
-                        stances += usize::from(toe.is_some());
-                        heel = None;
-                        toe = None;
-                    }
-                }
-            }
+        for (side, (stances, worst)) in Side::BOTH.into_iter().zip(planted_slide(&sc)) {
             assert!(stances >= 4, "{side:?}: {stances} stances");
             assert!(
                 worst <= 1e-4,
@@ -287,19 +294,18 @@ fn a_route_adds_no_velocity_jump_above_the_straight_walks() {
     }
 }
 
-#[test]
-fn the_walk_stops_at_the_routes_end() {
-    let sc = parse(S_BEND);
+/// The last frame of `sc` stands within a step of its route's end, not past it, and the
+/// last second is still.
+fn assert_stops_at_the_routes_end(sc: &Scene) {
     let route = sc
         .walk
         .as_ref()
         .and_then(|w| w.route.clone())
         .expect("route");
-    let fs = frames(&sc);
+    let fs = frames(sc);
     let last = fs.last().expect("frames");
     let end = route.frame(route.length()).origin;
     let d = horizontal(last.world.pos[0] - end).length();
-    // Within a step of the end, not past it.
     let p = sc.walk.as_ref().expect("walk").params;
     assert!(d < p.step_length, "stands {d} m from the end");
     let s = nearest_s(&route, last.world.pos[0]);
@@ -307,14 +313,109 @@ fn the_walk_stops_at_the_routes_end() {
         s < route.length() - 1e-3 || d < 0.05,
         "past the end: s = {s}"
     );
-    // And it has stopped: the last second is still.
-    let a = &fs[fs.len() - 100].world.pos;
+    let a = &fs[fs.len() - sc.fps as usize].world.pos;
     let moved = a
         .iter()
         .zip(&last.world.pos)
         .map(|(a, b)| a.distance(*b))
         .fold(0.0, f64::max);
     assert!(moved < 1e-6, "still moving {moved} m in the last second");
+}
+
+#[test]
+fn the_walk_stops_at_the_routes_end() {
+    assert_stops_at_the_routes_end(&parse(S_BEND));
+}
+
+/// `scenes/route_speed.xml` (a route walked at 1.3, then 0.9 through its turn, then 1.3
+/// m/s) at 100 frames a second.
+fn route_speed() -> Scene {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/route_speed.xml");
+    let xml = std::fs::read_to_string(path).expect("scenes/route_speed.xml");
+    parse(&xml.replace("fps=\"30\"", "fps=\"100\""))
+}
+
+#[test]
+fn a_route_walked_at_changing_speed_holds_its_feet_its_route_and_the_laws() {
+    let sc = route_speed();
+    let walk = sc.walk.as_ref().expect("walk");
+    assert_eq!(walk.speeds.len(), 2, "both <speed> keys kept");
+    let r = analyze(&sc, 1).expect("analysis");
+    assert!(r.lowest_foot_mm > -0.5, "lowest {} mm", r.lowest_foot_mm);
+    for (side, (stances, worst)) in Side::BOTH.into_iter().zip(planted_slide(&sc)) {
+        assert!(stances >= 12, "{side:?}: {stances} stances");
+        assert!(
+            worst <= 1e-4,
+            "{side:?}: planted foot slides {} mm",
+            worst * 1e3
+        );
+    }
+    // The pelvis keeps to the route at every speed and through both changes.
+    assert!(r.route_steps.len() >= 25, "{} steps", r.route_steps.len());
+    for s in &r.route_steps {
+        assert!(s.lateral < 0.05, "{s:?}");
+        assert!(s.heading_error.abs() < 5.0, "{s:?}");
+        assert!(s.slide_mm <= 0.1, "{s:?}");
+    }
+    // Each steady stretch at its own speed's laws, measured along the route (the slow
+    // one through the turn).
+    let slow = r
+        .stretches
+        .iter()
+        .find(|s| (s.velocity - 0.9).abs() < 1e-9)
+        .expect("the 0.9 m/s stretch");
+    let fast = &r.stretches[0];
+    for st in [slow, fast] {
+        assert!(st.strikes >= 3, "{st:?}");
+        assert!(
+            (st.cadence / st.cadence_law - 1.0).abs() < 0.01,
+            "cadence {st:?}"
+        );
+        assert!(
+            (st.step_length / st.step_length_law - 1.0).abs() < 0.01,
+            "step length {st:?}"
+        );
+    }
+    // The slow stretch's steps are the slow law's, shorter than the fast ones.
+    let in_slow: Vec<_> = r
+        .route_steps
+        .iter()
+        .filter(|s| s.t > slow.from + 0.1 && s.t < slow.to)
+        .collect();
+    assert!(!in_slow.is_empty());
+    for s in in_slow {
+        assert!(s.length < 0.66 && s.length > 0.56, "{s:?}");
+    }
+    assert_stops_at_the_routes_end(&sc);
+}
+
+#[test]
+fn a_route_too_short_to_stop_on_after_a_speed_change_is_an_error_saying_how_much_longer() {
+    // Ending within the change, then soon after it: each names the <walk> and the length.
+    for (end, says) in [
+        (5.5, "ends before the walk's last speed change is done"),
+        (10.0, "before its last speed change"),
+    ] {
+        let xml = format!(
+            r#"<scene duration="14">
+  <walk velocity="1.3">
+    <speed t="4" velocity="0.9"/>
+    <route><point x="0" z="0"/><point x="0" z="4"/><point x="0" z="{end}"/></route>
+  </walk>
+</scene>"#
+        );
+        let sc = parse(&xml);
+        let err = match Animator::new(&sc) {
+            Ok(_) => panic!("a route of {end} m, too short to stop on, was accepted"),
+            Err(e) => e.to_string(),
+        };
+        assert!(err.contains("route.xml:2:3"), "names the <walk>: {err}");
+        assert!(err.contains(says), "{err}");
+        assert!(
+            err.contains("at least") || err.contains("m longer"),
+            "{err}"
+        );
+    }
 }
 
 #[test]

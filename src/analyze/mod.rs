@@ -297,8 +297,8 @@ impl Median {
 struct FootStream {
     /// The previous sample: lowest point's height, heel, ball and toe.
     prev: Option<(f64, [DVec3; 3])>,
-    /// Heel strikes: time, s, and the heel's forward position at the sample nearest it.
-    strikes: Vec<(f64, f64)>,
+    /// Heel strikes: time, s, and the heel's position (world, m) at the sample nearest it.
+    strikes: Vec<(f64, DVec3)>,
     contact: usize,
     slide: f64,
     worst_slide: f64,
@@ -336,7 +336,7 @@ impl FootStream {
                 let t = (i as f64 - 1.0 + f) * dt;
                 let k = ((t / dt).round() as usize).min(n - 1);
                 let heel = if k + 1 == i { prev_pts[0] } else { pts[0] };
-                self.strikes.push((t, heel.z));
+                self.strikes.push((t, heel));
             }
             // Slide: for every pair of samples where a point is on the ground in both,
             // its horizontal travel, summed over one stance.
@@ -522,13 +522,26 @@ pub fn analyze_cancellable(
     rep.stance_pct = 0.5 * (rep.feet[0].stance_pct + rep.feet[1].stance_pct);
     // Cadence and step length from heel strikes of both feet in steady walking (and in
     // each steady stretch of a walk with speed changes).
-    let mut all_strikes: Vec<(f64, usize, f64)> = Vec::new();
+    // The heel's forward position: its world z on a straight walk, its distance along the
+    // route on a route (the nearest point of the route, searched from the previous one).
+    let mut all_strikes: Vec<(f64, usize, DVec3)> = Vec::new();
     for (s, stream) in feet.iter().enumerate() {
-        for &(t, heel_z) in &stream.strikes {
-            all_strikes.push((t, s, heel_z));
+        for &(t, heel) in &stream.strikes {
+            all_strikes.push((t, s, heel));
         }
     }
     all_strikes.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut along = 0.0;
+    let all_strikes: Vec<(f64, usize, f64)> = all_strikes
+        .into_iter()
+        .map(|(t, s, heel)| match plan.route() {
+            Some(route) => {
+                along = route::nearest_s(route, heel, along);
+                (t, s, along)
+            }
+            None => (t, s, heel.z),
+        })
+        .collect();
     let strikes: Vec<(f64, usize, f64)> = all_strikes
         .iter()
         .filter(|s| s.0 >= (0.5 * tc).max(s0) && s.0 <= (scene.duration - 0.5 * tc).min(s1))

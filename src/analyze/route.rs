@@ -47,7 +47,7 @@ pub struct RouteStep {
 }
 
 /// The route's arc length nearest to `p` (horizontal), searched around `guess` (m).
-fn nearest_s(route: &Route, p: DVec3, guess: f64) -> f64 {
+pub(super) fn nearest_s(route: &Route, p: DVec3, guess: f64) -> f64 {
     let mut best = (f64::INFINITY, guess);
     let mut s = (guess - 1.0).max(-1.0);
     while s <= guess + 1.0 {

@@ -212,16 +212,15 @@ impl Animator {
             .map(|l| format!("{l}: "))
             .unwrap_or_default();
         let sk = &scene.skeleton;
-        // A route and speed keys are never both present (the scene loader refuses the pair).
-        let plan = if spec.route.is_some() {
-            WalkPlan::with_route(sk, spec.params, spec.route.clone(), scene.duration).map_err(
-                |source| MotionError::Plan {
-                    loc: loc.clone(),
-                    source,
-                },
-            )?
-        } else if !spec.speeds.is_empty() {
-            WalkPlan::with_speed_keys(sk, spec.params, &spec.speeds).map_err(|source| {
+        let plan = if spec.route.is_some() || !spec.speeds.is_empty() {
+            WalkPlan::with_route_and_speeds(
+                sk,
+                spec.params,
+                spec.route.clone(),
+                &spec.speeds,
+                scene.duration,
+            )
+            .map_err(|source| {
                 // A speed key's clash is reported at the key.
                 let loc = match &source {
                     PlanError::Speed { index, .. } => spec

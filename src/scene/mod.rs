@@ -336,20 +336,16 @@ fn parse_walk_spec(el: Option<&Element>, height: f64) -> Result<Option<WalkSpec>
         loc: el.loc.clone(),
         source,
     })?;
+    let (speeds, speed_locs) = parse_speed_keys(el, &attrs, &params, height)?;
+    // A route's tightest curve is checked against the longest step the walk takes on it.
+    let longest_step = speeds
+        .iter()
+        .map(|k| k.params.step_length)
+        .fold(params.step_length, f64::max);
     let route = match el.single_child("route")? {
-        Some(r) => Some(Arc::new(parse_route(r, params.step_length)?)),
+        Some(r) => Some(Arc::new(parse_route(r, longest_step)?)),
         None => None,
     };
-    let (speeds, speed_locs) = parse_speed_keys(el, &attrs, &params, height)?;
-    if let (Some(_), Some(at)) = (&route, speed_locs.first()) {
-        // The route's warp samples the one-speed plan; speed changes along a route are not
-        // built yet, so the combination is refused rather than silently walked at one speed.
-        return Err(XmlError {
-            loc: at.clone(),
-            message: "<speed> cannot be combined with <route> (a walk along a route keeps one speed); remove the <speed> keys or the <route>".into(),
-        }
-        .into());
-    }
     Ok(Some(WalkSpec {
         params,
         loc: Some(el.loc.clone()),

@@ -248,6 +248,8 @@ pub enum PlanError {
         index: usize,
         /// What clashes, with the valid range.
         message: String,
+        /// For a stop too soon after the last change: the earliest valid `stop-at`, s.
+        earliest_stop: Option<f64>,
     },
 }
 

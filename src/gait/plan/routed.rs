@@ -70,6 +70,19 @@ impl Warp {
     }
 }
 
+/// A foot in path space and what carries it onto the route.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct PathFoot {
+    /// The foot target, path space.
+    pub(super) foot: FootTarget,
+    /// Whether it is planted (a stance foot keeps its planned leg length on the route).
+    pub(super) planted: bool,
+    /// Path distance whose route frame moves it, m: its plant's for a stance foot; for a
+    /// swing foot from its take-off plant's to its landing plant's by the smoothstep of
+    /// the swing's progress.
+    pub(super) s: f64,
+}
+
 /// The frame `frame` applied to a whole foot target.
 fn warp_foot(frame: &RouteFrame, foot: &FootTarget) -> FootTarget {
     FootTarget {
@@ -92,32 +105,82 @@ impl WalkPlan {
         route: Option<Arc<Route>>,
         horizon: f64,
     ) -> Result<WalkPlan, PlanError> {
+        WalkPlan::with_route_and_speeds(skeleton, params, route, &[], horizon)
+    }
+
+    /// [`WalkPlan::with_route`] for a walk whose speed changes at `keys`
+    /// ([`WalkPlan::with_speed_keys`]): the walk with its speed changes is planned in path
+    /// space and warped onto the route; it stops at the route's end at the last key's
+    /// speed.
+    pub fn with_route_and_speeds(
+        skeleton: &Skeleton,
+        params: GaitParams,
+        route: Option<Arc<Route>>,
+        keys: &[crate::gait::SpeedKey],
+        horizon: f64,
+    ) -> Result<WalkPlan, PlanError> {
         let Some(route) = route else {
-            return WalkPlan::new(skeleton, params);
+            return WalkPlan::with_speed_keys(skeleton, params, keys);
         };
-        let straight = WalkPlan::new(skeleton, params)?;
-        let params = straight.stop_on(&route)?;
-        let mut plan = if params == straight.params {
+        let straight = WalkPlan::with_speed_keys(skeleton, params, keys)?;
+        let stop_params = straight.stop_on(&route, &params)?;
+        let mut plan = if stop_params == params {
             straight
         } else {
-            WalkPlan::new(skeleton, params)?
+            WalkPlan::with_speed_keys(skeleton, stop_params, keys).map_err(|e| match e {
+                // The stop the route asks for comes before the last speed change is done.
+                PlanError::Speed {
+                    earliest_stop: Some(earliest),
+                    ..
+                } => {
+                    let at = stop_params.stop_at.unwrap_or(earliest);
+                    let v = keys.last().map_or(params.velocity, |k| k.velocity);
+                    PlanError::Route(format!(
+                        "the route is {:.2} m long: walking it, the figure would begin its \
+                         stop at t = {at:.2} s, before its last speed change (keyed at t = \
+                         {} s) is done at {earliest:.2} s; a route about {:.2} m longer, or \
+                         an earlier <speed>, lets it stop at the route's end",
+                        route.length(),
+                        keys.last().map_or(0.0, |k| k.t),
+                        (earliest - at) * v + params.step_length
+                    ))
+                }
+                e => e,
+            })?
         };
         plan.build_warp(route, horizon);
         Ok(plan)
     }
 
-    /// The parameters with the stop moved to the route's end (see [`WalkPlan::with_route`]).
-    fn stop_on(&self, route: &Route) -> Result<GaitParams, PlanError> {
-        let mut p = self.params;
-        let l = p.step_length;
-        let origin = self.timeline.origin;
+    /// The walk's parameters `user` (as the scene gives them) with the stop moved to the
+    /// route's end (see [`WalkPlan::with_route`]).
+    fn stop_on(&self, route: &Route, user: &GaitParams) -> Result<GaitParams, PlanError> {
+        // The stop is the last stretch's: its plan, time and distance offsets.
+        let (last, tau, delta) = match &self.speed {
+            Some(sp) => sp.last(),
+            None => (self, 0.0, 0.0),
+        };
+        let mut p = *user;
+        let lp = last.params;
+        let l = lp.step_length;
+        let origin = last.timeline.origin;
         // Final pelvis = plant of step js − 1 + the stop's steps + the rest pelvis-ankle
-        // offset; steady step j sits at j L + plant_z0 + offset.
-        let rest_offset = self.root_rest.z - self.stand_z();
+        // offset; steady step j sits at j L + plant_z0 + offset (+ delta).
+        let rest_offset = last.root_rest.z - last.stand_z();
         let stop_sum: f64 = STOP_STEPS.iter().sum();
-        let room = route.length() - rest_offset - stop_sum * l - self.plant_z0 - self.offset;
+        let room =
+            route.length() - rest_offset - stop_sum * l - last.plant_z0 - last.offset - delta;
         let js = (room / l).floor() as i64 + 1;
-        let first_walking = if p.start_at.is_some() { 3 } else { 1 };
+        let first_walking = if lp.start_at.is_some() { 3 } else { 1 };
+        if js - 1 < first_walking && self.speed.is_some() {
+            return Err(PlanError::Route(format!(
+                "the route is {:.2} m long and ends before the walk's last speed change is \
+                 done (steps of {l:.3} m from then on); a route of at least {:.2} m is needed, \
+                 or an earlier <speed>",
+                route.length(),
+                route.length() - room + (first_walking as f64) * l
+            )));
+        }
         if js - 1 < first_walking {
             return Err(PlanError::Route(format!(
                 "the route is {:.2} m long, too short for this walk to {}stop on it \
@@ -131,10 +194,10 @@ impl WalkPlan {
                 route.length() - room + (first_walking as f64) * l
             )));
         }
-        let at = origin + (js as f64 - 1.5) * p.t_step;
+        let at = origin + (js as f64 - 1.5) * lp.t_step + tau;
         let user = p
             .stop_at
-            .map(|s| Timeline::new(&p, p.start_at, Some(s)).stop_step);
+            .map(|s| Timeline::new(&lp, lp.start_at, Some(s - tau)).stop_step);
         match user {
             Some(Some(ju)) if ju <= js => {}
             _ => p.stop_at = Some(at),
@@ -166,14 +229,14 @@ impl WalkPlan {
             let world_pelvis = self.warp_pelvis(&warp, t, &path_pelvis);
             let mut most: f64 = 0.0;
             for side in Side::BOTH {
-                let phase = self.phase(side, t);
-                let path_foot = self.path_foot(side, t, phase, &path_pelvis);
-                let foot = warp_foot(&self.foot_frame(&warp, side, phase), &path_foot);
-                let want = match phase {
+                let pf = self.path_foot(side, t, &path_pelvis, &mut LimbSolution::default());
+                let foot = warp_foot(&warp.route.frame(pf.s), &pf.foot);
+                let want = if pf.planted {
                     // A stance leg keeps its planned length (its knee its flexion).
-                    Phase::Stance { .. } => self.hip(side, &path_pelvis).distance(path_foot.ankle),
+                    self.hip(side, &path_pelvis).distance(pf.foot.ankle)
+                } else {
                     // A swing leg must only reach.
-                    Phase::Swing { .. } => self.knee_distance(side, 0.0),
+                    self.knee_distance(side, 0.0)
                 };
                 let v = self.hip(side, &world_pelvis) - foot.ankle;
                 if v.length() > want {
@@ -216,13 +279,28 @@ impl WalkPlan {
         let Some(w) = self.warp.as_deref() else {
             return Vec::new();
         };
-        let v = self.params.velocity;
-        w.route
-            .lean_excess(v)
+        // Each stretch's speed where the walk is at it (one stretch at one speed).
+        let stretches = self.steady_stretches();
+        let time_at = |s: f64| {
+            let i = w.pelvis_s.partition_point(|&z| z < s);
+            w.t0 + i as f64 * DROP_DT
+        };
+        let mut excess: Vec<(f64, f64, f64)> = Vec::new();
+        for st in &stretches {
+            let v = st.params.velocity;
+            for (s, want) in w.route.lean_excess(v) {
+                let t = time_at(s);
+                let inside = stretches.len() == 1 || (st.from..st.to).contains(&t);
+                if inside && !excess.iter().any(|e| e.1 == s) {
+                    excess.push((t, s, want));
+                }
+            }
+        }
+        excess.sort_by(|a, b| a.0.total_cmp(&b.0));
+        excess
             .into_iter()
-            .map(|(s, want)| {
-                let i = w.pelvis_s.partition_point(|&z| z < s);
-                let t = w.t0 + i as f64 * DROP_DT;
+            .map(|(t, s, want)| {
+                let v = self.velocity_at(t);
                 format!(
                     "at t = {t:.2} s ({s:.2} m along the route) the route turns so tightly \
                      that walking it at {v} m/s needs a lean of {:.1}°; the figure leans \
@@ -250,9 +328,16 @@ impl WalkPlan {
         let Some(w) = self.warp.as_deref() else {
             return self.foot(side, t);
         };
-        let phase = self.phase(side, t);
-        let foot = self.path_foot(side, t, phase, &self.pelvis(t));
-        warp_foot(&self.foot_frame(w, side, phase), &foot)
+        let pf = self.path_foot(side, t, &self.pelvis(t), &mut LimbSolution::default());
+        warp_foot(&w.route.frame(pf.s), &pf.foot)
+    }
+
+    /// The walking speed at `t`, m/s (the stretch's, blended through a speed change).
+    pub fn velocity_at(&self, t: f64) -> f64 {
+        match &self.speed {
+            Some(sp) => sp.velocity_at(t),
+            None => self.params.velocity,
+        }
     }
 
     /// The route's heading angle at the pelvis `lead` seconds after `t`, rad (0 without a
@@ -273,7 +358,7 @@ impl WalkPlan {
             Some(w) => {
                 let a = self.activity(t);
                 let s = self.pelvis(t).position.z;
-                (a * a * w.route.lean(s, self.params.velocity).tan()).atan()
+                (a * a * w.route.lean(s, self.velocity_at(t)).tan()).atan()
             }
         }
     }
@@ -287,26 +372,46 @@ impl WalkPlan {
         }
     }
 
-    /// The foot of `side` in path space for a phase, with the path-space pelvis.
-    fn path_foot(&self, side: Side, t: f64, phase: Phase, pelvis: &PelvisTarget) -> FootTarget {
-        match phase {
-            Phase::Stance { k, tau } => self.stance_foot_with(side, k, tau, t, || *pelvis),
-            Phase::Swing { k, since } => {
-                let (sw, shift) = self.swing_of(side, k);
-                let mut sol = LimbSolution::default();
-                self.swing_target_with(side, sw, since, shift, pelvis, &mut sol)
-            }
+    /// The foot of `side` at `t` in path space for the path-space pelvis `pelvis` (a swing
+    /// leg's solution goes to `sol`), with what carries it onto the route.
+    fn path_foot(
+        &self,
+        side: Side,
+        t: f64,
+        pelvis: &PelvisTarget,
+        sol: &mut LimbSolution,
+    ) -> PathFoot {
+        match &self.speed {
+            Some(sp) => sp.path_foot(side, t, pelvis, sol),
+            None => self.own_path_foot(side, t, pelvis, sol),
         }
     }
 
-    /// The frame that moves the foot of `side` in `phase` onto the route.
-    fn foot_frame(&self, w: &Warp, side: Side, phase: Phase) -> RouteFrame {
-        match phase {
-            Phase::Stance { k, .. } => w.route.frame(self.plant(side, k).z),
+    /// [`WalkPlan::path_foot`] of this plan's own steady pattern and transitions (no speed
+    /// changes).
+    pub(super) fn own_path_foot(
+        &self,
+        side: Side,
+        t: f64,
+        pelvis: &PelvisTarget,
+        sol: &mut LimbSolution,
+    ) -> PathFoot {
+        match self.phase(side, t) {
+            Phase::Stance { k, tau } => PathFoot {
+                foot: self.stance_foot_with(side, k, tau, t, || *pelvis),
+                planted: true,
+                s: self.plant(side, k).z,
+            },
             Phase::Swing { k, since } => {
+                let (sw, shift) = self.swing_of(side, k);
+                let foot = self.swing_target_with(side, sw, since, shift, pelvis, sol);
                 let (a, b) = (self.plant(side, k).z, self.plant(side, k + 1).z);
                 let u = smoothstep(since / self.params.t_swing);
-                w.route.frame(a + (b - a) * u)
+                PathFoot {
+                    foot,
+                    planted: false,
+                    s: a + (b - a) * u,
+                }
             }
         }
     }
@@ -320,9 +425,8 @@ impl WalkPlan {
         out.pelvis = pelvis;
         for side in Side::BOTH {
             let i = side.index();
-            let phase = self.phase(side, t);
-            let path_foot = self.path_foot(side, t, phase, &path_pelvis);
-            let foot = warp_foot(&self.foot_frame(w, side, phase), &path_foot);
+            let pf = self.path_foot(side, t, &path_pelvis, &mut out.legs[i]);
+            let foot = warp_foot(&w.route.frame(pf.s), &pf.foot);
             self.solve_leg(side, &pelvis, &foot, &mut out.legs[i]);
             out.feet[i] = foot;
         }

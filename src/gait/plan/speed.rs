@@ -26,6 +26,7 @@
 
 use glam::DVec3;
 
+use super::routed::PathFoot;
 use super::steps::{Phase, PLANT_LEAD};
 use super::{smoothstep, FootTarget, PelvisTarget, PlanError, WalkPlan, WalkSample};
 use crate::curves::DistanceCurve;
@@ -218,6 +219,7 @@ impl SpeedPlan {
                 };
                 return Err(PlanError::Speed {
                     index: i,
+                    earliest_stop: None,
                     message: format!(
                         "<speed> t = {} s is too early: {what} last until {:.4} s; valid: t > {:.4} s",
                         key.t,
@@ -299,12 +301,13 @@ impl SpeedPlan {
                         // The stop's first slowing step moves with `stop-at` a step at a time.
                         let n = ((to - end) / pb.t_step).ceil();
                         let steps_now = ((stop_at - b.tau) / pb.t_step).ceil();
+                        let earliest = b.tau + (steps_now + n - 1.0) * pb.t_step;
                         return Err(PlanError::Speed {
                             index: i,
+                            earliest_stop: Some(earliest),
                             message: format!(
-                                "stop-at = {stop_at} s is too soon after the speed change at t = {} s, whose steps last until {to:.4} s; valid: stop-at > {:.4} s, or an earlier <speed>",
+                                "stop-at = {stop_at} s is too soon after the speed change at t = {} s, whose steps last until {to:.4} s; valid: stop-at > {earliest:.4} s, or an earlier <speed>",
                                 key.t,
-                                b.tau + (steps_now + n - 1.0) * pb.t_step
                             ),
                         });
                     }
@@ -425,7 +428,7 @@ impl SpeedPlan {
                 let pelvis = out.pelvis;
                 for side in Side::BOTH {
                     let i = side.index();
-                    out.feet[i] = self.change_foot(c, side, t, &pelvis, &mut out.legs[i]);
+                    out.feet[i] = self.change_foot(c, side, t, &pelvis, &mut out.legs[i]).foot;
                 }
             }
         }
@@ -441,12 +444,55 @@ impl SpeedPlan {
             At::Change(c) => {
                 let pelvis = self.change_pelvis(c, t);
                 let mut sol = LimbSolution::default();
-                self.change_foot(c, side, t, &pelvis, &mut sol)
+                self.change_foot(c, side, t, &pelvis, &mut sol).foot
             }
         }
     }
 
-    /// The foot of `side` in a change window, and its leg solved into `sol`.
+    /// The foot of `side` at `t` for the path-space pelvis `pelvis` (its leg solved into
+    /// `sol` in a change window), with where it is planted or between which plants it
+    /// swings: what a route's warp carries it by.
+    pub(super) fn path_foot(
+        &self,
+        side: Side,
+        t: f64,
+        pelvis: &PelvisTarget,
+        sol: &mut LimbSolution,
+    ) -> PathFoot {
+        match self.at(t) {
+            At::Seg(s) => {
+                let mut local = *pelvis;
+                local.position.z -= s.delta;
+                let mut pf = s.plan.own_path_foot(side, t - s.tau, &local, sol);
+                pf.foot.ankle.z += s.delta;
+                pf.s += s.delta;
+                pf
+            }
+            At::Change(c) => self.change_foot(c, side, t, pelvis, sol),
+        }
+    }
+
+    /// The walking speed at `t`, m/s: the stretch's, or through a change the two stretches'
+    /// blended as the pelvis's motion is.
+    pub(super) fn velocity_at(&self, t: f64) -> f64 {
+        match self.at(t) {
+            At::Seg(s) => s.plan.params.velocity,
+            At::Change(c) => {
+                let w = c.weight(c.phase.distance(t));
+                let (a, b) = (&self.segs[c.seg], &self.segs[c.seg + 1]);
+                lerp(a.plan.params.velocity, b.plan.params.velocity, w)
+            }
+        }
+    }
+
+    /// The last stretch's plan and its offsets in time (s) and forward distance (m).
+    pub(super) fn last(&self) -> (&WalkPlan, f64, f64) {
+        let s = &self.segs[self.segs.len() - 1];
+        (&s.plan, s.tau, s.delta)
+    }
+
+    /// The foot of `side` in a change window (with its plants, [`PathFoot`]), and its leg
+    /// solved into `sol`.
     fn change_foot(
         &self,
         c: &Change,
@@ -454,7 +500,7 @@ impl SpeedPlan {
         t: f64,
         pelvis: &PelvisTarget,
         sol: &mut LimbSolution,
-    ) -> FootTarget {
+    ) -> PathFoot {
         let phi = c.phase.distance(t);
         let r = i64::from(side == Side::Right);
         // The foot's cycle, from FOOT_SWITCH after the heel strike of its plant `j` to
@@ -474,7 +520,11 @@ impl SpeedPlan {
                 let mut foot = plan.stance_foot_live(side, k, tau, tl, &local);
                 foot.ankle.z += dz;
                 plan.solve_leg(side, pelvis, &foot, sol);
-                foot
+                PathFoot {
+                    foot,
+                    planted: true,
+                    s: c.step(2 * k + r + x.iota).z,
+                }
             }
             Phase::Swing { k, since } => {
                 let (sw, shift) = plan.swing_of(side, k);
@@ -499,7 +549,14 @@ impl SpeedPlan {
                         .rig
                         .orient_end(pelvis.rotation().inverse() * q, sol);
                 }
-                foot
+                // Carried from its take-off plant's route frame to its landing plant's as
+                // a swing of one speed is ([`super::routed`]).
+                let (za, zb) = (c.step(m + x.iota).z, c.step(m + 2 + x.iota).z);
+                PathFoot {
+                    foot,
+                    planted: false,
+                    s: lerp(za, zb, smoothstep(since / p.t_swing)),
+                }
             }
         }
     }

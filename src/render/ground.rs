@@ -372,6 +372,181 @@ pub(crate) fn draw_ground(list: &mut DisplayList, f: &FrameInput<'_>) {
             }
         }
     }
+    if !f.terrain.is_flat() {
+        draw_solids(list, f, centre, radius, ui);
+    }
+}
+
+/// The part of the polygon `poly` (camera space) with z ≥ `near` (Sutherland–Hodgman).
+fn clip_near(poly: &[DVec3], near: f64) -> Vec<DVec3> {
+    let n = poly.len();
+    let mut out = Vec::with_capacity(n + 2);
+    for i in 0..n {
+        let (p, q) = (poly[i], poly[(i + 1) % n]);
+        let (pin, qin) = (p.z >= near, q.z >= near);
+        if pin {
+            out.push(p);
+        }
+        if pin != qin {
+            let u = (near - p.z) / (q.z - p.z);
+            out.push(p + (q - p) * u);
+        }
+    }
+    out
+}
+
+/// Half the width of the ramps and stairs drawn across the path in the top and perspective
+/// views, m (the terrain itself is uniform across the path; the drawn solid is a flight of
+/// this width, wide enough for any step width).
+pub(crate) const SOLID_HALF_WIDTH: f64 = 1.0;
+
+/// The faces of the terrain's solids between path distances `a` and `b` (m): world
+/// polygons wound with their right-hand normal into the solid, each with its shade (treads
+/// and ramps on top, risers, the walls of the raised and the sunken parts on both sides).
+fn solid_faces(t: &crate::terrain::Terrain, a: f64, b: f64) -> Vec<(Vec<DVec3>, f32)> {
+    let w = SOLID_HALF_WIDTH;
+    // The profile (s, y): ends, and both heights at every breakpoint.
+    let mut prof = vec![(a, t.height(a, 0.0))];
+    for s in t.breaks_between(a, b) {
+        prof.push((s, t.height(s - 1e-9, 0.0)));
+        prof.push((s, t.height(s, 0.0)));
+    }
+    prof.push((b, t.height(b, 0.0)));
+    // Faces: world polygon (right-hand normal into the solid) and shade.
+    let mut faces: Vec<(Vec<DVec3>, f32)> = Vec::new();
+    for p in prof.windows(2) {
+        let ((s0, y0), (s1, y1)) = (p[0], p[1]);
+        if s1 - s0 > 1e-9 {
+            if y0.abs() < 1e-9 && y1.abs() < 1e-9 {
+                continue; // the ground plane itself
+            }
+            // Lit from above: a tread full, a ramp a little darker the steeper it is.
+            // (A little darker than the plane, so a tread reads against the ground.)
+            let slope = ((y1 - y0) / (s1 - s0)).atan();
+            let shade = (0.93 - 0.4 * slope.abs()) as f32;
+            faces.push((
+                vec![
+                    DVec3::new(-w, y0, s0),
+                    DVec3::new(w, y0, s0),
+                    DVec3::new(w, y1, s1),
+                    DVec3::new(-w, y1, s1),
+                ],
+                shade,
+            ));
+        } else if (y1 - y0).abs() > 1e-9 {
+            faces.push((
+                vec![
+                    DVec3::new(-w, y0, s0),
+                    DVec3::new(w, y0, s0),
+                    DVec3::new(w, y1, s0),
+                    DVec3::new(-w, y1, s0),
+                ],
+                0.82,
+            ));
+        }
+    }
+    // The walls: between the profile and y = 0, its raised part and its sunken part apart.
+    for above in [true, false] {
+        let clip = |y: f64| if above { y.max(0.0) } else { y.min(0.0) };
+        if !prof
+            .iter()
+            .any(|&(_, y)| if above { y > 1e-9 } else { y < -1e-9 })
+        {
+            continue;
+        }
+        for x in [-w, w] {
+            let mut wall: Vec<DVec3> = prof
+                .iter()
+                .map(|&(s, y)| DVec3::new(x, clip(y), s))
+                .collect();
+            wall.push(DVec3::new(x, 0.0, b));
+            wall.push(DVec3::new(x, 0.0, a));
+            // Increasing s then back along y = 0 winds +X: into the solid at x = −w for a
+            // raised part, at x = +w for a cut (whose material is outside it).
+            if (x > 0.0) == above {
+                wall.reverse();
+            }
+            faces.push((wall, 0.7));
+        }
+    }
+    faces
+}
+
+/// Ramps and stairs seen from above or in perspective: each piece of the terrain's profile
+/// within `radius` m of `centre` drawn as a slab across the path ([`SOLID_HALF_WIDTH`]
+/// either side of x = 0) over the ground plane — ramp planes and treads on top, risers
+/// across, the side walls the camera sees — in the ground colour shaded by facing, edges
+/// in the grid colour, far faces first. A face is drawn when it faces the camera: each is
+/// wound with its right-hand normal into the solid, so its image winds the same way as the
+/// ground's own upward face exactly when the camera sees its outside. Below y = 0 (stairs
+/// down) the walls are the cut's.
+fn draw_solids(list: &mut DisplayList, f: &FrameInput<'_>, centre: DVec3, radius: f64, ui: f32) {
+    let (cam, look) = (f.camera, f.look);
+    let faces = solid_faces(f.terrain, centre.z - radius, centre.z + radius);
+    // The ground's upward face at the centre, wound into the ground as the faces are: the
+    // sign a face seen from outside has in the image.
+    let area = |pts: &[(f32, f32)]| -> f32 {
+        let n = pts.len();
+        (0..n)
+            .map(|i| {
+                let (p, q) = (pts[i], pts[(i + 1) % n]);
+                p.0 * q.1 - q.0 * p.1
+            })
+            .sum::<f32>()
+    };
+    // A polygon in the image: clipped to the near plane first in perspective (a wall or
+    // landing may reach behind the camera); `None` when nothing of it is in front.
+    let project = |poly: &[DVec3]| -> Option<Vec<(f32, f32)>> {
+        let cs: Vec<DVec3> = poly.iter().map(|&p| cam.to_camera(p)).collect();
+        let cs = if cam.is_perspective() {
+            clip_near(&cs, Camera::NEAR)
+        } else {
+            cs
+        };
+        (cs.len() >= 3).then(|| {
+            cs.iter()
+                .map(|&c| {
+                    let q = cam.project_camera(c);
+                    (q.x, q.y)
+                })
+                .collect()
+        })
+    };
+    let g = 0.25;
+    let reference = [
+        DVec3::new(centre.x - g, 0.0, centre.z - g),
+        DVec3::new(centre.x + g, 0.0, centre.z - g),
+        DVec3::new(centre.x + g, 0.0, centre.z + g),
+        DVec3::new(centre.x - g, 0.0, centre.z + g),
+    ];
+    let Some(front) = project(&reference).map(|r| area(&r).signum()) else {
+        return;
+    };
+    // (camera depth, image polygon, shade) of each face seen.
+    type Seen = (f64, Vec<(f32, f32)>, f32);
+    let mut drawn: Vec<Seen> = faces
+        .iter()
+        .filter_map(|(poly, shade)| {
+            let img = project(poly)?;
+            let a = area(&img);
+            // Edge-on (a riser from straight above) or facing away: not seen.
+            (a.abs() > 0.5 && a.signum() == front).then(|| {
+                let depth =
+                    poly.iter().map(|&p| cam.to_camera(p).z).sum::<f64>() / poly.len() as f64;
+                (depth, img, *shade)
+            })
+        })
+        .collect();
+    drawn.sort_by(|x, y| y.0.total_cmp(&x.0));
+    let grid = look.grid_color;
+    let rgb = [grid.r, grid.g, grid.b].map(f32::from);
+    for (_, img, shade) in drawn {
+        list.contour(img.iter().copied());
+        list.fill_contours(color(look.ground_color, shade));
+        let mut edge = img.clone();
+        edge.push(img[0]);
+        list.polyline(&edge, ui, rgb, 0.8 * f32::from(grid.a) / 255.0, false);
+    }
 }
 
 /// The affine map taking the unit circle to the image of the ground ellipse centred at
@@ -499,6 +674,70 @@ pub(crate) fn draw_footprints(list: &mut DisplayList, f: &FrameInput<'_>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::terrain::{Feature, Terrain};
+
+    #[test]
+    fn a_flight_of_stairs_is_treads_risers_and_walls_wound_into_the_solid() {
+        let t = Terrain::new(vec![Feature::Stairs {
+            start: 2.0,
+            riser: 0.17,
+            tread: 0.3,
+            count: 3,
+            up: true,
+            landing: 0.3,
+        }])
+        .expect("terrain");
+        let faces = solid_faces(&t, 0.0, 4.0);
+        let normal = |p: &[DVec3]| (p[1] - p[0]).cross(p[2] - p[1]);
+        // A riser at each step edge, facing back down the flight (its winding's normal
+        // +Z: into the step ahead).
+        let risers: Vec<_> = faces
+            .iter()
+            .filter(|(p, _)| normal(p).z.abs() > 1e-9 && normal(p).y.abs() < 1e-9)
+            .collect();
+        assert_eq!(risers.len(), 3);
+        for (k, (p, _)) in risers.iter().enumerate() {
+            assert!((p[0].z - (2.0 + 0.3 * k as f64)).abs() < 1e-9, "{p:?}");
+            assert!(normal(p).z > 0.0, "{p:?}");
+        }
+        // Treads (and the top) at each step's height, wound into the solid (normal down);
+        // nothing for the ground before the flight.
+        let tops: Vec<_> = faces.iter().filter(|(p, _)| normal(p).y < -1e-9).collect();
+        assert_eq!(tops.len(), 3);
+        for (p, _) in &tops {
+            assert!(p.iter().all(|q| q.y > 0.1), "{p:?}");
+        }
+        // One wall each side for the raised part, none for a sunken one.
+        let walls: Vec<_> = faces.iter().filter(|(p, _)| p.len() > 4).collect();
+        assert_eq!(walls.len(), 2);
+        for (p, _) in walls {
+            let x = p[0].x;
+            assert!(p.iter().all(|q| q.x == x && q.y >= 0.0));
+            // Into the solid: the winding's normal (Newell's x component) −X on the +X side.
+            let nx: f64 = (0..p.len())
+                .map(|i| {
+                    let (a, b) = (p[i], p[(i + 1) % p.len()]);
+                    (a.y - b.y) * (a.z + b.z)
+                })
+                .sum();
+            assert!(nx.signum() == -x.signum(), "x = {x}: normal x {nx}");
+        }
+    }
+
+    #[test]
+    fn a_polygon_through_the_near_plane_keeps_its_part_in_front() {
+        let sq = [
+            DVec3::new(-1.0, 0.0, -1.0),
+            DVec3::new(1.0, 0.0, -1.0),
+            DVec3::new(1.0, 0.0, 3.0),
+            DVec3::new(-1.0, 0.0, 3.0),
+        ];
+        let c = clip_near(&sq, 0.5);
+        assert_eq!(c.len(), 4);
+        assert!(c.iter().all(|p| p.z >= 0.5 - 1e-12));
+        assert_eq!(c.iter().filter(|p| (p.z - 0.5).abs() < 1e-12).count(), 2);
+        assert!(clip_near(&sq.map(|p| p - DVec3::Z * 10.0), 0.5).is_empty());
+    }
 
     #[test]
     fn a_grid_is_drawn_as_asked_where_its_lines_can_be_seen() {

@@ -373,7 +373,7 @@ pub(crate) fn draw_ground(list: &mut DisplayList, f: &FrameInput<'_>) {
         }
     }
     if !f.terrain.is_flat() {
-        draw_solids(list, f, centre, radius, ui);
+        draw_solids(list, f, centre, radius, g, ui);
     }
 }
 
@@ -480,7 +480,14 @@ fn solid_faces(t: &crate::terrain::Terrain, a: f64, b: f64) -> Vec<(Vec<DVec3>, 
 /// wound with its right-hand normal into the solid, so its image winds the same way as the
 /// ground's own upward face exactly when the camera sees its outside. Below y = 0 (stairs
 /// down) the walls are the cut's.
-fn draw_solids(list: &mut DisplayList, f: &FrameInput<'_>, centre: DVec3, radius: f64, ui: f32) {
+fn draw_solids(
+    list: &mut DisplayList,
+    f: &FrameInput<'_>,
+    centre: DVec3,
+    radius: f64,
+    g: f64,
+    ui: f32,
+) {
     let (cam, look) = (f.camera, f.look);
     let faces = solid_faces(f.terrain, centre.z - radius, centre.z + radius);
     // The ground's upward face at the centre, wound into the ground as the faces are: the
@@ -512,18 +519,18 @@ fn draw_solids(list: &mut DisplayList, f: &FrameInput<'_>, centre: DVec3, radius
                 .collect()
         })
     };
-    let g = 0.25;
+    let q = 0.25;
     let reference = [
-        DVec3::new(centre.x - g, 0.0, centre.z - g),
-        DVec3::new(centre.x + g, 0.0, centre.z - g),
-        DVec3::new(centre.x + g, 0.0, centre.z + g),
-        DVec3::new(centre.x - g, 0.0, centre.z + g),
+        DVec3::new(centre.x - q, 0.0, centre.z - q),
+        DVec3::new(centre.x + q, 0.0, centre.z - q),
+        DVec3::new(centre.x + q, 0.0, centre.z + q),
+        DVec3::new(centre.x - q, 0.0, centre.z + q),
     ];
     let Some(front) = project(&reference).map(|r| area(&r).signum()) else {
         return;
     };
-    // (camera depth, image polygon, shade) of each face seen.
-    type Seen = (f64, Vec<(f32, f32)>, f32);
+    // (camera depth, image polygon, shade, world polygon) of each face seen.
+    type Seen<'a> = (f64, Vec<(f32, f32)>, f32, &'a [DVec3]);
     let mut drawn: Vec<Seen> = faces
         .iter()
         .filter_map(|(poly, shade)| {
@@ -533,19 +540,61 @@ fn draw_solids(list: &mut DisplayList, f: &FrameInput<'_>, centre: DVec3, radius
             (a.abs() > 0.5 && a.signum() == front).then(|| {
                 let depth =
                     poly.iter().map(|&p| cam.to_camera(p).z).sum::<f64>() / poly.len() as f64;
-                (depth, img, *shade)
+                (depth, img, *shade, poly.as_slice())
             })
         })
         .collect();
     drawn.sort_by(|x, y| y.0.total_cmp(&x.0));
     let grid = look.grid_color;
     let rgb = [grid.r, grid.g, grid.b].map(f32::from);
-    for (_, img, shade) in drawn {
+    let alpha = f32::from(grid.a) / 255.0;
+    for (_, img, shade, poly) in drawn {
         list.contour(img.iter().copied());
         list.fill_contours(color(look.ground_color, shade));
+        if look.ground == GroundStyle::Grid && poly.len() == 4 && poly[0].z < poly[2].z {
+            top_grid(list, cam, poly, g, ui, rgb, alpha);
+        }
         let mut edge = img.clone();
         edge.push(img[0]);
-        list.polyline(&edge, ui, rgb, 0.8 * f32::from(grid.a) / 255.0, false);
+        list.polyline(&edge, ui, rgb, 0.8 * alpha, false);
+    }
+}
+
+/// The ground's grid (spacing `g`, m, lines at whole multiples of it as on the plane) on a
+/// tread or ramp face `top` (`[(−w, y0, s0), (w, y0, s0), (w, y1, s1), (−w, y1, s1)]`):
+/// lines along the path at each x, and across it at each z, on the face's plane.
+fn top_grid(
+    list: &mut DisplayList,
+    cam: &Camera,
+    top: &[DVec3],
+    g: f64,
+    ui: f32,
+    rgb: [f32; 3],
+    alpha: f32,
+) {
+    let (p0, p2) = (top[0], top[2]);
+    let (w, s0, s1) = (p2.x, p0.z, p2.z);
+    let y_at = |z: f64| p0.y + (p2.y - p0.y) * (z - s0) / (s1 - s0);
+    let mut line = |a: DVec3, b: DVec3| {
+        if let Some((pa, pb)) = cam.project_segment(a, b) {
+            list.polyline(&[(pa.x, pa.y), (pb.x, pb.y)], ui, rgb, alpha, false);
+        }
+    };
+    let k0 = (-w / g).ceil() as i64;
+    let k1 = (w / g).floor() as i64;
+    for k in k0..=k1 {
+        let x = k as f64 * g;
+        if x.abs() < w - 1e-9 {
+            line(DVec3::new(x, p0.y, s0), DVec3::new(x, p2.y, s1));
+        }
+    }
+    let j0 = (s0 / g).ceil() as i64;
+    let j1 = (s1 / g).floor() as i64;
+    for j in j0..=j1 {
+        let z = j as f64 * g;
+        if z > s0 + 1e-9 && z < s1 - 1e-9 {
+            line(DVec3::new(-w, y_at(z), z), DVec3::new(w, y_at(z), z));
+        }
     }
 }
 

@@ -178,22 +178,40 @@ pub(crate) fn clip_data(scene: &Scene, animator: &Animator, times: (f64, f64)) -
         clip.samples = s;
     }
     if scene.look.footprints {
-        for side in Side::BOTH {
+        // The print of the foot of `side` as it is at `at`, shown from `t` on (when it is
+        // flat there).
+        let print = |side: Side, t: f64, at: f64| -> Option<Footprint> {
             let [heel, _, toe] = plan.foot_points(side);
+            let foot = plan.foot_world(side, at);
+            let (Contact::Flat, Some(q)) = (foot.contact, foot.rotation) else {
+                return None;
+            };
+            let flat = |v: DVec3| DVec3::new(v.x, 0.0, v.z);
+            Some(Footprint {
+                t,
+                side,
+                heel: flat(foot.ankle + q * heel),
+                toe: flat(foot.ankle + q * toe),
+            })
+        };
+        for side in Side::BOTH {
             // Every plant from the one the foot stands on at t = 0 to the last one that has
             // begun (a standing position before a start shows from the first frame).
             for (t_hs, t_flat) in plan.plants_between(side, 0.0, t_b) {
-                let foot = plan.foot_world(side, t_flat);
-                let (Contact::Flat, Some(q)) = (foot.contact, foot.rotation) else {
-                    continue;
+                // A turn on the spot moves a standing foot: its print is where it stood at
+                // the clip's start (the turns' steps add their own below).
+                let at = if plan.has_turns() && !t_hs.is_finite() {
+                    0.0
+                } else {
+                    t_flat
                 };
-                let flat = |v: DVec3| DVec3::new(v.x, 0.0, v.z);
-                clip.footprints.push(Footprint {
-                    t: t_hs,
-                    side,
-                    heel: flat(foot.ankle + q * heel),
-                    toe: flat(foot.ankle + q * toe),
-                });
+                clip.footprints.extend(print(side, t_hs, at));
+            }
+        }
+        // Each turning step's, just after its touch down.
+        for (t_down, side) in plan.turn_plants() {
+            if t_down <= t_b {
+                clip.footprints.extend(print(side, t_down, t_down + 1e-6));
             }
         }
         clip.footprints.sort_by(|a, b| a.t.total_cmp(&b.t));

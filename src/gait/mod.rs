@@ -9,9 +9,11 @@ pub mod plan;
 pub mod route;
 pub mod speed;
 pub mod transition;
+pub mod turn;
 
 pub use params::{GaitError, GaitParams, WalkAttributes};
 pub use speed::SpeedKey;
+pub use turn::{TurnKey, MAX_TURN_DEG, MIN_TURN_DEG};
 
 /// Resolves a `<walk>` for a figure `body_height` metres tall: the laws
 /// ([`GaitParams::resolve`]), then the footstep timeline of a start and a stop

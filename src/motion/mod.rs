@@ -235,13 +235,24 @@ impl Animator {
         } else {
             // Ramps and stairs: the straight one-speed walk moved onto the surface (flat
             // ground leaves the plan as it is).
+            // Turns on the spot, while it stands (the loader refuses them with a route,
+            // speed keys or terrain).
             WalkPlan::new(sk, spec.params)
                 .and_then(|plan| {
                     plan.on_ground(&scene.ground.terrain, |i| scene.ground.describe(i))
                 })
-                .map_err(|source| MotionError::Plan {
-                    loc: loc.clone(),
-                    source,
+                .and_then(|plan| plan.with_turns(&spec.turns))
+                .map_err(|source| {
+                    // A turn's clash is reported at the turn.
+                    let loc = match &source {
+                        PlanError::Turn { index, .. } => spec
+                            .turn_locs
+                            .get(*index)
+                            .map(|l| format!("{l}: "))
+                            .unwrap_or_else(|| loc.clone()),
+                        _ => loc.clone(),
+                    };
+                    MotionError::Plan { loc, source }
                 })?
         };
         let leg = |side: Side| {

@@ -385,7 +385,7 @@ impl UpperBody {
         // On a route the lab frame turns with the heading: the pelvis's part of it now,
         // the trunk's and the head's a little ahead (they lead into a turn), and the
         // trunk line and the head lean into the turn (obliquity is + to the right).
-        let turn = plan.route().map(|_| Turn {
+        let turn = (plan.route().is_some() || plan.has_turns()).then(|| Turn {
             pelvis: DQuat::from_rotation_y(plan.heading(t, 0.0)),
             trunk: DQuat::from_rotation_y(plan.heading(t, crate::gait::plan::TRUNK_LEAD)),
             head: DQuat::from_rotation_y(plan.heading(t, crate::gait::plan::HEAD_LEAD)),

@@ -110,6 +110,10 @@ pub struct WalkSpec {
     pub speeds: Vec<gait::SpeedKey>,
     /// Where each `<speed>` is, by index into `speeds`.
     pub speed_locs: Vec<Loc>,
+    /// Turns on the spot (`<turn>` children), in increasing time; empty for none.
+    pub turns: Vec<gait::TurnKey>,
+    /// Where each `<turn>` is, by index into `turns`.
+    pub turn_locs: Vec<Loc>,
 }
 
 /// A fully resolved scene.
@@ -264,10 +268,12 @@ pub fn parse_within(
         // Terrain moves the one-speed straight walk onto the surface; along a route or
         // through speed changes it is not built yet, so the pair is refused rather than
         // walked on flat ground.
-        if !ground.terrain.is_flat() && (w.route.is_some() || !w.speeds.is_empty()) {
+        if !ground.terrain.is_flat()
+            && (w.route.is_some() || !w.speeds.is_empty() || !w.turns.is_empty())
+        {
             return Err(el
                 .error(
-                    "a <ground> with ramps or stairs cannot be combined with a <route> or <speed> keys (terrain is walked straight at one speed); remove one of them",
+                    "a <ground> with ramps or stairs cannot be combined with a <route>, <speed> keys or <turn>s (terrain is walked straight at one speed); remove one of them",
                 )
                 .into());
         }
@@ -346,13 +352,76 @@ fn parse_walk_spec(el: Option<&Element>, height: f64) -> Result<Option<WalkSpec>
         Some(r) => Some(Arc::new(parse_route(r, longest_step)?)),
         None => None,
     };
+    let (turns, turn_locs) = parse_turn_keys(el)?;
+    if let Some(at) = turn_locs.first() {
+        // A turn on the spot is planned on the straight one-speed walk's standing
+        // stretches; along a route or through speed changes it is not built, so the pair is
+        // refused rather than ignored.
+        if route.is_some() || !speeds.is_empty() {
+            return Err(XmlError {
+                loc: at.clone(),
+                message: "<turn> cannot be combined with <route> or <speed> keys (a turn on the spot is taken while standing before or after a straight walk); remove one of them".into(),
+            }
+            .into());
+        }
+    }
     Ok(Some(WalkSpec {
         params,
         loc: Some(el.loc.clone()),
         route,
         speeds,
         speed_locs,
+        turns,
+        turn_locs,
     }))
+}
+
+/// The `<turn t angle>` children of a `<walk>`: times in increasing order (s), angles in
+/// degrees (positive turns to the figure's left), converted to radians.
+fn parse_turn_keys(el: &Element) -> Result<(Vec<gait::TurnKey>, Vec<Loc>), SceneError> {
+    let mut keys: Vec<gait::TurnKey> = Vec::new();
+    let mut locs = Vec::new();
+    for key in el.children_named("turn") {
+        key.check_attrs(&["t", "angle"])?;
+        key.check_children(&[])?;
+        let t_loc = key.required("t")?.loc.clone();
+        let t = key
+            .f64_in("t", 0.0, MAX_DURATION, "s")?
+            .ok_or_else(|| key.error("<turn> needs `t`"))?;
+        let a_loc = key.required("angle")?.loc.clone();
+        let angle = key
+            .f64_in("angle", -gait::MAX_TURN_DEG, gait::MAX_TURN_DEG, "degrees")?
+            .ok_or_else(|| key.error("<turn> needs `angle`"))?;
+        if angle.abs() < gait::MIN_TURN_DEG {
+            return Err(XmlError {
+                loc: a_loc,
+                message: format!(
+                    "<turn> angle = {angle}° is too small to step for; valid: {}° to {}° either way (positive turns left)",
+                    gait::MIN_TURN_DEG,
+                    gait::MAX_TURN_DEG
+                ),
+            }
+            .into());
+        }
+        if let Some(prev) = keys.last() {
+            if t <= prev.t {
+                return Err(XmlError {
+                    loc: t_loc,
+                    message: format!(
+                        "<turn> t = {t} s is not after the previous turn's t = {} s; valid: turns in increasing time",
+                        prev.t
+                    ),
+                }
+                .into());
+            }
+        }
+        keys.push(gait::TurnKey {
+            t,
+            angle: angle.to_radians(),
+        });
+        locs.push(key.loc.clone());
+    }
+    Ok((keys, locs))
 }
 
 /// A `<route tension="…"><point x="…" z="…"/>…</route>` for a walk with steps of
@@ -595,7 +664,7 @@ fn parse_walk(el: &Element) -> Result<WalkAttributes, XmlError> {
         "start-at",
         "stop-at",
     ])?;
-    el.check_children(&["route", "speed"])?;
+    el.check_children(&["route", "speed", "turn"])?;
     let standing = el.choice("start", &["steady", "standing"])? == Some("standing");
     let start_at = el.f64_in("start-at", 0.0, MAX_DURATION, "s")?;
     if let (Some(_), false) = (start_at, standing) {

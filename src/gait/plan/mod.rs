@@ -57,6 +57,7 @@ mod swing;
 #[cfg(test)]
 mod testkit;
 mod transient;
+mod turning;
 
 pub use pelvis::HEIGHT_HARMONICS;
 pub use routed::{HEAD_LEAD, TRUNK_LEAD};
@@ -215,6 +216,8 @@ pub struct WalkPlan {
     /// The walk on a terrain that is not flat ([`WalkPlan::on_ground`]); `None` on flat
     /// ground, where no terrain code runs.
     ground: Option<Box<ground::GroundWalk>>,
+    /// Turns on the spot ([`WalkPlan::with_turns`]); `None` without any.
+    turns: Option<Box<turning::Turns>>,
 }
 
 fn smoothstep(u: f64) -> f64 {
@@ -250,6 +253,14 @@ pub enum PlanError {
         message: String,
         /// For a stop too soon after the last change: the earliest valid `stop-at`, s.
         earliest_stop: Option<f64>,
+    },
+    /// A turn on the spot falls where the figure does not stand, or overlaps another.
+    #[error("{message}")]
+    Turn {
+        /// Index of the turn (the walk's `<turn>` children, in order).
+        index: usize,
+        /// What clashes, with the valid times.
+        message: String,
     },
 }
 
@@ -311,6 +322,7 @@ impl WalkPlan {
             warp: None,
             speed: None,
             ground: None,
+            turns: None,
         };
         plan.place_steps();
         plan.fit_height();
@@ -441,6 +453,14 @@ impl WalkPlan {
     /// once (a swing foot's orientation depends on its own leg's solution, which is then
     /// re-oriented, not solved again). Allocates nothing once `out` has been used.
     pub fn sample(&self, t: f64, out: &mut WalkSample) {
+        if let Some(tr) = self.turns.as_deref() {
+            return self.sample_turning(tr, t, out);
+        }
+        self.sample_base(t, out);
+    }
+
+    /// [`WalkPlan::sample`] without the turns on the spot (base space, see `turning`).
+    fn sample_base(&self, t: f64, out: &mut WalkSample) {
         if let Some(w) = self.warp.as_deref() {
             return self.sample_routed(w, t, out);
         }
@@ -501,6 +521,19 @@ impl WalkPlan {
         foot: &FootTarget,
         out: &mut LimbSolution,
     ) {
+        self.solve_leg_swivel(side, pelvis, foot, 0.0, out);
+    }
+
+    /// [`WalkPlan::solve_leg`] with the knee turned by `swivel` rad about the hip–ankle
+    /// line from forward (a foot turned out under the hip points its knee along it).
+    pub(super) fn solve_leg_swivel(
+        &self,
+        side: Side,
+        pelvis: &PelvisTarget,
+        foot: &FootTarget,
+        swivel: f64,
+        out: &mut LimbSolution,
+    ) {
         #[cfg(test)]
         counts::LEG_SOLVES.with(|c| c.set(c.get() + 1));
         let prot = pelvis.rotation();
@@ -512,7 +545,7 @@ impl WalkPlan {
                 Some(r) => EndOrientation::Full(inv * r),
                 None => EndOrientation::Rigid,
             },
-            swivel: Swivel::Angle(0.0),
+            swivel: Swivel::Angle(swivel),
             // The figure's hip, knee and ankle limits choose the swivel (the knee forward
             // where that is within them); where no swivel meets them the solution says so
             // (`limits_ok`) and the animator's limit check reports it.

@@ -315,6 +315,9 @@ impl WalkPlan {
 
     /// The pelvis at `t` in the world (on the route; [`WalkPlan::pelvis`] without one).
     pub fn pelvis_world(&self, t: f64) -> PelvisTarget {
+        if let Some(p) = self.pelvis_turned(t) {
+            return p;
+        }
         let p = self.pelvis(t);
         match self.warp.as_deref() {
             None => p,
@@ -325,6 +328,9 @@ impl WalkPlan {
     /// The foot of `side` at `t` in the world (on the route; [`WalkPlan::foot`] without
     /// one).
     pub fn foot_world(&self, side: Side, t: f64) -> FootTarget {
+        if let Some(f) = self.foot_turned(side, t) {
+            return f;
+        }
         let Some(w) = self.warp.as_deref() else {
             return self.foot(side, t);
         };
@@ -344,7 +350,7 @@ impl WalkPlan {
     /// route): the yaw the route adds to the pelvis (`lead` 0), the trunk and the head.
     pub fn heading(&self, t: f64, lead: f64) -> f64 {
         match self.warp.as_deref() {
-            None => 0.0,
+            None => self.turn_heading(t + lead),
             Some(w) => w.route.frame(self.pelvis(t + lead).position.z).yaw,
         }
     }

@@ -183,7 +183,10 @@ impl WalkPlan {
         let mut k0 = ((t_a - p.t_stance - first) / p.t_cycle).floor() as i64;
         let mut k1 = ((t_b - first) / p.t_cycle).floor() as i64;
         if self.is_standing(side, -1) {
+            // The standing position is held from before any time: it overlaps every span
+            // (also one that ends long before the first step).
             k0 = k0.max(-1);
+            k1 = k1.max(-1);
         }
         if let Some(kf) = self.final_cycle(side) {
             k1 = k1.min(kf);

@@ -222,3 +222,21 @@ fn frames_of_a_turning_scene_are_a_function_of_their_time() {
         assert_eq!(x.world, y.world, "frame {i}");
     }
 }
+
+#[test]
+fn analyze_reports_each_turn_on_the_spot() {
+    let sc = turn_on_spot();
+    let r = strider::analyze::analyze(&sc, 1).expect("analysis");
+    assert_eq!(r.turns.len(), 2);
+    for (t, (angle, steps)) in r.turns.iter().zip([(180.0, 4), (-90.0, 3)]) {
+        assert_eq!(t.angle, angle, "{t:?}");
+        assert_eq!(t.steps, steps, "{t:?}");
+        assert!((t.turned - angle).abs() < 0.5, "{t:?}");
+        assert!(t.slide_mm <= 0.1, "{t:?}");
+        assert!(t.closest_ankles_m > 0.08, "{t:?}");
+    }
+    assert!(r.to_text().contains("turns on the spot"));
+    assert!(r.to_json().contains("\"turns\":[{"));
+    let plain = strider::analyze::analyze(&scene::builtin(), 1).expect("analysis");
+    assert!(plain.turns.is_empty() && !plain.to_json().contains("\"turns\""));
+}

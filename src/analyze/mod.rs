@@ -10,6 +10,7 @@ pub mod legs;
 mod norms;
 pub mod route;
 pub mod stretch;
+pub mod turn;
 pub mod upper;
 
 use std::fmt::Write as _;
@@ -138,6 +139,8 @@ pub struct GaitReport {
     pub route_steps: Vec<route::RouteStep>,
     /// Each steady stretch of a walk with speed changes, measured (empty at one speed).
     pub stretches: Vec<stretch::StretchReport>,
+    /// Each turn on the spot, measured (empty without any), see [`turn`].
+    pub turns: Vec<turn::TurnReport>,
 }
 
 /// A joint this close (m) to where it was counts as still.
@@ -611,6 +614,7 @@ pub fn analyze_cancellable(
     )
     .ok_or(AnalyzeError::Interrupted)?;
     rep.route_steps = route::route_steps(scene, animator, rate);
+    rep.turns = turn::turns(scene, animator, rate);
     // The legs' measures need both legs: without them, the second pass on its own.
     let mut pose = Pose {
         root_position: DVec3::ZERO,
@@ -716,6 +720,10 @@ impl GaitReport {
             s.pop();
             let _ = write!(s, ",\"stretches\":{}}}", stretch::to_json(&self.stretches));
         }
+        if !self.turns.is_empty() {
+            s.pop();
+            let _ = write!(s, ",\"turns\":{}}}", turn::to_json(&self.turns));
+        }
         s
     }
 
@@ -790,6 +798,7 @@ impl GaitReport {
         s.push_str(&self.legs.to_text());
         s.push_str(&route::to_text(&self.route_steps));
         s.push_str(&stretch::to_text(&self.stretches));
+        s.push_str(&turn::to_text(&self.turns));
         s
     }
 }

@@ -212,6 +212,16 @@ impl Animator {
             .map(|l| format!("{l}: "))
             .unwrap_or_default();
         let sk = &scene.skeleton;
+        // A speed key's or a turn's clash is reported at that element, others at the walk.
+        let plan_error = |source: PlanError| {
+            let at = match &source {
+                PlanError::Speed { index, .. } => spec.speed_locs.get(*index),
+                PlanError::Turn { index, .. } => spec.turn_locs.get(*index),
+                _ => None,
+            };
+            let loc = at.map(|l| format!("{l}: ")).unwrap_or_else(|| loc.clone());
+            MotionError::Plan { loc, source }
+        };
         let plan = if spec.route.is_some() || !spec.speeds.is_empty() {
             WalkPlan::with_route_and_speeds(
                 sk,
@@ -220,40 +230,17 @@ impl Animator {
                 &spec.speeds,
                 scene.duration,
             )
-            .map_err(|source| {
-                // A speed key's clash is reported at the key.
-                let loc = match &source {
-                    PlanError::Speed { index, .. } => spec
-                        .speed_locs
-                        .get(*index)
-                        .map(|l| format!("{l}: "))
-                        .unwrap_or_else(|| loc.clone()),
-                    _ => loc.clone(),
-                };
-                MotionError::Plan { loc, source }
-            })?
+            .map_err(plan_error)?
         } else {
             // Ramps and stairs: the straight one-speed walk moved onto the surface (flat
-            // ground leaves the plan as it is).
-            // Turns on the spot, while it stands (the loader refuses them with a route,
-            // speed keys or terrain).
+            // ground leaves the plan as it is); then its turns on the spot, while it stands
+            // (the loader refuses them with a route, speed keys or terrain).
             WalkPlan::new(sk, spec.params)
                 .and_then(|plan| {
                     plan.on_ground(&scene.ground.terrain, |i| scene.ground.describe(i))
                 })
                 .and_then(|plan| plan.with_turns(&spec.turns))
-                .map_err(|source| {
-                    // A turn's clash is reported at the turn.
-                    let loc = match &source {
-                        PlanError::Turn { index, .. } => spec
-                            .turn_locs
-                            .get(*index)
-                            .map(|l| format!("{l}: "))
-                            .unwrap_or_else(|| loc.clone()),
-                        _ => loc.clone(),
-                    };
-                    MotionError::Plan { loc, source }
-                })?
+                .map_err(plan_error)?
         };
         let leg = |side: Side| {
             sk.leg(side)

@@ -4,9 +4,9 @@
 //! `cargo bench --bench figures`; the table is in `benches/README.md`.
 //!
 //! The meshes are made here: the shipped BoxMan figure with, in each of its segments, a
-//! box around the segment's joint whose faces are split into k × k squares (two triangles
-//! each), k chosen for the total; the mesh look draws those with BoxMan's own 888 skin
-//! triangles.
+//! box around the segment's joint whose faces are split into k × m rectangles (two
+//! triangles each), k and m chosen for the total with BoxMan's own 888 skin triangles,
+//! which the mesh look draws with them.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::fmt::Write as _;
@@ -16,9 +16,9 @@ use std::time::Duration;
 
 use strider::pipeline::FrameSource;
 
-/// A box of half-size `s` (m) centred at `c`, each face split into `k` × `k` squares:
-/// `Shape` X3D text, 12 k² triangles.
-fn subdivided_box(c: [f64; 3], s: f64, k: usize) -> String {
+/// A box of half-size `s` (m) centred at `c`, each face split into `k` × `m` rectangles:
+/// `Shape` X3D text, 12 k m triangles.
+fn subdivided_box(c: [f64; 3], s: f64, (k, m): (usize, usize)) -> String {
     let mut points = String::new();
     let mut index = String::new();
     let mut n = 0;
@@ -27,22 +27,22 @@ fn subdivided_box(c: [f64; 3], s: f64, k: usize) -> String {
         for sign in [-1.0, 1.0] {
             let (u, v) = ((a + 1) % 3, (a + 2) % 3);
             for i in 0..=k {
-                for j in 0..=k {
+                for j in 0..=m {
                     let mut p = c;
                     p[a] += sign * s;
                     p[u] += s * (2.0 * i as f64 / k as f64 - 1.0);
-                    p[v] += s * (2.0 * j as f64 / k as f64 - 1.0);
+                    p[v] += s * (2.0 * j as f64 / m as f64 - 1.0);
                     let _ = write!(points, "{:.5} {:.5} {:.5} ", p[0], p[1], p[2]);
                 }
             }
-            let at = |i: usize, j: usize| n + i * (k + 1) + j;
+            let at = |i: usize, j: usize| n + i * (m + 1) + j;
             for i in 0..k {
-                for j in 0..k {
+                for j in 0..m {
                     let (p, q, r, t) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
                     let _ = write!(index, "{p} {q} {r} -1 {p} {r} {t} -1 ");
                 }
             }
-            n += (k + 1) * (k + 1);
+            n += (k + 1) * (m + 1);
         }
     }
     format!(
@@ -50,18 +50,35 @@ fn subdivided_box(c: [f64; 3], s: f64, k: usize) -> String {
     )
 }
 
-/// BoxMan with a subdivided box in every segment, about `triangles` of them in all (0:
-/// BoxMan as shipped); the triangles added.
+/// BoxMan's own skin triangles.
+const SKIN: usize = 888;
+
+/// BoxMan with a subdivided box in every segment, as near `triangles` in all (its skin
+/// and the boxes; 0: BoxMan as shipped) as k × m splits with m ∈ {k, k + 1} come; the
+/// triangles added.
 fn figure(triangles: usize) -> (String, usize) {
     let src = std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/figures/BoxMan.x3d"),
     )
     .expect("BoxMan.x3d");
-    let segments = src.matches("<HAnimSegment").count();
+    // Segments with geometry of their own (not the `USE` references, which close at once).
+    let segments = src
+        .match_indices("<HAnimSegment")
+        .filter(|&(at, _)| {
+            let tag = &src[at..];
+            let end = tag.find('>').map_or(tag.len(), |e| e + 1);
+            !tag[..end].ends_with("/>")
+        })
+        .count();
     if triangles == 0 || segments == 0 {
         return (src, 0);
     }
-    let k = ((triangles as f64 / (12.0 * segments as f64)).sqrt().round() as usize).max(1);
+    let per_box = |(k, m): (usize, usize)| 12 * k * m;
+    let want = triangles.saturating_sub(SKIN);
+    let split = (1..=64)
+        .flat_map(|k| [(k, k), (k, k + 1)])
+        .min_by_key(|&km| (segments * per_box(km)).abs_diff(want))
+        .unwrap_or((1, 1));
     let mut out = String::new();
     let mut centre = [0.0; 3];
     let mut added = 0;
@@ -87,8 +104,8 @@ fn figure(triangles: usize) -> (String, usize) {
                 }
             }
         } else if tag.starts_with("<HAnimSegment") && !tag.ends_with("/>") {
-            out.push_str(&subdivided_box(centre, 0.04, k));
-            added += 12 * k * k;
+            out.push_str(&subdivided_box(centre, 0.04, split));
+            added += per_box(split);
         }
         rest = &rest[end..];
     }
@@ -126,7 +143,10 @@ fn bench(c: &mut Criterion) {
         );
         let mut scene =
             strider::scene::parse(xml.as_bytes(), &dir.join("s.xml"), &dir).expect("bench scene");
-        eprintln!("{name}: {added} triangles added to BoxMan's 888");
+        eprintln!(
+            "{name}: {added} triangles added to BoxMan's {SKIN}: {} in all",
+            added + SKIN
+        );
         for (w, h) in [(320u32, 240u32), (640, 480), (1280, 720), (1920, 1080)] {
             scene.image.width = w;
             scene.image.height = h;

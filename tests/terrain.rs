@@ -552,3 +552,51 @@ fn the_trunk_leans_into_a_climb_and_sits_back_going_down() {
         );
     }
 }
+
+#[test]
+fn analyze_reports_each_step_on_the_stairs_as_the_measures_here_find_it() {
+    for (name, sign) in [("stairs_up", 1.0), ("stairs_down", -1.0)] {
+        let sc = load(name);
+        let r = strider::analyze::analyze(&sc, 2).expect("analysis");
+        let steps = &r.terrain_steps;
+        assert!(steps.len() >= 8, "{name}: {} steps", steps.len());
+        // One foot per tread: the contacts climb (or descend) a riser at a time.
+        let heights: Vec<f64> = steps.iter().map(|s| s.surface).collect();
+        for k in 1..=6 {
+            let h = sign * 0.17 * k as f64;
+            assert!(
+                heights.iter().any(|&y| (y - h).abs() < 1e-6),
+                "{name}: no contact on tread {k} ({h} m): {heights:?}"
+            );
+        }
+        for s in steps {
+            // The foot meets the surface within a millimetre, and the sole clears every
+            // nosing under it by the 2 cm the tests above hold.
+            assert!(s.contact_mm.abs() <= 1.0, "{name}: {s:?}");
+            if let Some(c) = s.edge_clearance {
+                assert!(c >= 0.02, "{name}: {s:?}");
+            }
+            if let Some(p) = s.stance_pct {
+                assert!((55.0..=75.0).contains(&p), "{name}: {s:?}");
+            }
+        }
+        // The swing knee peaks far higher on stairs than in the flat steps before them.
+        let flat = steps
+            .iter()
+            .filter(|s| s.surface == 0.0)
+            .map(|s| s.swing_knee_peak);
+        let stairs = steps
+            .iter()
+            .filter(|s| s.surface.abs() > 0.1)
+            .map(|s| s.swing_knee_peak);
+        let (f, st) = (flat.fold(0.0, f64::max), stairs.fold(0.0, f64::max));
+        assert!(
+            st > f + 10.0,
+            "{name}: swing knee {st:.1}° on the stairs, {f:.1}° on the flat"
+        );
+        assert!(r.to_text().contains("terrain steps"));
+        assert!(r.to_json().contains("\"terrain_steps\":[{"));
+    }
+    let flat = strider::analyze::analyze(&strider::scene::builtin(), 1).expect("analysis");
+    assert!(flat.terrain_steps.is_empty() && !flat.to_json().contains("terrain_steps"));
+}

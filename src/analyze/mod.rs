@@ -10,6 +10,7 @@ pub mod legs;
 mod norms;
 pub mod route;
 pub mod stretch;
+pub mod terrain;
 pub mod turn;
 pub mod upper;
 
@@ -141,6 +142,8 @@ pub struct GaitReport {
     pub stretches: Vec<stretch::StretchReport>,
     /// Each turn on the spot, measured (empty without any), see [`turn`].
     pub turns: Vec<turn::TurnReport>,
+    /// Each step on ramps and stairs, measured (empty on flat ground), see [`terrain`].
+    pub terrain_steps: Vec<terrain::TerrainStep>,
 }
 
 /// A joint this close (m) to where it was counts as still.
@@ -615,6 +618,7 @@ pub fn analyze_cancellable(
     .ok_or(AnalyzeError::Interrupted)?;
     rep.route_steps = route::route_steps(scene, animator, rate);
     rep.turns = turn::turns(scene, animator, rate);
+    rep.terrain_steps = terrain::terrain_steps(scene, animator, rate);
     // The legs' measures need both legs: without them, the second pass on its own.
     let mut pose = Pose {
         root_position: DVec3::ZERO,
@@ -724,6 +728,14 @@ impl GaitReport {
             s.pop();
             let _ = write!(s, ",\"turns\":{}}}", turn::to_json(&self.turns));
         }
+        if !self.terrain_steps.is_empty() {
+            s.pop();
+            let _ = write!(
+                s,
+                ",\"terrain_steps\":{}}}",
+                terrain::to_json(&self.terrain_steps)
+            );
+        }
         s
     }
 
@@ -799,6 +811,7 @@ impl GaitReport {
         s.push_str(&route::to_text(&self.route_steps));
         s.push_str(&stretch::to_text(&self.stretches));
         s.push_str(&turn::to_text(&self.turns));
+        s.push_str(&terrain::to_text(&self.terrain_steps));
         s
     }
 }

@@ -240,3 +240,39 @@ fn analyze_reports_each_turn_on_the_spot() {
     let plain = strider::analyze::analyze(&scene::builtin(), 1).expect("analysis");
     assert!(plain.turns.is_empty() && !plain.to_json().contains("\"turns\""));
 }
+
+#[test]
+fn in_a_turn_each_knee_points_along_its_foot() {
+    // A foot turned under the hip turns its knee with it (not forward of the pelvis,
+    // which would twist the ankle): the knee's offset from the hip–ankle line heads
+    // where the foot does.
+    let sc = turn_on_spot();
+    let fs = frames(&sc);
+    let animator = Animator::new(&sc).expect("motion");
+    let mut worst: f64 = 0.0;
+    let mut seen = 0;
+    for (from, to, _, _) in animator.plan().expect("walk").turn_windows() {
+        for st in &fs[(from * sc.fps) as usize..((to * sc.fps) as usize).min(fs.len())] {
+            for side in Side::BOTH {
+                let leg = sc.skeleton.leg(side).expect("leg");
+                let p = &st.world.pos;
+                let (h, k, a) = (p[leg.hip], p[leg.knee], p[leg.ankle]);
+                let u = (a - h).normalize();
+                let off = (k - h) - u * (k - h).dot(u);
+                if off.x.hypot(off.z) < 0.01 {
+                    continue;
+                }
+                let toe = sc.skeleton.site_world(leg.toe, &st.world) - a;
+                let e = wrap(off.x.atan2(off.z) - toe.x.atan2(toe.z));
+                worst = worst.max(e.abs());
+                seen += 1;
+            }
+        }
+    }
+    assert!(seen > 100, "{seen} samples");
+    assert!(
+        worst < 5f64.to_radians(),
+        "a knee points {:.1}° off its foot",
+        worst.to_degrees()
+    );
+}

@@ -27,8 +27,10 @@ const SWING: (f64, f64) = (0.15, 0.85);
 /// is more than a centimetre up at both ends.
 const ROTATE: (f64, f64) = (0.2, 0.8);
 
-/// The swivel's sign for a foot turned to the figure's left (see `sample_turning`).
-const SWIVEL_SIGN: f64 = -1.0;
+/// The knee's swivel per radian a foot is turned from the pelvis's heading (to the
+/// figure's left): −1 points the knee along the foot (measured on `turn_on_spot.xml`:
+/// within 0.5° of the foot's heading; 0 leaves it 15–30° off, +1 doubles the error).
+const SWIVEL_PER_FOOT_YAW: f64 = -1.0;
 
 /// How long the figure takes to sink into its knees before the first step, and to rise
 /// after the last, s: a standing leg is straight, and a knee bent from straight moves
@@ -120,8 +122,9 @@ struct Window {
     pivot: DVec3,
     pelvis: PelvisTarget,
     feet: [FootTarget; 2],
-    /// The carry of the turns before this one.
+    /// The carry of the turns before this one, and this one's own.
     before: Carry,
+    turn: Carry,
 }
 
 impl Window {
@@ -161,8 +164,9 @@ impl Window {
         ((t - self.from - PREP) / self.t_step).clamp(0.0, self.steps as f64)
     }
 
-    /// The turn's own motion at `t` (base space): the pelvis and both feet.
-    fn motion(&self, t: f64) -> (PelvisTarget, [FootTarget; 2]) {
+    /// The turn's own motion at `t` (base space): the pelvis, both feet and each foot's
+    /// yaw relative to the base (rad).
+    fn motion(&self, t: f64) -> (PelvisTarget, [FootTarget; 2], [f64; 2]) {
         let mut yaws = [0.0; 2];
         let mut feet = self.feet;
         for side in Side::BOTH {
@@ -197,7 +201,7 @@ impl Window {
         let toward = DVec3::new(planted.x - mid.x, 0.0, planted.z - mid.z);
         let bump = (std::f64::consts::PI * tau).sin().powi(2);
         pelvis.position += toward * (WEIGHT_SHIFT * bump);
-        (pelvis, feet)
+        (pelvis, feet, yaws)
     }
 }
 
@@ -205,8 +209,6 @@ impl Window {
 #[derive(Debug, Clone)]
 pub(super) struct Turns {
     windows: Vec<Window>,
-    /// The carry after each window (all turns up to and including it).
-    after: Vec<Carry>,
 }
 
 enum When<'a> {
@@ -219,14 +221,15 @@ enum When<'a> {
 impl Turns {
     fn when(&self, t: f64) -> When<'_> {
         let mut carry = Carry::IDENTITY;
-        for (w, after) in self.windows.iter().zip(&self.after) {
+        for w in &self.windows {
             if t < w.from {
                 break;
             }
             if t < w.to {
                 return When::In(w);
             }
-            carry = *after;
+            // Later turns are carried first (see the module documentation).
+            carry = w.before.after(&w.turn);
         }
         When::Carried(carry)
     }
@@ -247,7 +250,6 @@ impl WalkPlan {
             .closing_step()
             .map(|j| tl.step_time(j) + SETTLE * p.t_cycle);
         let mut windows: Vec<Window> = Vec::new();
-        let mut after: Vec<Carry> = Vec::new();
         for (index, key) in keys.iter().enumerate() {
             let steps = turn_steps(key.angle);
             let (from, to) = (key.t, key.t + 2.0 * PREP + steps as f64 * p.t_step);
@@ -292,10 +294,10 @@ impl WalkPlan {
             let pelvis = self.pelvis(from);
             let feet = Side::BOTH.map(|side| self.foot(side, from));
             let mid = 0.5 * (feet[0].ankle + feet[1].ankle);
-            let before = after.last().copied().unwrap_or(Carry::IDENTITY);
-            let turn = Carry::about(DVec3::new(mid.x, 0.0, mid.z), key.angle);
-            // Later turns are carried first (see the module documentation).
-            after.push(before.after(&turn));
+            let pivot = DVec3::new(mid.x, 0.0, mid.z);
+            let before = windows
+                .last()
+                .map_or(Carry::IDENTITY, |w| w.before.after(&w.turn));
             windows.push(Window {
                 from,
                 to,
@@ -307,13 +309,14 @@ impl WalkPlan {
                     Side::Right
                 },
                 t_step: p.t_step,
-                pivot: DVec3::new(mid.x, 0.0, mid.z),
+                pivot,
                 pelvis,
                 feet,
                 before,
+                turn: Carry::about(pivot, key.angle),
             });
         }
-        self.turns = Some(Box::new(Turns { windows, after }));
+        self.turns = Some(Box::new(Turns { windows }));
         Ok(self)
     }
 
@@ -355,17 +358,15 @@ impl WalkPlan {
         match tr.when(t) {
             When::In(w) => {
                 out.t = t;
-                let (pelvis, feet) = w.motion(t);
+                let (pelvis, feet, yaws) = w.motion(t);
                 let pelvis = w.before.pelvis(&pelvis);
                 out.pelvis = pelvis;
                 for side in Side::BOTH {
                     let i = side.index();
                     let foot = w.before.foot(&feet[i]);
-                    // The knee points along its foot, turned from the pelvis's heading.
-                    let (yaw, _) = w.foot_yaw(side, t);
-                    let (l, _) = w.foot_yaw(Side::Left, t);
-                    let (r, _) = w.foot_yaw(Side::Right, t);
-                    let swivel = SWIVEL_SIGN * (yaw - 0.5 * (l + r));
+                    // The knee points along its foot, turned from the pelvis's heading
+                    // (the feet's mean).
+                    let swivel = SWIVEL_PER_FOOT_YAW * (yaws[i] - 0.5 * (yaws[0] + yaws[1]));
                     self.solve_leg_swivel(side, &pelvis, &foot, swivel, &mut out.legs[i]);
                     out.feet[i] = foot;
                 }

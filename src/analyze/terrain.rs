@@ -52,20 +52,19 @@ pub fn terrain_steps(scene: &Scene, animator: &Animator, rate: f64) -> Vec<Terra
     let n = (scene.duration * rate).round() as usize;
     let mut st = FrameState::new(sk);
     let mut out = Vec::new();
-    for side in Side::BOTH {
-        let Some(leg) = sk.leg(side) else {
-            continue;
-        };
-        // Per sample: down, heel, toe tip, knee flexion, thigh angle, ball.
-        type Row = (bool, DVec3, DVec3, f64, f64, DVec3);
-        let mut rows: Vec<Row> = Vec::with_capacity(n + 1);
-        for i in 0..=n {
-            animator.sample(sk, i as f64 * dt, &mut st);
+    // Per sample and foot: down, heel, toe tip, knee flexion, thigh angle, ball — both
+    // feet from one pass over the clip.
+    type Row = (bool, DVec3, DVec3, f64, f64, DVec3);
+    let legs = Side::BOTH.map(|side| sk.leg(side).map(|l| (side, l)));
+    let mut per_foot: [Vec<Row>; 2] = [Vec::with_capacity(n + 1), Vec::with_capacity(n + 1)];
+    for i in 0..=n {
+        animator.sample(sk, i as f64 * dt, &mut st);
+        for (side, leg) in legs.iter().flatten() {
             let p = &st.world.pos;
             let (hip, knee, ankle) = (p[leg.hip], p[leg.knee], p[leg.ankle]);
             let flex = (knee - hip).angle_between(ankle - knee).to_degrees();
             let thigh = knee - hip;
-            rows.push((
+            per_foot[side.index()].push((
                 st.walk.feet[side.index()].contact != Contact::Swing,
                 sk.site_world(leg.heel, &st.world),
                 sk.site_world(leg.toe, &st.world),
@@ -74,6 +73,10 @@ pub fn terrain_steps(scene: &Scene, animator: &Animator, rate: f64) -> Vec<Terra
                 ankle + st.world.rot[leg.ankle] * (leg.ball - sk.rest()[leg.ankle]),
             ));
         }
+    }
+    for (side, _) in legs.iter().flatten() {
+        let side = *side;
+        let rows = &per_foot[side.index()];
         let contacts: Vec<usize> = (1..rows.len())
             .filter(|&i| rows[i].0 && !rows[i - 1].0)
             .collect();

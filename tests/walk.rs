@@ -257,3 +257,39 @@ fn a_figure_that_never_starts_is_measured_without_infinities() {
     assert!(!json.contains("inf") && !json.contains("NaN"), "{json}");
     assert!(json.contains("\"toe_rise_m\":null"), "{json}");
 }
+
+/// Stance and double support are measured from the contact events of whole cycles, so
+/// they do not depend on the frame rate or on where the clip cuts the cycle (counting
+/// the samples of the steady span read walk_tall.xml's stance as 64.9 % at 30 fps and
+/// 64.0 % at 200 fps: the part-cycles at the span's ends).
+#[test]
+fn stance_and_double_support_do_not_depend_on_the_frame_rate_and_follow_the_plan() {
+    for name in ["walk_tall.xml", "default.xml", "walk_short.xml"] {
+        let mut sc = load(name);
+        let p = sc.walk.as_ref().expect("walk").params;
+        let plan_stance = 100.0 * p.t_stance / p.t_cycle;
+        let plan_ds = 200.0 * p.t_ds / p.t_cycle;
+        let r30 = analyze(&sc, 1).expect("analysis");
+        sc.fps = 240.0;
+        let r240 = analyze(&sc, 1).expect("analysis");
+        for r in [&r30, &r240] {
+            // The contact threshold (0.5 mm) meets a landing heel ~3 ms early.
+            assert!(
+                (r.stance_pct - plan_stance).abs() <= 0.5,
+                "{name}: stance {} vs plan {plan_stance}",
+                r.stance_pct
+            );
+            assert!(
+                (r.double_support_pct - plan_ds).abs() <= 1.0,
+                "{name}: double support {} vs plan {plan_ds}",
+                r.double_support_pct
+            );
+        }
+        assert!(
+            (r30.stance_pct - r240.stance_pct).abs() <= 0.05,
+            "{name}: {} at 30 fps, {} at 240 fps",
+            r30.stance_pct,
+            r240.stance_pct
+        );
+    }
+}

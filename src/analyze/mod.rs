@@ -26,6 +26,10 @@ use crate::skeleton::{Pose, Side, Skeleton, WorldPose};
 /// A foot point this close to the ground (m) counts as touching it.
 pub const CONTACT_HEIGHT: f64 = 0.0005;
 
+/// Halvings of the sample interval that locate a heel strike or a lift-off (12: within
+/// 8 µs at 30 fps).
+const EVENT_BISECTIONS: usize = 12;
+
 use json::{json_list, json_opt};
 pub use norms::NORMATIVE_CSV;
 
@@ -305,6 +309,10 @@ struct FootStream {
     prev: Option<(f64, [DVec3; 3])>,
     /// Heel strikes: time, s, and the heel's position (world, m) at the sample nearest it.
     strikes: Vec<(f64, DVec3)>,
+    /// Lift-offs (the lowest point rising through [`CONTACT_HEIGHT`]), s.
+    lifts: Vec<f64>,
+    /// Whether the foot is on the ground at the first sample.
+    starts_on: bool,
     contact: usize,
     slide: f64,
     worst_slide: f64,
@@ -321,6 +329,8 @@ impl FootStream {
         FootStream {
             prev: None,
             strikes: Vec::new(),
+            lifts: Vec::new(),
+            starts_on: false,
             contact: 0,
             slide: 0.0,
             worst_slide: 0.0,
@@ -343,6 +353,10 @@ impl FootStream {
                 let k = ((t / dt).round() as usize).min(n - 1);
                 let heel = if k + 1 == i { prev_pts[0] } else { pts[0] };
                 self.strikes.push((t, heel));
+            }
+            if a <= CONTACT_HEIGHT && !on {
+                let f = (CONTACT_HEIGHT - a) / (low - a);
+                self.lifts.push((i as f64 - 1.0 + f) * dt);
             }
             // Slide: for every pair of samples where a point is on the ground in both,
             // its horizontal travel, summed over one stance.
@@ -377,8 +391,66 @@ impl FootStream {
             s.1.push(low);
             s.2 = s.2.max(pts[2].y - 0.0);
         }
+        if self.prev.is_none() {
+            self.starts_on = on;
+        }
         self.prev = Some((low, pts));
     }
+
+    /// The foot's ground contacts as time intervals (s), from its strikes and lift-offs
+    /// (a contact under way at either end of the clip runs to that end, `end` s).
+    fn contacts(&self, end: f64) -> Vec<(f64, f64)> {
+        let mut events: Vec<(f64, bool)> = self.strikes.iter().map(|s| (s.0, true)).collect();
+        events.extend(self.lifts.iter().map(|&t| (t, false)));
+        events.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut out = Vec::new();
+        let mut since = self.starts_on.then_some(0.0);
+        for (t, down) in events {
+            match (down, since) {
+                (true, None) => since = Some(t),
+                (false, Some(a)) => {
+                    out.push((a, t));
+                    since = None;
+                }
+                _ => {}
+            }
+        }
+        if let Some(a) = since {
+            out.push((a, end));
+        }
+        out
+    }
+}
+
+/// Total length of the parts of `intervals` (s) inside `[a, b]`.
+fn overlap(intervals: &[(f64, f64)], a: f64, b: f64) -> f64 {
+    intervals
+        .iter()
+        .map(|&(s, e)| (e.min(b) - s.max(a)).max(0.0))
+        .sum()
+}
+
+/// The intervals (s) where both lists of intervals hold.
+fn intersect(x: &[(f64, f64)], y: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    for &(a, b) in x {
+        for &(c, d) in y {
+            let (s, e) = (a.max(c), b.min(d));
+            if e > s {
+                out.push((s, e));
+            }
+        }
+    }
+    out
+}
+
+/// Whole cycles of a foot (from one of its heel strikes to the next, s) inside `[a, b]`.
+fn whole_cycles(strikes: &[(f64, DVec3)], a: f64, b: f64) -> Vec<(f64, f64)> {
+    strikes
+        .windows(2)
+        .map(|w| (w[0].0, w[1].0))
+        .filter(|&(s, e)| s >= a && e <= b)
+        .collect()
 }
 
 /// As [`analyze_with`], stopping with [`AnalyzeError::Interrupted`] once `cancel` is
@@ -432,6 +504,12 @@ pub fn analyze_cancellable(
     };
     let near = |a: &[DVec3], b: &[DVec3]| a.iter().zip(b).all(|(p, q)| p.distance(*q) <= STILL);
     let mut feet = [FootStream::new(), FootStream::new()];
+    // Poses between samples, for locating contact events.
+    let mut probe_pose = Pose {
+        root_position: DVec3::ZERO,
+        local: Vec::new(),
+    };
+    let mut probe_world = WorldPose::default();
     let (mut both, mut counted) = (0usize, 0usize);
     let mut steady_root: Option<((usize, DVec3), (usize, DVec3))> = None;
     let (mut ys, mut xs) = (
@@ -463,8 +541,48 @@ pub fn analyze_cancellable(
                 }
             }
             let foot = &mut feet[side.index()];
+            let events = (foot.strikes.len(), foot.lifts.len());
             foot.push(i, pts, dt, n);
             on[side.index()] = foot.prev.is_some_and(|(l, _)| l <= CONTACT_HEIGHT);
+            // A strike or lift-off between the previous sample and this one: its time to
+            // within dt / 2^EVENT_BISECTIONS, on the posed figure between the samples (a
+            // heel comes down slowly and a toe leaves fast, so interpolating the height
+            // between 30 fps frames misplaces the events by up to half a frame, ~1.5 % of
+            // the cycle each).
+            if (foot.strikes.len(), foot.lifts.len()) != events {
+                let mut low_at = |t: f64| {
+                    animator.world_at(sk, t, &mut probe_pose, &mut probe_world);
+                    foot_points(sk, &probe_world, side)
+                        .unwrap_or([DVec3::ZERO; 3])
+                        .iter()
+                        .map(|p| {
+                            if terrain.is_flat() {
+                                p.y
+                            } else {
+                                p.y - terrain.height(p.z, p.x)
+                            }
+                        })
+                        .fold(f64::INFINITY, f64::min)
+                };
+                let (mut a, mut b) = ((i as f64 - 1.0) * dt, t);
+                let down_at_b = on[side.index()];
+                for _ in 0..EVENT_BISECTIONS {
+                    let m = 0.5 * (a + b);
+                    if (low_at(m) <= CONTACT_HEIGHT) == down_at_b {
+                        b = m;
+                    } else {
+                        a = m;
+                    }
+                }
+                let te = 0.5 * (a + b);
+                if foot.strikes.len() != events.0 {
+                    if let Some(last) = foot.strikes.last_mut() {
+                        last.0 = te;
+                    }
+                } else if let Some(last) = foot.lifts.last_mut() {
+                    *last = te;
+                }
+            }
         }
         if in_steady {
             counted += 1;
@@ -512,12 +630,36 @@ pub fn analyze_cancellable(
         frames: n,
         ..GaitReport::default()
     };
+    // Stance and double support over each foot's whole cycles in steady walking, from
+    // the contact events located between samples: a count of samples over the steady
+    // span would weigh the part-cycles at its ends (a clip that starts in stance reads
+    // ~2 % more stance than its cycles have) and be quantised to the frame.
+    let end = n as f64 * dt;
+    let contacts = [feet[0].contacts(end), feet[1].contacts(end)];
+    let both_down = intersect(&contacts[0], &contacts[1]);
+    let share = |cycles: &[(f64, f64)], intervals: &[(f64, f64)]| -> Option<f64> {
+        let total: f64 = cycles.iter().map(|c| c.1 - c.0).sum();
+        (total > 0.0).then(|| {
+            100.0
+                * cycles
+                    .iter()
+                    .map(|c| overlap(intervals, c.0, c.1))
+                    .sum::<f64>()
+                / total
+        })
+    };
+    let cycles = [
+        whole_cycles(&feet[0].strikes, steady_a, steady_b),
+        whole_cycles(&feet[1].strikes, steady_a, steady_b),
+    ];
     let counted_f = counted.max(1) as f64;
-    rep.double_support_pct = 100.0 * both as f64 / counted_f;
+    rep.double_support_pct =
+        share(&cycles[0], &both_down).unwrap_or(100.0 * both as f64 / counted_f);
     rep.double_support_s = rep.double_support_pct / 200.0 * tc;
     let mut lowest = f64::INFINITY;
-    for (foot, stream) in rep.feet.iter_mut().zip(&feet) {
-        foot.stance_pct = 100.0 * stream.contact as f64 / counted_f;
+    for (s, (foot, stream)) in rep.feet.iter_mut().zip(&feet).enumerate() {
+        foot.stance_pct =
+            share(&cycles[s], &contacts[s]).unwrap_or(100.0 * stream.contact as f64 / counted_f);
         foot.heel_strikes = stream.strikes.iter().map(|s| s.0).collect();
         foot.max_slide_mm = stream.worst_slide.max(stream.slide) * 1000.0;
         foot.toe_rise = stream.toe_max.is_finite().then_some(stream.toe_max);
@@ -852,5 +994,49 @@ mod median_tests {
             "{got} vs {want}"
         );
         assert_eq!(Median::new().finish(), 0.0, "no values");
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stream(starts_on: bool, strikes: &[f64], lifts: &[f64]) -> FootStream {
+        let mut s = FootStream::new();
+        s.starts_on = starts_on;
+        s.strikes = strikes.iter().map(|&t| (t, DVec3::ZERO)).collect();
+        s.lifts = lifts.to_vec();
+        s
+    }
+
+    #[test]
+    fn contacts_pair_each_strike_with_the_next_lift_off_and_run_to_the_clip_ends() {
+        let s = stream(true, &[1.0, 2.0], &[0.6, 1.6]);
+        assert_eq!(s.contacts(2.5), vec![(0.0, 0.6), (1.0, 1.6), (2.0, 2.5)]);
+        let s = stream(false, &[0.2], &[]);
+        assert_eq!(s.contacts(3.0), vec![(0.2, 3.0)]);
+        assert!(stream(false, &[], &[]).contacts(1.0).is_empty());
+    }
+
+    #[test]
+    fn overlap_and_intersection_measure_the_shared_parts_only() {
+        let a = [(0.0, 0.6), (1.0, 1.6)];
+        let b = [(0.5, 1.1), (1.5, 2.0)];
+        let both = intersect(&a, &b);
+        assert_eq!(both.len(), 3);
+        let total: f64 = both.iter().map(|i| i.1 - i.0).sum();
+        assert!((total - 0.3).abs() < 1e-12, "{total}");
+        assert!((overlap(&a, 0.3, 1.2) - 0.5).abs() < 1e-12);
+        assert_eq!(overlap(&a, 0.7, 0.9), 0.0);
+    }
+
+    #[test]
+    fn whole_cycles_lie_inside_the_span() {
+        let s = stream(false, &[0.5, 1.6, 2.7, 3.8], &[]);
+        assert_eq!(
+            whole_cycles(&s.strikes, 1.0, 3.9),
+            vec![(1.6, 2.7), (2.7, 3.8)]
+        );
+        assert!(whole_cycles(&s.strikes, 1.0, 2.0).is_empty());
     }
 }

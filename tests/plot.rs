@@ -316,3 +316,61 @@ fn the_upper_body_figures_plot_the_walk_against_the_normative_curves() {
     // The arm swings forward mid-cycle (its own heel strike finds it back).
     assert!(r.upper.arm_curve[0] < -10.0 && r.upper.arm_curve[23] > 10.0);
 }
+
+#[test]
+fn the_ankle_foot_and_pelvis_figures_plot_the_walk_against_the_normative_curves() {
+    let names = [
+        "ankle.png",
+        "foot_pitch.png",
+        "pelvis_obliquity.png",
+        "pelvis_rotation.png",
+    ];
+    for name in names {
+        assert!(plot::FILES.contains(&name), "{name}");
+    }
+    let figures = plot::render_plots(&strider::scene::builtin()).expect("plots");
+    let images: Vec<Vec<u8>> = names
+        .iter()
+        .map(|n| {
+            figures
+                .iter()
+                .find(|(f, _)| f == n)
+                .map(|(_, p)| p.data().to_vec())
+                .expect("figure")
+        })
+        .collect();
+    for i in 0..images.len() {
+        for j in i + 1..images.len() {
+            assert!(images[i] != images[j], "{} = {}", names[i], names[j]);
+        }
+    }
+    // The curves behind them close over the cycle, and the pelvis's follow the norms'
+    // phases: left side forward at its heel strike, left side up in its loading response.
+    let r = strider::analyze::analyze(&strider::scene::builtin(), 4).expect("analysis");
+    let c = &r.legs.curves;
+    for (k, what) in [
+        (2, "ankle"),
+        (3, "foot pitch"),
+        (4, "obliquity"),
+        (5, "rotation"),
+    ] {
+        let n = c[k].len();
+        assert_eq!(n, 201, "{what}");
+        assert!(
+            (c[k][0] - c[k][n - 1]).abs() < 1.5,
+            "{what}: the cycle closes"
+        );
+    }
+    assert!(
+        c[5][0] > 4.0 && c[5][100] < -4.0,
+        "rotation {} / {}",
+        c[5][0],
+        c[5][100]
+    );
+    assert!(
+        c[4][30] > 3.0 && c[4][130] < -3.0,
+        "obliquity {} / {}",
+        c[4][30],
+        c[4][130]
+    );
+}

@@ -105,6 +105,10 @@ fn two_runs_give_the_same_self_contained_page() {
         "id=\"fig-trunk\"",
         "id=\"fig-shoulder\"",
         "id=\"fig-elbow\"",
+        "id=\"fig-ankle\"",
+        "id=\"fig-foot_pitch\"",
+        "id=\"fig-pelvis_obliquity\"",
+        "id=\"fig-pelvis_rotation\"",
     ] {
         assert!(a.contains(id), "no {id} in the page");
     }
@@ -120,10 +124,12 @@ fn the_pages_frames_are_the_scenes_frames() {
     let dir = TempDir::new("report-frames");
     let html = make_report(&dir.join("r"));
     let uris = data_uris(&html);
-    // The first image shown, the clip, 7 figures, the sheet, then the scrubber's 30 frames.
-    assert_eq!(uris.len(), 1 + 1 + 7 + 1 + 30, "embedded images");
+    // The first image shown, the clip, the figures, the sheet, then the scrubber's 30
+    // frames.
+    let figures = strider::plot::FILES.len();
+    assert_eq!(uris.len(), 1 + 1 + figures + 1 + 30, "embedded images");
     assert_eq!(uris[1].0, "apng");
-    let frames: Vec<&Vec<u8>> = uris[10..].iter().map(|(_, b)| b).collect();
+    let frames: Vec<&Vec<u8>> = uris[3 + figures..].iter().map(|(_, b)| b).collect();
     for k in [0usize, 17] {
         let still = dir.join(format!("still{k}.png"));
         let o = strider()
@@ -153,7 +159,7 @@ fn the_pages_frames_are_the_scenes_frames() {
         decode_png(&uris[1].1).as_raw(),
         decode_png(frames[0]).as_raw()
     );
-    let sheet = decode_png(&uris[9].1);
+    let sheet = decode_png(&uris[2 + figures].1);
     assert_eq!(sheet.dimensions(), (2 * 320 + 3 * 2, 2 * 240 + 3 * 2));
     let figure = decode_png(&uris[2].1);
     assert_eq!(figure.dimensions(), (800, 500));

@@ -261,3 +261,23 @@ fn no_leg_joint_velocity_jumps_at_100_and_400_fps() {
         }
     }
 }
+
+/// The pelvis turns and lists with the phases of real walking: its hip line's curves over
+/// the cycle against the WBDS pelvis means (left side forward at its heel strike, up in its
+/// loading response; a sign or half-cycle error reads 8–10°).
+#[test]
+fn the_pelvis_rotates_and_lists_like_the_normative_pelvis() {
+    for (name, r) in comfortable() {
+        let l = &r.legs;
+        assert!(
+            l.pelvis_rotation_shape.rmse <= 3.0,
+            "{name}: rotation {:?}",
+            l.pelvis_rotation_shape
+        );
+        assert!(
+            l.pelvis_obliquity_shape.rmse <= 2.0,
+            "{name}: obliquity {:?}",
+            l.pelvis_obliquity_shape
+        );
+    }
+}

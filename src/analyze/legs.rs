@@ -11,7 +11,10 @@
 //! * **foot pitch**: the hind foot (heel → ball) from the horizontal in the sagittal
 //!   plane, positive toe up, 0 with the foot flat;
 //! * **pelvis rotation**: the pelvis's yaw about the vertical (its forward axis projected
-//!   on the ground).
+//!   on the ground); over the cycle, the right hip → left hip line's angle about the
+//!   vertical, positive with the left (reference) side forward;
+//! * **pelvis obliquity**: the same line's angle from the horizontal, positive with the
+//!   left side up (the sign conventions of the normative pelvis curves).
 //!
 //! Shape errors against the normative curves are RMS differences with the mean offset
 //! removed (the offset reported beside them), on the 2 % grid of the norms.
@@ -29,6 +32,9 @@ use crate::skeleton::{Pose, Side, Skeleton, WorldPose};
 
 /// Normative hind-foot pitch over the cycle (see `assets/gait/SOURCES.md`).
 pub const FOOT_PITCH_CSV: &str = include_str!("../../assets/gait/foot_pitch.csv");
+
+/// Normative pelvis obliquity and rotation over the cycle (see `assets/gait/SOURCES.md`).
+pub const PELVIS_CSV: &str = include_str!("../../assets/gait/normative_pelvis.csv");
 
 /// Samples per cycle of the normalised curves: every 0.5 %.
 const GRID: usize = 201;
@@ -67,6 +73,10 @@ pub struct LegsReport {
     pub ankle_shape: Shape,
     /// Foot pitch shape against the normative foot pitch.
     pub foot_pitch_shape: Shape,
+    /// Pelvis obliquity shape against the normative obliquity.
+    pub pelvis_obliquity_shape: Shape,
+    /// Pelvis rotation shape against the normative rotation.
+    pub pelvis_rotation_shape: Shape,
     /// Hip (thigh from vertical) range, degrees.
     pub hip_range: f64,
     /// Where the hip's extension peak (its minimum) is, percent of the cycle.
@@ -84,12 +94,12 @@ pub struct LegsReport {
     /// whole clip, m/s, the joint, and the time, s.
     pub max_velocity_jump: (f64, String, f64),
     /// The normalised curves (left leg, `GRID` samples, 0–100 %), degrees: knee, hip,
-    /// ankle, foot pitch.
-    pub curves: [Vec<f64>; 4],
+    /// ankle, foot pitch, pelvis obliquity, pelvis rotation.
+    pub curves: [Vec<f64>; 6],
 }
 
 /// A normative curve: column `col` of a CSV on the 2 % grid (51 values).
-fn norm_column(csv: &str, col: usize) -> Vec<f64> {
+pub(crate) fn norm_column(csv: &str, col: usize) -> Vec<f64> {
     csv.lines()
         .skip(1)
         .filter_map(|l| l.split(',').nth(col).and_then(|x| x.trim().parse().ok()))
@@ -153,7 +163,7 @@ pub fn measure(
 ) -> Option<LegsReport> {
     let sk: &Skeleton = &scene.skeleton;
     let mut rep = LegsReport::default();
-    let (Some(leg), Some(_)) = (sk.leg(Side::Left), sk.leg(Side::Right)) else {
+    let (Some(leg), Some(right_leg)) = (sk.leg(Side::Left), sk.leg(Side::Right)) else {
         return Some(rep);
     };
     let Some(plan) = animator.plan() else {
@@ -200,7 +210,7 @@ pub fn measure(
         .map(|w| (w[0], w[1]))
         .filter(|&(t0, t1)| t0 >= steady.0 && t1 <= steady.1)
         .collect();
-    let mut curves = CycleMean::<4>::new(cycles, GRID, dt, n);
+    let mut curves = CycleMean::<6>::new(cycles, GRID, dt, n);
     // The pelvis's lowest point in each step, from half a step before its heel strike to
     // half a step after the next: the sample windows, in order of their first sample,
     // each with its lowest sample so far (height, time).
@@ -243,6 +253,8 @@ pub fn measure(
         let thigh = k - h;
         let foot = ball - heel;
         let (z, y) = sagittal(foot);
+        // Right hip → left hip: +X is the figure's left, +Z the walking direction.
+        let across = h - world.pos[right_leg.hip];
         curves.push(
             i,
             [
@@ -250,6 +262,8 @@ pub fn measure(
                 thigh.z.atan2(-thigh.y).to_degrees(),
                 rest_ankle - (k - a).angle_between(foot).to_degrees(),
                 y.atan2(z).to_degrees() - rest_pitch,
+                across.y.atan2(across.x.hypot(across.z)).to_degrees(),
+                across.z.atan2(across.x).to_degrees(),
             ],
         );
         let root = world.pos[0];
@@ -325,6 +339,8 @@ pub fn measure(
     rep.hip_shape = shape(hip, &norm_column(NORMATIVE_CSV, 1));
     rep.ankle_shape = shape(&curves[2], &norm_column(NORMATIVE_CSV, 5));
     rep.foot_pitch_shape = shape(&curves[3], &norm_column(FOOT_PITCH_CSV, 1));
+    rep.pelvis_obliquity_shape = shape(&curves[4], &norm_column(PELVIS_CSV, 1));
+    rep.pelvis_rotation_shape = shape(&curves[5], &norm_column(PELVIS_CSV, 2));
     rep.curves = curves;
     Some(rep)
 }
@@ -351,6 +367,8 @@ impl LegsReport {
             ("hip", self.hip_shape),
             ("ankle", self.ankle_shape),
             ("foot_pitch", self.foot_pitch_shape),
+            ("pelvis_obliquity", self.pelvis_obliquity_shape),
+            ("pelvis_rotation", self.pelvis_rotation_shape),
         ] {
             let _ = write!(
                 s,
@@ -433,6 +451,14 @@ impl LegsReport {
             self.ankle_shape.offset,
             self.foot_pitch_shape.rmse,
             self.foot_pitch_shape.offset
+        );
+        let _ = writeln!(
+            s,
+            "                   pelvis shape RMSE (offset): obliquity {:.1}° ({:+.1}°), rotation {:.1}° ({:+.1}°)",
+            self.pelvis_obliquity_shape.rmse,
+            self.pelvis_obliquity_shape.offset,
+            self.pelvis_rotation_shape.rmse,
+            self.pelvis_rotation_shape.offset
         );
         s
     }

@@ -228,8 +228,9 @@ pub struct PlotArgs {
     /// Scene file (XML). Without it, the built-in default scene.
     pub scene: Option<PathBuf>,
     /// Output directory (created if missing) for `ankle_velocity.png`,
-    /// `ankle_distance.png`, `knee.png`, `hip.png`, `trunk.png`, `shoulder.png` and
-    /// `elbow.png`.
+    /// `ankle_distance.png`, `knee.png`, `hip.png`, `trunk.png`, `shoulder.png`,
+    /// `elbow.png`, `ankle.png`, `foot_pitch.png`, `pelvis_obliquity.png` and
+    /// `pelvis_rotation.png`.
     #[arg(short = 'o', long = "output", value_name = "DIR")]
     pub output: PathBuf,
 }

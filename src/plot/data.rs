@@ -1,6 +1,7 @@
 //! The data `strider plot` draws, computed from the scene's walk: the ankle curves of the
 //! walk plan (Fig. 1 of the paper) and the knee and hip flexion, the trunk lean, the arm and
-//! the elbow of the posed figure against the normative curves.
+//! the elbow, the ankle, the foot pitch and the pelvis of the posed figure against the
+//! normative curves.
 
 use crate::analyze;
 use crate::gait::{Contact, WalkPlan};
@@ -114,6 +115,14 @@ pub(super) struct WalkCurves {
     pub shoulder: JointCurves,
     /// Left elbow flexion.
     pub elbow: JointCurves,
+    /// Left ankle dorsiflexion (0 at rest).
+    pub ankle: JointCurves,
+    /// Left hind-foot pitch (0 flat, + toe up).
+    pub foot_pitch: JointCurves,
+    /// Pelvis obliquity (+ left side up).
+    pub pelvis_obliquity: JointCurves,
+    /// Pelvis rotation (+ left side forward).
+    pub pelvis_rotation: JointCurves,
     /// Toe-off, % of the cycle (the walk plan's stance over its cycle).
     pub toe_off: f64,
 }
@@ -151,6 +160,7 @@ pub(super) fn walk_curves(scene: &Scene) -> Result<WalkCurves, PlotError> {
     };
     let upper = upper_norms(&report)?;
     let [trunk, shoulder, elbow] = upper;
+    let [ankle, foot_pitch, pelvis_obliquity, pelvis_rotation] = leg_norms(&report);
     Ok(WalkCurves {
         ankles,
         knee,
@@ -158,8 +168,48 @@ pub(super) fn walk_curves(scene: &Scene) -> Result<WalkCurves, PlotError> {
         trunk,
         shoulder,
         elbow,
+        ankle,
+        foot_pitch,
+        pelvis_obliquity,
+        pelvis_rotation,
         toe_off,
     })
+}
+
+/// The ankle, foot-pitch and pelvis figures' curves: the walk's, measured on the posed
+/// figure by [`crate::analyze::legs`], against the normative means of
+/// `assets/gait/SOURCES.md` (the ankle with WBDS's ±1 SD; the foot pitch and pelvis files
+/// have no SD the project may ship, so those bands are empty).
+fn leg_norms(report: &analyze::GaitReport) -> [JointCurves; 4] {
+    use analyze::legs::{norm_column, FOOT_PITCH_CSV, PELVIS_CSV};
+    let norm_pct: Vec<f64> = (0..51).map(|i| 2.0 * i as f64).collect();
+    let c = &report.legs.curves;
+    let curve = |k: usize, mean: Vec<f64>, sd: Vec<f64>| {
+        let walk = c[k].clone();
+        JointCurves {
+            pct: (0..walk.len())
+                .map(|i| 100.0 * i as f64 / (walk.len().max(2) - 1) as f64)
+                .collect(),
+            walk,
+            norm_pct: norm_pct.clone(),
+            sd: if sd.is_empty() {
+                vec![0.0; mean.len()]
+            } else {
+                sd
+            },
+            mean,
+        }
+    };
+    [
+        curve(
+            2,
+            norm_column(analyze::NORMATIVE_CSV, 5),
+            norm_column(analyze::NORMATIVE_CSV, 6),
+        ),
+        curve(3, norm_column(FOOT_PITCH_CSV, 1), Vec::new()),
+        curve(4, norm_column(PELVIS_CSV, 1), Vec::new()),
+        curve(5, norm_column(PELVIS_CSV, 2), Vec::new()),
+    ]
 }
 
 /// The upper-body figures' curves: the walk's (measured by [`crate::analyze::upper`]) and

@@ -61,6 +61,42 @@ pub(super) fn render(curves: &WalkCurves) -> Vec<(&'static str, Pixmap)> {
         norm_label: "Van Criekinge 2023, from 4°",
         band_label: None,
     };
+    let ankle = JointFigure {
+        title: "Ankle dorsiflexion over the gait cycle",
+        joint: "Ankle",
+        curves: &curves.ankle,
+        toe_off: curves.toe_off,
+        y_label: "Ankle dorsiflexion, + toes up (°)",
+        walk_label: "strider walk (left ankle, 0 at rest)",
+        norm_label: "normative mean",
+        band_label: Some("±1 SD (Fukuchi et al. 2018)"),
+    };
+    let foot_pitch = JointFigure {
+        title: "Foot pitch over the gait cycle",
+        joint: "Foot",
+        curves: &curves.foot_pitch,
+        toe_off: curves.toe_off,
+        y_label: "Hind-foot pitch, + toe up (°)",
+        walk_label: "strider walk (left heel→ball line)",
+        norm_label: "normative mean (Fukuchi et al. 2018)",
+        band_label: None,
+    };
+    let pelvis_obliquity = JointFigure {
+        title: "Pelvic obliquity over the gait cycle",
+        joint: "Pelvis",
+        curves: &curves.pelvis_obliquity,
+        toe_off: curves.toe_off,
+        y_label: "Obliquity, + left side up (°)",
+        walk_label: "strider walk (hip line)",
+        norm_label: "normative mean (Fukuchi et al. 2018)",
+        band_label: None,
+    };
+    let pelvis_rotation = JointFigure {
+        title: "Pelvic rotation over the gait cycle",
+        curves: &curves.pelvis_rotation,
+        y_label: "Rotation, + left side forward (°)",
+        ..pelvis_obliquity
+    };
     vec![
         (
             FILES[0],
@@ -75,6 +111,10 @@ pub(super) fn render(curves: &WalkCurves) -> Vec<(&'static str, Pixmap)> {
         (FILES[4], joint_figure(&trunk, &mut text)),
         (FILES[5], joint_figure(&shoulder, &mut text)),
         (FILES[6], joint_figure(&elbow, &mut text)),
+        (FILES[7], joint_figure(&ankle, &mut text)),
+        (FILES[8], joint_figure(&foot_pitch, &mut text)),
+        (FILES[9], joint_figure(&pelvis_obliquity, &mut text)),
+        (FILES[10], joint_figure(&pelvis_rotation, &mut text)),
     ]
 }
 

@@ -12,6 +12,10 @@
 //!   [`crate::analyze::upper`], against Van Criekinge et al. 2023's mean curves with
 //!   geometric offsets (the trunk with a band from Chung et al. 2010's range SD; the source
 //!   has no SD for the arm).
+//! * `ankle.png`, `foot_pitch.png`, `pelvis_obliquity.png`, `pelvis_rotation.png` — the
+//!   left ankle's dorsiflexion (0 at rest), the left hind foot's pitch, and the pelvis's
+//!   hip line (+ left side up, + left side forward), measured by
+//!   [`crate::analyze::legs`], against the normative means (the ankle with its ±1 SD).
 //!
 //! The ankle curves come from the walk plan ([`WalkPlan::foot`]): the targets the legs are
 //! solved for, before any `<path>`/`<keyframes>` script. Every figure is [`WIDTH`]×[`HEIGHT`].

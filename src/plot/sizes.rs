@@ -9,7 +9,7 @@ pub const SAMPLE_RATE: f64 = 240.0;
 /// Gait cycles shown by the ankle figures.
 pub const CYCLES: f64 = 2.0;
 /// The files `strider plot` writes, in order.
-pub const FILES: [&str; 7] = [
+pub const FILES: [&str; 11] = [
     "ankle_velocity.png",
     "ankle_distance.png",
     "knee.png",
@@ -17,4 +17,8 @@ pub const FILES: [&str; 7] = [
     "trunk.png",
     "shoulder.png",
     "elbow.png",
+    "ankle.png",
+    "foot_pitch.png",
+    "pelvis_obliquity.png",
+    "pelvis_rotation.png",
 ];

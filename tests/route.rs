@@ -529,3 +529,42 @@ fn analyze_reports_each_step_on_the_route() {
     let plain = analyze(&scene::builtin(), 1).expect("analysis");
     assert!(plain.route_steps.is_empty() && !plain.to_json().contains("route_steps"));
 }
+
+/// As `a_route_adds_no_velocity_jump_above_the_straight_walks`, joint by joint: the largest
+/// jump of all can be one joint on the route and another on the straight walk, and then
+/// hides a joint that jumps more on the route than it ever does walking straight.
+#[test]
+#[ignore = "issue #15 target not met: on the S-bend the knees jump 1.66 (left) and 1.77 m/s (right) between frames at 100 fps against 1.13 and 1.11 m/s on the straight walk with the same start (the largest-of-all comparison hides it behind the straight walk's toe-off, 1.7-1.8 m/s)"]
+fn a_route_adds_no_velocity_jump_to_any_joint_above_the_straight_walks() {
+    let straight = |v: f64, start: &str| {
+        let xml = format!(
+            r#"<scene fps="100" duration="10"><walk velocity="{v}" {start} stop-at="6"/></scene>"#
+        );
+        analyze(&parse(&xml), 1).expect("analysis").velocity_jumps
+    };
+    for (name, sc, base) in [
+        ("circle", circle_scene(2.0, 1.2, 8.0), straight(1.2, "")),
+        (
+            "S-bend",
+            parse(S_BEND),
+            straight(1.3, r#"start="standing" start-at="0.3""#),
+        ),
+    ] {
+        let got = analyze(&sc, 1).expect("analysis").velocity_jumps;
+        let route = sc
+            .walk
+            .as_ref()
+            .and_then(|w| w.route.clone())
+            .expect("route");
+        let kmax = (0..=(route.length() / 0.01) as usize)
+            .map(|i| route.curvature(i as f64 * 0.01).abs())
+            .fold(0.0, f64::max);
+        assert_eq!(got.len(), base.len());
+        for ((joint, on_route), (_, walking)) in got.iter().zip(&base) {
+            assert!(
+                *on_route <= walking.max(0.5) * (1.0 + 0.15 * kmax),
+                "{name}: {joint} {on_route} m/s on the route, {walking} m/s straight"
+            );
+        }
+    }
+}

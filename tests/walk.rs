@@ -293,3 +293,33 @@ fn stance_and_double_support_do_not_depend_on_the_frame_rate_and_follow_the_plan
         );
     }
 }
+
+/// Every joint's own largest velocity jump is reported, and the largest of them is the
+/// reported maximum.
+#[test]
+fn each_joints_largest_velocity_jump_is_reported() {
+    let sc = load("default.xml");
+    let r = analyze(&sc, 1).expect("analysis");
+    assert_eq!(r.velocity_jumps.len(), sc.skeleton.len());
+    let (joint, top) = r
+        .velocity_jumps
+        .iter()
+        .fold((String::new(), 0.0f64), |best, (j, v)| {
+            if *v > best.1 {
+                (j.clone(), *v)
+            } else {
+                best
+            }
+        });
+    assert_eq!(top, r.max_velocity_jump.0);
+    assert_eq!(joint, r.max_velocity_jump.1);
+    assert!(r
+        .velocity_jumps
+        .iter()
+        .all(|(_, v)| v.is_finite() && *v >= 0.0));
+    let json = r.to_json();
+    assert!(
+        json.contains("\"velocity_jumps_m_per_s\":{\"HumanoidRoot\":"),
+        "{json}"
+    );
+}

@@ -125,6 +125,10 @@ pub struct GaitReport {
     pub hip_rms: (f64, f64),
     /// Largest frame-to-frame change of any joint's velocity, m/s, and the joint.
     pub max_velocity_jump: (f64, String),
+    /// Each joint's largest frame-to-frame velocity change over the clip, m/s, in the
+    /// skeleton's joint order (the largest of all can hide a joint's own: compare walks
+    /// joint by joint).
+    pub velocity_jumps: Vec<(String, f64)>,
     /// Smallest and largest per-frame velocity jump ratios are not reported; this is the
     /// median velocity jump over joints and frames, m/s, for scale.
     pub typical_velocity_jump: f64,
@@ -520,6 +524,7 @@ pub fn analyze_cancellable(
     let mut first: Vec<DVec3> = Vec::new();
     let (mut moved_start, mut moved_end) = (None, 0);
     let mut worst = (0.0f64, String::new());
+    let mut per_joint = vec![0.0f64; sk.len()];
     let mut median = Median::new();
     let mut upper = upper::UpperSampler::new(sk);
     for i in 0..n {
@@ -607,6 +612,7 @@ pub fn analyze_cancellable(
                 let v2 = (world.pos[j] - prev[1][j]) / dt;
                 let jump = (v2 - v1).length();
                 median.push(jump);
+                per_joint[j] = per_joint[j].max(jump);
                 if jump > worst.0 {
                     worst = (jump, name.as_str().to_string());
                 }
@@ -706,6 +712,12 @@ pub fn analyze_cancellable(
         rep.pelvis_lateral_cm = 100.0 * (xs.1 - xs.0);
     }
     rep.max_velocity_jump = worst;
+    rep.velocity_jumps = sk
+        .names()
+        .iter()
+        .map(|n| n.as_str().to_string())
+        .zip(per_joint)
+        .collect();
     rep.steady_span = (steady_a, steady_b);
     rep.still_at_start = moved_start.unwrap_or(n).saturating_sub(1) as f64 * dt;
     rep.still_at_end = (n - 1).saturating_sub(moved_end) as f64 * dt;
@@ -852,6 +864,12 @@ impl GaitReport {
             json_list(&self.hip_curve),
             self.upper.json_members()
         );
+        s.pop();
+        let _ = write!(s, ",\"velocity_jumps_m_per_s\":{{");
+        for (k, (name, v)) in self.velocity_jumps.iter().enumerate() {
+            let _ = write!(s, "{}\"{}\":{:.5}", if k > 0 { "," } else { "" }, name, v);
+        }
+        s.push_str("}}");
         s.pop();
         let _ = write!(s, ",\"legs\":{{{}}}}}", self.legs.json_members());
         if !self.route_steps.is_empty() {

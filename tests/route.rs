@@ -253,28 +253,26 @@ fn distance_to_route(route: &strider::gait::route::Route, p: DVec3) -> f64 {
     horizontal(route.frame(nearest_s(route, p)).origin - p).length()
 }
 
-#[test]
-fn a_route_adds_no_velocity_jump_above_the_straight_walks() {
-    // The straight walk's largest per-frame change of a joint's velocity at 100 fps.
+/// The route scenes of the velocity-jump tests, each with its straight walk at the same
+/// speed and start (100 fps), and the allowance for the route's tightest curve: the outer
+/// foot covers 1 + κd more ground than the path (d ≲ 0.15 m from the route for the toes),
+/// so its velocities, and their changes, scale by that much — allowed, nothing more.
+fn routes_and_their_straight_walks() -> Vec<(&'static str, Scene, Scene, f64)> {
     let straight = |v: f64, start: &str| {
-        let xml = format!(
+        parse(&format!(
             r#"<scene fps="100" duration="10"><walk velocity="{v}" {start} stop-at="6"/></scene>"#
-        );
-        analyze(&parse(&xml), 1)
-            .expect("analysis")
-            .max_velocity_jump
+        ))
     };
-    for (sc, base) in [
-        (circle_scene(2.0, 1.2, 8.0), straight(1.2, "")),
+    [
+        ("circle", circle_scene(2.0, 1.2, 8.0), straight(1.2, "")),
         (
+            "S-bend",
             parse(S_BEND),
             straight(1.3, r#"start="standing" start-at="0.3""#),
         ),
-    ] {
-        let got = analyze(&sc, 1).expect("analysis").max_velocity_jump;
-        // The outer foot covers 1 + κd more ground than the path (d ≲ 0.15 m from the
-        // route for the toes), so its velocities, and their changes, scale by that much:
-        // allowed, nothing more.
+    ]
+    .into_iter()
+    .map(|(name, sc, base)| {
         let route = sc
             .walk
             .as_ref()
@@ -283,9 +281,19 @@ fn a_route_adds_no_velocity_jump_above_the_straight_walks() {
         let kmax = (0..=(route.length() / 0.01) as usize)
             .map(|i| route.curvature(i as f64 * 0.01).abs())
             .fold(0.0, f64::max);
+        (name, sc, base, 1.0 + 0.15 * kmax)
+    })
+    .collect()
+}
+
+#[test]
+fn a_route_adds_no_velocity_jump_above_the_straight_walks() {
+    for (name, sc, base, allowance) in routes_and_their_straight_walks() {
+        let got = analyze(&sc, 1).expect("analysis").max_velocity_jump;
+        let base = analyze(&base, 1).expect("analysis").max_velocity_jump;
         assert!(
-            got.0 <= base.0.max(0.5) * (1.0 + 0.15 * kmax),
-            "route: {} m/s at {} vs straight {} m/s at {}",
+            got.0 <= base.0.max(0.5) * allowance,
+            "{name}: {} m/s at {} vs straight {} m/s at {}",
             got.0,
             got.1,
             base.0,
@@ -536,33 +544,13 @@ fn analyze_reports_each_step_on_the_route() {
 #[test]
 #[ignore = "issue #15 target not met: on the S-bend the knees jump 1.66 (left) and 1.77 m/s (right) between frames at 100 fps against 1.13 and 1.11 m/s on the straight walk with the same start (the largest-of-all comparison hides it behind the straight walk's toe-off, 1.7-1.8 m/s)"]
 fn a_route_adds_no_velocity_jump_to_any_joint_above_the_straight_walks() {
-    let straight = |v: f64, start: &str| {
-        let xml = format!(
-            r#"<scene fps="100" duration="10"><walk velocity="{v}" {start} stop-at="6"/></scene>"#
-        );
-        analyze(&parse(&xml), 1).expect("analysis").velocity_jumps
-    };
-    for (name, sc, base) in [
-        ("circle", circle_scene(2.0, 1.2, 8.0), straight(1.2, "")),
-        (
-            "S-bend",
-            parse(S_BEND),
-            straight(1.3, r#"start="standing" start-at="0.3""#),
-        ),
-    ] {
+    for (name, sc, base, allowance) in routes_and_their_straight_walks() {
         let got = analyze(&sc, 1).expect("analysis").velocity_jumps;
-        let route = sc
-            .walk
-            .as_ref()
-            .and_then(|w| w.route.clone())
-            .expect("route");
-        let kmax = (0..=(route.length() / 0.01) as usize)
-            .map(|i| route.curvature(i as f64 * 0.01).abs())
-            .fold(0.0, f64::max);
+        let base = analyze(&base, 1).expect("analysis").velocity_jumps;
         assert_eq!(got.len(), base.len());
         for ((joint, on_route), (_, walking)) in got.iter().zip(&base) {
             assert!(
-                *on_route <= walking.max(0.5) * (1.0 + 0.15 * kmax),
+                *on_route <= walking.max(0.5) * allowance,
                 "{name}: {joint} {on_route} m/s on the route, {walking} m/s straight"
             );
         }
